@@ -1,0 +1,1201 @@
+//! The panel spec format: one human-authored TOML file per panel family.
+//!
+//! Sections (each an array of tables unless noted):
+//!
+//! | section | what it declares |
+//! |---|---|
+//! | `[panel]` (table) | `name`, `title`, `description`, `confidence_threshold` |
+//! | `[[clause]]` | manual evidence: `id`, `document`, `section`, `text` |
+//! | `[[variable]]` | `name`, `type` (`bool`/`enum`/`number`), `role`, `values` (enum), `unit`, `range`, `bands`, `tolerance` (number), `observe` (`reading`/`bit`/`state`/`word`/`none`), `word` + `bit`, `initial` (for `none`), `description` |
+//! | `[[control]]` | `id`, `kind` (`button`/`selector`/`toggle`/`knob`/`indicator`/`display`), `label`, `positions`, `unit`, `shows`, `description` |
+//! | `[[atom]]` | derived atoms: `name`, `def` (a proposition), `description` |
+//! | `[[action]]` | Trans: `primitive`, `control`, optional `arg`, and either `set` (unconditional) or `cases = [{ when, set }, …, { set }]` |
+//! | `[[rule]]` | LTL rules: `id`, `formula`, `clauses`, `explain` |
+//! | `[[task]]` | task templates: `id`, `phrases`, `goal`, `description` |
+//! | `[snapshot.NAME]` | named initial snapshots (the snapshot JSON shape) |
+//! | `[fsm]`, `[layout]` | reserved for the FSM and robot crates, which parse them from [`Panel::source`] |
+//!
+//! Loading validates everything once and reports every finding of the
+//! file together, each with file, line and column.
+
+use std::borrow::Cow;
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::ops::Range;
+
+use serde::Deserialize;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue, ValueDeserializer};
+
+use crate::diag::{Diagnostic, Diagnostics, SourceFile};
+use crate::ids::{ActionId, ControlId, DerivedId, SymbolId, VarId};
+use crate::model::{
+    Action, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, Role, VarType,
+    Variable,
+};
+use crate::plan::PrimitiveKind;
+use crate::prop::{Prop, PropAst, parse_prop};
+use crate::state::{Snapshot, Value};
+
+/// An LTL rule as declared; the LTL crate parses `formula`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuleSpec {
+    /// The rule id (`R-DIR-OFF`).
+    pub id: String,
+    /// The formula text.
+    pub formula: String,
+    /// Byte offset of the formula text's first character in the spec file
+    /// (for locating formula errors).
+    pub formula_offset: usize,
+    /// The clauses it cites.
+    pub clauses: Vec<String>,
+    /// One-line explanation.
+    pub explain: String,
+}
+
+/// A task template: instruction phrases and the goal they mean.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    /// Task id.
+    pub id: String,
+    /// Instruction phrases that name this task (matched case-insensitively).
+    pub phrases: Vec<String>,
+    /// The goal proposition.
+    pub goal: Prop,
+    /// The goal's text.
+    pub goal_text: String,
+    /// One line for humans.
+    pub description: String,
+}
+
+/// A loaded, validated panel: the model plus rules, tasks and snapshots.
+#[derive(Clone, Debug)]
+pub struct Panel {
+    /// Title from `[panel]`.
+    pub title: String,
+    /// Description from `[panel]`.
+    pub description: String,
+    /// The device model.
+    pub model: Model,
+    /// The LTL rules, in file order.
+    pub rules: Vec<RuleSpec>,
+    /// Task templates.
+    pub tasks: Vec<Task>,
+    /// Named initial snapshots, in file order.
+    pub snapshots: Vec<(String, Snapshot)>,
+    source: SourceFile,
+}
+
+impl Panel {
+    /// The panel's name.
+    pub fn name(&self) -> &str {
+        self.model.name()
+    }
+
+    /// The spec file (for crates that parse reserved sections, and for
+    /// locating diagnostics).
+    pub fn source(&self) -> &SourceFile {
+        &self.source
+    }
+
+    /// A named snapshot.
+    pub fn snapshot(&self, name: &str) -> Option<&Snapshot> {
+        self.snapshots
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, s)| s)
+    }
+
+    /// A 64-bit FNV-1a hash of the spec text, hex; identifies the exact rule
+    /// base in audit records (not a cryptographic digest).
+    pub fn source_hash(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.source.text().bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+
+    /// Parse a proposition (goal, guard) against this panel's model.
+    pub fn parse_prop(&self, text: &str) -> Result<Prop, String> {
+        let ast = parse_prop(text).map_err(|e| e.to_string())?;
+        compile_prop(&self.model, &ast)
+            .map_err(|(span, m)| format!("{m} at {}..{}", span.start, span.end))
+    }
+
+    /// Load and validate a panel spec. `file` names it in diagnostics.
+    pub fn from_toml(file: &str, text: &str) -> Result<Panel, Diagnostics> {
+        Loader::new(SourceFile::new(file, text)).load()
+    }
+}
+
+/// Compile a parsed proposition against a model.
+pub fn compile_prop(model: &Model, ast: &PropAst) -> Result<Prop, (Range<usize>, String)> {
+    Ok(match ast {
+        PropAst::Const(b) => Prop::Const(*b),
+        PropAst::Atom(a) => Prop::Atom(
+            model
+                .resolve_atom(&a.name, a.cmp.as_ref().map(|(op, l)| (*op, l)))
+                .map_err(|e| (a.span.clone(), e.0))?,
+        ),
+        PropAst::Not(p) => Prop::Not(Box::new(compile_prop(model, p)?)),
+        PropAst::And(a, b) => Prop::And(vec![compile_prop(model, a)?, compile_prop(model, b)?]),
+        PropAst::Or(a, b) => Prop::Or(vec![compile_prop(model, a)?, compile_prop(model, b)?]),
+        PropAst::Implies(a, b) => Prop::Or(vec![
+            Prop::Not(Box::new(compile_prop(model, a)?)),
+            compile_prop(model, b)?,
+        ]),
+        PropAst::Iff(a, b) => {
+            let (a, b) = (compile_prop(model, a)?, compile_prop(model, b)?);
+            Prop::And(vec![
+                Prop::Or(vec![Prop::Not(Box::new(a.clone())), b.clone()]),
+                Prop::Or(vec![a, Prop::Not(Box::new(b))]),
+            ])
+        }
+    })
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPanel {
+    name: Spanned<String>,
+    title: String,
+    #[serde(default)]
+    description: String,
+    confidence_threshold: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawClause {
+    id: Spanned<String>,
+    document: String,
+    section: String,
+    text: Spanned<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBand {
+    name: Spanned<String>,
+    min: f64,
+    max: f64,
+}
+
+#[derive(Deserialize, Clone)]
+#[serde(untagged)]
+enum Lit {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Str(String),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVariable {
+    name: Spanned<String>,
+    #[serde(rename = "type")]
+    ty: Spanned<String>,
+    role: Spanned<String>,
+    #[serde(default)]
+    values: Vec<Spanned<String>>,
+    unit: Option<Spanned<String>>,
+    range: Option<Spanned<Vec<f64>>>,
+    #[serde(default)]
+    bands: Vec<Spanned<RawBand>>,
+    tolerance: Option<Spanned<f64>>,
+    observe: Option<Spanned<String>>,
+    word: Option<Spanned<String>>,
+    bit: Option<Spanned<u32>>,
+    initial: Option<Spanned<Lit>>,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControl {
+    id: Spanned<String>,
+    kind: Spanned<String>,
+    #[serde(default)]
+    label: String,
+    #[serde(default)]
+    positions: Vec<Spanned<String>>,
+    unit: Option<Spanned<String>>,
+    shows: Option<Spanned<String>>,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAtomDecl {
+    name: Spanned<String>,
+    def: Spanned<String>,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCase {
+    when: Option<Spanned<String>>,
+    #[serde(default)]
+    set: BTreeMap<Spanned<String>, Spanned<Lit>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAction {
+    id: Option<Spanned<String>>,
+    primitive: Spanned<String>,
+    control: Option<Spanned<String>>,
+    arg: Option<Spanned<String>>,
+    set: Option<BTreeMap<Spanned<String>, Spanned<Lit>>>,
+    cases: Option<Spanned<Vec<Spanned<RawCase>>>>,
+    #[serde(default)]
+    description: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRule {
+    id: Spanned<String>,
+    formula: Spanned<String>,
+    clauses: Spanned<Vec<Spanned<String>>>,
+    explain: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTask {
+    id: Spanned<String>,
+    phrases: Vec<String>,
+    goal: Spanned<String>,
+    #[serde(default)]
+    description: String,
+}
+
+const SECTIONS: &[&str] = &[
+    "panel", "clause", "variable", "control", "atom", "action", "rule", "task", "snapshot", "fsm",
+    "layout",
+];
+
+struct Loader {
+    src: SourceFile,
+    diags: Vec<Diagnostic>,
+}
+
+type Entry<'i> = Spanned<DeValue<'i>>;
+
+impl Loader {
+    fn new(src: SourceFile) -> Loader {
+        Loader {
+            src,
+            diags: Vec::new(),
+        }
+    }
+
+    fn err(&mut self, span: Range<usize>, msg: impl Into<String>) {
+        let d = self.src.diag(span, msg);
+        self.diags.push(d);
+    }
+
+    fn de<T: for<'de> Deserialize<'de>>(&mut self, v: &Entry<'_>, what: &str) -> Option<T> {
+        match T::deserialize(ValueDeserializer::from(v.clone())) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                let span = e.span().unwrap_or(v.span());
+                self.err(span, format!("in {what}: {}", e.message().trim_end()));
+                None
+            }
+        }
+    }
+
+    fn entries<'i>(&mut self, doc: &DeTable<'i>, key: &str) -> Vec<Entry<'i>> {
+        match doc.get(key) {
+            None => vec![],
+            Some(v) => match v.get_ref() {
+                DeValue::Array(a) => a.to_vec(),
+                _ => {
+                    self.err(
+                        v.span(),
+                        format!("`{key}` must be an array of tables (`[[{key}]]`)"),
+                    );
+                    vec![]
+                }
+            },
+        }
+    }
+
+    fn prop_at(&mut self, model: &Model, text: &Spanned<String>) -> Option<Prop> {
+        let base = self.src.string_content_start(&text.span());
+        match parse_prop(text.get_ref()) {
+            Err(e) => {
+                self.err(base + e.span.start..base + e.span.end, e.message);
+                None
+            }
+            Ok(ast) => match compile_prop(model, &ast) {
+                Ok(p) => Some(p),
+                Err((sp, m)) => {
+                    self.err(base + sp.start..base + sp.end, m);
+                    None
+                }
+            },
+        }
+    }
+
+    fn load(mut self) -> Result<Panel, Diagnostics> {
+        let text = self.src.text().to_string();
+        let doc = match DeTable::parse(&text) {
+            Ok(d) => d,
+            Err(e) => {
+                let span = e.span().unwrap_or(0..0);
+                self.err(span, format!("TOML syntax: {}", e.message().trim_end()));
+                return Err(Diagnostics(self.diags));
+            }
+        };
+        let doc = doc.into_inner();
+        for (k, v) in doc.iter() {
+            if !SECTIONS.contains(&k.get_ref().as_ref()) {
+                self.err(
+                    k.span(),
+                    format!(
+                        "unknown section `{}`; expected one of {}",
+                        k.get_ref(),
+                        SECTIONS.join(", ")
+                    ),
+                );
+                let _ = v;
+            }
+        }
+        // [panel]
+        let panel: Option<RawPanel> = match doc.get("panel") {
+            Some(v) => self.de(v, "[panel]"),
+            None => {
+                self.err(
+                    0..0,
+                    "missing `[panel]` table (name, title, confidence_threshold)",
+                );
+                None
+            }
+        };
+        let (name, title, description, threshold) = match panel {
+            Some(p) => {
+                let t = *p.confidence_threshold.get_ref();
+                if !(0.0..=1.0).contains(&t) {
+                    self.err(
+                        p.confidence_threshold.span(),
+                        format!("confidence_threshold {t} outside [0, 1]"),
+                    );
+                }
+                check_ident(&mut self, &p.name, "panel name");
+                (p.name.into_inner(), p.title, p.description, t)
+            }
+            None => (String::new(), String::new(), String::new(), 1.0),
+        };
+        let mut model = Model {
+            name,
+            confidence_threshold: threshold,
+            clauses: vec![],
+            clause_index: HashMap::new(),
+            vars: vec![],
+            var_index: HashMap::new(),
+            controls: vec![],
+            control_index: HashMap::new(),
+            actions: vec![],
+            action_index: HashMap::new(),
+            symbols: vec![],
+            symbol_index: HashMap::new(),
+            derived: vec![],
+            derived_names: vec![],
+            derived_text: vec![],
+            derived_index: HashMap::new(),
+        };
+        self.load_clauses(&doc, &mut model);
+        self.load_variables(&doc, &mut model);
+        self.load_controls(&doc, &mut model);
+        let actions = self.raw_actions(&doc, &mut model);
+        self.load_atoms(&doc, &mut model);
+        self.load_actions(actions, &mut model);
+        let rules = self.load_rules(&doc, &model);
+        let tasks = self.load_tasks(&doc, &model);
+        let snapshots = self.load_snapshots(&doc, &model);
+        if self.diags.is_empty() {
+            Ok(Panel {
+                title,
+                description,
+                model,
+                rules,
+                tasks,
+                snapshots,
+                source: self.src,
+            })
+        } else {
+            self.diags.sort_by_key(|d| (d.span.start, d.span.end));
+            Err(Diagnostics(self.diags))
+        }
+    }
+
+    fn load_clauses(&mut self, doc: &DeTable<'_>, model: &mut Model) {
+        for e in self.entries(doc, "clause") {
+            let Some(c) = self.de::<RawClause>(&e, "[[clause]]") else {
+                continue;
+            };
+            if model.clause_index.contains_key(c.id.get_ref()) {
+                self.err(
+                    c.id.span(),
+                    format!("duplicate clause id `{}`", c.id.get_ref()),
+                );
+                continue;
+            }
+            if c.text.get_ref().trim().is_empty() {
+                self.err(c.text.span(), "clause text is empty");
+            }
+            model
+                .clause_index
+                .insert(c.id.get_ref().clone(), model.clauses.len());
+            model.clauses.push(Clause {
+                id: c.id.into_inner(),
+                document: c.document,
+                section: c.section,
+                text: c.text.into_inner(),
+            });
+        }
+    }
+
+    fn load_variables(&mut self, doc: &DeTable<'_>, model: &mut Model) {
+        for e in self.entries(doc, "variable") {
+            let Some(v) = self.de::<RawVariable>(&e, "[[variable]]") else {
+                continue;
+            };
+            if !check_ident(self, &v.name, "variable name") {
+                continue;
+            }
+            if is_reserved(v.name.get_ref()) {
+                self.err(
+                    v.name.span(),
+                    format!("`{}` is reserved for step fields", v.name.get_ref()),
+                );
+                continue;
+            }
+            if model.var_index.contains_key(v.name.get_ref()) {
+                self.err(
+                    v.name.span(),
+                    format!("duplicate variable `{}`", v.name.get_ref()),
+                );
+                continue;
+            }
+            let role = match Role::parse(v.role.get_ref()) {
+                Some(r) => r,
+                None => {
+                    self.err(
+                        v.role.span(),
+                        format!(
+                            "unknown role `{}`; expected one of {}",
+                            v.role.get_ref(),
+                            Role::NAMES
+                        ),
+                    );
+                    continue;
+                }
+            };
+            let ty = match v.ty.get_ref().as_str() {
+                "bool" => VarType::Bool,
+                "enum" => {
+                    if v.values.is_empty() {
+                        self.err(v.ty.span(), "an enum variable needs `values = [...]`");
+                        continue;
+                    }
+                    let mut seen = HashSet::new();
+                    for val in &v.values {
+                        if !seen.insert(val.get_ref().clone()) {
+                            self.err(val.span(), format!("duplicate value `{}`", val.get_ref()));
+                        }
+                        check_value_ident(self, val);
+                    }
+                    VarType::Enum {
+                        values: v.values.iter().map(|s| s.get_ref().clone()).collect(),
+                    }
+                }
+                "number" => {
+                    let Some(unit) = v.unit.as_ref() else {
+                        self.err(v.ty.span(), "a number variable needs a `unit`");
+                        continue;
+                    };
+                    let Some(range) = v.range.as_ref() else {
+                        self.err(v.ty.span(), "a number variable needs `range = [min, max]`");
+                        continue;
+                    };
+                    let r = range.get_ref();
+                    if r.len() != 2 || !r.iter().all(|x| x.is_finite()) || r[0] > r[1] {
+                        self.err(
+                            range.span(),
+                            "`range` must be [min, max] with finite min <= max",
+                        );
+                        continue;
+                    }
+                    let mut bands: Vec<Band> = Vec::new();
+                    for b in &v.bands {
+                        let rb = b.get_ref();
+                        if !(rb.min.is_finite() && rb.max.is_finite() && rb.min <= rb.max) {
+                            self.err(b.span(), "band needs finite min <= max");
+                        } else if rb.min < r[0] || rb.max > r[1] {
+                            self.err(
+                                b.span(),
+                                format!(
+                                    "band `{}` leaves the range [{}, {}]",
+                                    rb.name.get_ref(),
+                                    r[0],
+                                    r[1]
+                                ),
+                            );
+                        }
+                        if bands.iter().any(|x| &x.name == rb.name.get_ref()) {
+                            self.err(
+                                rb.name.span(),
+                                format!("duplicate band `{}`", rb.name.get_ref()),
+                            );
+                        }
+                        check_value_ident(self, &rb.name);
+                        bands.push(Band {
+                            name: rb.name.get_ref().clone(),
+                            min: rb.min,
+                            max: rb.max,
+                        });
+                    }
+                    let tolerance = v.tolerance.as_ref().map_or(0.0, |t| *t.get_ref());
+                    if let Some(t) = &v.tolerance
+                        && !(t.get_ref().is_finite() && *t.get_ref() >= 0.0)
+                    {
+                        self.err(t.span(), "tolerance must be finite and >= 0");
+                    }
+                    VarType::Number {
+                        unit: unit.get_ref().clone(),
+                        min: r[0],
+                        max: r[1],
+                        bands,
+                        tolerance,
+                    }
+                }
+                other => {
+                    self.err(
+                        v.ty.span(),
+                        format!("unknown type `{other}`; expected bool, enum or number"),
+                    );
+                    continue;
+                }
+            };
+            let default_obs = match ty {
+                VarType::Bool => "bit",
+                VarType::Enum { .. } => "state",
+                VarType::Number { .. } => "reading",
+            };
+            let obs_name = v
+                .observe
+                .as_ref()
+                .map_or(default_obs, |o| o.get_ref().as_str())
+                .to_string();
+            let obs_span = v.observe.as_ref().map_or(v.name.span(), |o| o.span());
+            let observe = match obs_name.as_str() {
+                "none" => {
+                    let Some(init) = &v.initial else {
+                        self.err(
+                            obs_span,
+                            "a variable with `observe = \"none\"` needs an `initial` value",
+                        );
+                        continue;
+                    };
+                    match lit_value(&ty, init.get_ref()) {
+                        Ok(val) => Observe::None { initial: val },
+                        Err(m) => {
+                            self.err(init.span(), m);
+                            continue;
+                        }
+                    }
+                }
+                "bit" | "state" | "reading" if obs_name != default_obs => {
+                    self.err(
+                        obs_span,
+                        format!(
+                            "a {} variable is observed as `{default_obs}`, not `{obs_name}`",
+                            v.ty.get_ref()
+                        ),
+                    );
+                    continue;
+                }
+                "bit" => Observe::Bit,
+                "state" => Observe::State,
+                "reading" => Observe::Reading,
+                "word" => {
+                    if !matches!(ty, VarType::Bool) {
+                        self.err(obs_span, "only bool variables are read from word bits");
+                        continue;
+                    }
+                    match (&v.word, &v.bit) {
+                        (Some(w), Some(b)) if *b.get_ref() < 64 => Observe::WordBit {
+                            word: w.get_ref().clone(),
+                            bit: *b.get_ref(),
+                        },
+                        (Some(_), Some(b)) => {
+                            self.err(b.span(), "bit must be in 0..64");
+                            continue;
+                        }
+                        _ => {
+                            self.err(obs_span, "`observe = \"word\"` needs `word` and `bit`");
+                            continue;
+                        }
+                    }
+                }
+                other => {
+                    self.err(
+                        obs_span,
+                        format!(
+                            "unknown observe `{other}`; expected reading, bit, state, word or none"
+                        ),
+                    );
+                    continue;
+                }
+            };
+            if v.initial.is_some() && !matches!(observe, Observe::None { .. }) {
+                self.err(v.initial.as_ref().map_or(0..0, |i| i.span()), "`initial` is only for `observe = \"none\"`; observed variables start from the snapshot");
+            }
+            let id = VarId::from_index(model.vars.len());
+            model.var_index.insert(v.name.get_ref().clone(), id);
+            model.vars.push(Variable {
+                name: v.name.into_inner(),
+                ty,
+                role,
+                observe,
+                description: v.description,
+            });
+        }
+    }
+
+    fn load_controls(&mut self, doc: &DeTable<'_>, model: &mut Model) {
+        for e in self.entries(doc, "control") {
+            let Some(c) = self.de::<RawControl>(&e, "[[control]]") else {
+                continue;
+            };
+            if !check_ident(self, &c.id, "control id") {
+                continue;
+            }
+            if model.control_index.contains_key(c.id.get_ref()) {
+                self.err(
+                    c.id.span(),
+                    format!("duplicate control `{}`", c.id.get_ref()),
+                );
+                continue;
+            }
+            let Some(kind) = ControlKind::parse(c.kind.get_ref()) else {
+                self.err(
+                    c.kind.span(),
+                    format!("unknown control kind `{}`; expected button, selector, toggle, knob, indicator or display", c.kind.get_ref()),
+                );
+                continue;
+            };
+            let needs_positions = matches!(kind, ControlKind::Selector | ControlKind::Toggle);
+            if needs_positions && c.positions.len() < 2 {
+                self.err(
+                    c.kind.span(),
+                    format!("a {} needs at least two `positions`", kind.name()),
+                );
+            }
+            if !needs_positions && !c.positions.is_empty() {
+                self.err(
+                    c.positions[0].span(),
+                    format!("a {} has no positions", kind.name()),
+                );
+            }
+            for p in &c.positions {
+                check_value_ident(self, p);
+            }
+            if kind == ControlKind::Knob && c.unit.is_none() {
+                self.err(c.kind.span(), "a knob needs the `unit` of its set-point");
+            }
+            let shows = match &c.shows {
+                None => {
+                    if matches!(kind, ControlKind::Indicator | ControlKind::Display) {
+                        self.err(
+                            c.kind.span(),
+                            format!("an {} needs `shows = \"VARIABLE\"`", kind.name()),
+                        );
+                    }
+                    None
+                }
+                Some(s) => match model.var_id(s.get_ref()) {
+                    Some(v) => Some(v),
+                    None => {
+                        self.err(s.span(), format!("unknown variable `{}`", s.get_ref()));
+                        None
+                    }
+                },
+            };
+            let id = ControlId::from_index(model.controls.len());
+            model.control_index.insert(c.id.get_ref().clone(), id);
+            for p in &c.positions {
+                intern(model, p.get_ref());
+            }
+            if matches!(kind, ControlKind::Button | ControlKind::Toggle) {
+                for verb in ["press", "release", "toggle"] {
+                    intern(model, verb);
+                }
+            }
+            model.controls.push(Control {
+                id: c.id.into_inner(),
+                kind,
+                label: c.label,
+                positions: c.positions.into_iter().map(|p| p.into_inner()).collect(),
+                unit: c.unit.map(|u| u.into_inner()),
+                shows,
+                description: c.description,
+            });
+        }
+    }
+
+    fn load_atoms(&mut self, doc: &DeTable<'_>, model: &mut Model) {
+        for e in self.entries(doc, "atom") {
+            let Some(a) = self.de::<RawAtomDecl>(&e, "[[atom]]") else {
+                continue;
+            };
+            if !check_ident(self, &a.name, "atom name") {
+                continue;
+            }
+            let n = a.name.get_ref();
+            if model.var_index.contains_key(n)
+                || model.derived_index.contains_key(n)
+                || is_reserved(n)
+            {
+                self.err(
+                    a.name.span(),
+                    format!("atom name `{n}` is already a variable, atom or step field"),
+                );
+                continue;
+            }
+            // A derived atom may mention variables, controls, step fields and
+            // derived atoms declared above it (so definitions cannot cycle).
+            let Some(p) = self.prop_at(model, &a.def) else {
+                continue;
+            };
+            let id = DerivedId::from_index(model.derived.len());
+            model.derived_index.insert(n.clone(), id);
+            model.derived_names.push(n.clone());
+            model.derived_text.push(a.def.into_inner());
+            model.derived.push(p);
+            let _ = a.description;
+        }
+    }
+
+    fn effects(
+        &mut self,
+        model: &Model,
+        set: &BTreeMap<Spanned<String>, Spanned<Lit>>,
+        prim: PrimitiveKind,
+        control: Option<ControlId>,
+    ) -> Vec<(VarId, Effect)> {
+        let mut out = Vec::new();
+        for (k, v) in set {
+            let Some(var) = model.var_id(k.get_ref()) else {
+                self.err(k.span(), format!("unknown variable `{}`", k.get_ref()));
+                continue;
+            };
+            let ty = &model.var(var).ty;
+            if let Lit::Str(s) = v.get_ref()
+                && s == "$arg"
+            {
+                let ok = match (ty, prim) {
+                    (VarType::Number { .. }, PrimitiveKind::SetPoint | PrimitiveKind::Wait) => true,
+                    (
+                        VarType::Enum { values },
+                        PrimitiveKind::Selector | PrimitiveKind::ModeSwitch,
+                    ) => match control.map(|c| &model.control(c).positions) {
+                        Some(ps) => {
+                            let missing: Vec<&String> =
+                                ps.iter().filter(|p| !values.contains(p)).collect();
+                            if !missing.is_empty() {
+                                self.err(v.span(), format!(
+                                        "`$arg` takes the control's positions, but {} {} not values of `{}`",
+                                        missing.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", "),
+                                        if missing.len() == 1 { "is" } else { "are" },
+                                        k.get_ref()
+                                    ));
+                            }
+                            true
+                        }
+                        None => false,
+                    },
+                    _ => false,
+                };
+                if !ok {
+                    self.err(
+                        v.span(),
+                        format!(
+                            "`$arg` of a {prim} step cannot be assigned to `{}`",
+                            k.get_ref()
+                        ),
+                    );
+                    continue;
+                }
+                out.push((var, Effect::Arg));
+                continue;
+            }
+            match lit_value(ty, v.get_ref()) {
+                Ok(val) => out.push((var, Effect::Const(val))),
+                Err(m) => self.err(v.span(), format!("`{}`: {m}", k.get_ref())),
+            }
+        }
+        out
+    }
+
+    /// Parse the actions and intern their arguments, so that derived atoms
+    /// and guards may compare `arg == NAME` for any name an action takes.
+    fn raw_actions(
+        &mut self,
+        doc: &DeTable<'_>,
+        model: &mut Model,
+    ) -> Vec<(Range<usize>, RawAction)> {
+        let raws: Vec<(Range<usize>, RawAction)> = self
+            .entries(doc, "action")
+            .iter()
+            .filter_map(|e| self.de::<RawAction>(e, "[[action]]").map(|a| (e.span(), a)))
+            .collect();
+        for (_, a) in &raws {
+            if let Some(arg) = &a.arg {
+                intern(model, arg.get_ref());
+            }
+        }
+        raws
+    }
+
+    fn load_actions(&mut self, raws: Vec<(Range<usize>, RawAction)>, model: &mut Model) {
+        for (span, a) in raws {
+            let Some(prim) = PrimitiveKind::from_name(a.primitive.get_ref()) else {
+                self.err(
+                    a.primitive.span(),
+                    format!(
+                        "unknown primitive `{}`; expected one of {}",
+                        a.primitive.get_ref(),
+                        PrimitiveKind::ALL.map(|p| p.name()).join(", ")
+                    ),
+                );
+                continue;
+            };
+            let control = match (&a.control, prim) {
+                (None, PrimitiveKind::Wait) => None,
+                (Some(c), PrimitiveKind::Wait) => {
+                    self.err(c.span(), "`wait` acts on no control");
+                    continue;
+                }
+                (None, _) => {
+                    self.err(
+                        a.primitive.span(),
+                        format!("a `{prim}` action needs a `control`"),
+                    );
+                    continue;
+                }
+                (Some(c), _) => match model.control_id(c.get_ref()) {
+                    None => {
+                        self.err(c.span(), format!("unknown control `{}`", c.get_ref()));
+                        continue;
+                    }
+                    Some(id) => {
+                        let kind = model.control(id).kind;
+                        if !kind.primitives().contains(&prim) {
+                            self.err(
+                                c.span(),
+                                format!("`{prim}` cannot act on {} `{}`", kind.name(), c.get_ref()),
+                            );
+                            continue;
+                        }
+                        Some(id)
+                    }
+                },
+            };
+            let arg = match &a.arg {
+                None => {
+                    if prim == PrimitiveKind::SafetyCheck {
+                        self.err(a.primitive.span(), "a `safety_check` action names the condition it confirms: `arg = \"NAME\"`");
+                        continue;
+                    }
+                    None
+                }
+                Some(s) => {
+                    let valid = match (prim, control) {
+                        (PrimitiveKind::Selector | PrimitiveKind::ModeSwitch, Some(c)) => {
+                            model.control(c).positions.iter().any(|p| p == s.get_ref())
+                        }
+                        (PrimitiveKind::ControlTrigger, Some(c)) => match model.control(c).kind {
+                            ControlKind::Toggle => s.get_ref() == "toggle",
+                            _ => s.get_ref() == "press" || s.get_ref() == "release",
+                        },
+                        (PrimitiveKind::SafetyCheck, _) => check_value_ident(self, s),
+                        _ => {
+                            self.err(s.span(), format!("a `{prim}` action takes no named `arg`"));
+                            continue;
+                        }
+                    };
+                    if !valid {
+                        self.err(
+                            s.span(),
+                            format!(
+                                "`{}` is not a valid parameter of this control for `{prim}`",
+                                s.get_ref()
+                            ),
+                        );
+                        continue;
+                    }
+                    model.symbol_id(s.get_ref())
+                }
+            };
+            let cases = match (a.set, a.cases) {
+                (Some(set), None) => {
+                    vec![Case {
+                        when: None,
+                        when_text: None,
+                        set: self.effects(model, &set, prim, control),
+                    }]
+                }
+                (None, Some(cases)) => {
+                    let n = cases.get_ref().len();
+                    if n == 0 {
+                        self.err(cases.span(), "`cases` is empty");
+                    }
+                    let mut out = Vec::new();
+                    for (i, c) in cases.get_ref().iter().enumerate() {
+                        let c = c.get_ref();
+                        let when = match &c.when {
+                            Some(w) => {
+                                if i + 1 == n {
+                                    self.err(w.span(), "the last case must have no `when`: it is the default, so the model says what happens otherwise (use `set = {}` for no change)");
+                                }
+                                self.prop_at(model, w)
+                            }
+                            None => {
+                                if i + 1 != n {
+                                    self.err(cases.span(), format!("case {} has no `when`, so the cases after it can never apply", i + 1));
+                                }
+                                None
+                            }
+                        };
+                        let set = self.effects(model, &c.set, prim, control);
+                        out.push(Case {
+                            when,
+                            when_text: c.when.as_ref().map(|w| w.get_ref().clone()),
+                            set,
+                        });
+                    }
+                    out
+                }
+                (Some(_), Some(c)) => {
+                    self.err(c.span(), "give either `set` or `cases`, not both");
+                    continue;
+                }
+                (None, None) => {
+                    self.err(a.primitive.span(), "an action needs `set = {...}` or `cases = [...]` (use `set = {}` for a step that changes nothing)");
+                    continue;
+                }
+            };
+            let key = (prim, control, arg);
+            if let Some(&prev) = model.action_index.get(&key) {
+                self.err(
+                    span,
+                    format!(
+                        "duplicate action: `{}` already gives this step its semantics",
+                        model.action(prev).id
+                    ),
+                );
+                continue;
+            }
+            let id = ActionId::from_index(model.actions.len());
+            let name = a.id.map(|s| s.into_inner()).unwrap_or_else(|| {
+                let c = control.map_or("", |c| model.control(c).id.as_str());
+                match arg {
+                    Some(s) => format!("{prim}:{c}:{}", model.symbol(s)),
+                    None => format!("{prim}:{c}"),
+                }
+            });
+            model.action_index.insert(key, id);
+            model.actions.push(Action {
+                id: name,
+                primitive: prim,
+                control,
+                arg,
+                cases,
+                description: a.description,
+            });
+        }
+    }
+
+    fn load_rules(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<RuleSpec> {
+        let mut out: Vec<RuleSpec> = Vec::new();
+        for e in self.entries(doc, "rule") {
+            let Some(r) = self.de::<RawRule>(&e, "[[rule]]") else {
+                continue;
+            };
+            if out.iter().any(|x| &x.id == r.id.get_ref()) {
+                self.err(
+                    r.id.span(),
+                    format!("duplicate rule id `{}`", r.id.get_ref()),
+                );
+                continue;
+            }
+            if r.clauses.get_ref().is_empty() {
+                self.err(r.clauses.span(), "a rule must cite at least one clause");
+            }
+            for c in r.clauses.get_ref() {
+                if model.clause(c.get_ref()).is_none() {
+                    self.err(c.span(), format!("unknown clause id `{}`", c.get_ref()));
+                }
+            }
+            if r.formula.get_ref().trim().is_empty() {
+                self.err(r.formula.span(), "empty formula");
+            }
+            out.push(RuleSpec {
+                id: r.id.get_ref().clone(),
+                formula_offset: self.src.string_content_start(&r.formula.span()),
+                formula: r.formula.into_inner(),
+                clauses: r
+                    .clauses
+                    .into_inner()
+                    .into_iter()
+                    .map(|c| c.into_inner())
+                    .collect(),
+                explain: r.explain,
+            });
+        }
+        out
+    }
+
+    fn load_tasks(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<Task> {
+        let mut out: Vec<Task> = Vec::new();
+        for e in self.entries(doc, "task") {
+            let Some(t) = self.de::<RawTask>(&e, "[[task]]") else {
+                continue;
+            };
+            if out.iter().any(|x| &x.id == t.id.get_ref()) {
+                self.err(
+                    t.id.span(),
+                    format!("duplicate task id `{}`", t.id.get_ref()),
+                );
+                continue;
+            }
+            let Some(goal) = self.prop_at(model, &t.goal) else {
+                continue;
+            };
+            out.push(Task {
+                id: t.id.into_inner(),
+                phrases: t.phrases,
+                goal,
+                goal_text: t.goal.into_inner(),
+                description: t.description,
+            });
+        }
+        out
+    }
+
+    fn load_snapshots(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<(String, Snapshot)> {
+        let mut out = Vec::new();
+        let Some(v) = doc.get("snapshot") else {
+            return out;
+        };
+        let DeValue::Table(t) = v.get_ref() else {
+            self.err(
+                v.span(),
+                "`snapshot` must be a table of named snapshots (`[snapshot.NAME]`)",
+            );
+            return out;
+        };
+        for (k, v) in t.iter() {
+            let name: &Cow<'_, str> = k.get_ref();
+            let what = format!("[snapshot.{name}]");
+            let Some(s) = self.de::<Snapshot>(v, &what) else {
+                continue;
+            };
+            match model.abstract_snapshot(&s) {
+                Ok(_) => out.push((name.to_string(), s)),
+                Err(errs) => {
+                    for m in errs.0 {
+                        self.err(v.span(), format!("{what}: {m}"));
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+fn intern(model: &mut Model, s: &str) -> SymbolId {
+    if let Some(&id) = model.symbol_index.get(s) {
+        return id;
+    }
+    let id = SymbolId::from_index(model.symbols.len());
+    model.symbols.push(s.to_string());
+    model.symbol_index.insert(s.to_string(), id);
+    id
+}
+
+fn is_reserved(s: &str) -> bool {
+    matches!(
+        s,
+        "prim" | "ctl" | "arg" | "stepped" | "true" | "false" | "last" | "end"
+    )
+}
+
+fn check_ident(l: &mut Loader, s: &Spanned<String>, what: &str) -> bool {
+    let v = s.get_ref();
+    let mut cs = v.chars();
+    let ok = matches!(cs.next(), Some(c) if c.is_ascii_lowercase() || c == '_')
+        && cs.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+    if !ok {
+        l.err(
+            s.span(),
+            format!("{what} `{v}` must match [a-z_][a-z0-9_]*"),
+        );
+    }
+    ok
+}
+
+fn check_value_ident(l: &mut Loader, s: &Spanned<String>) -> bool {
+    let v = s.get_ref();
+    let mut cs = v.chars();
+    let ok = matches!(cs.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && cs.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok {
+        l.err(
+            s.span(),
+            format!("name `{v}` must match [A-Za-z_][A-Za-z0-9_]*"),
+        );
+    }
+    ok
+}
+
+fn lit_value(ty: &VarType, lit: &Lit) -> Result<Value, String> {
+    match (ty, lit) {
+        (VarType::Bool, Lit::Bool(b)) => Ok(Value::Bool(*b)),
+        (VarType::Enum { values }, Lit::Str(s)) => values
+            .iter()
+            .position(|v| v == s)
+            .map(|i| Value::Enum(i as u16))
+            .ok_or_else(|| format!("`{s}` is not one of {}", values.join(", "))),
+        (VarType::Number { min, max, unit, .. }, Lit::Int(_) | Lit::Float(_)) => {
+            let x = if let Lit::Int(i) = lit {
+                *i as f64
+            } else if let Lit::Float(f) = lit {
+                *f
+            } else {
+                f64::NAN
+            };
+            if !x.is_finite() || x < *min || x > *max {
+                Err(format!("{x} {unit} is outside the range [{min}, {max}]"))
+            } else {
+                Ok(Value::num(x))
+            }
+        }
+        (VarType::Bool, _) => Err("expected true or false".into()),
+        (VarType::Enum { values }, _) => {
+            Err(format!("expected a string, one of {}", values.join(", ")))
+        }
+        (VarType::Number { .. }, _) => Err("expected a number".into()),
+    }
+}

@@ -1,0 +1,192 @@
+//! The `panelshield` command line: one module per subcommand.
+//!
+//! Exit codes are the same for every command: 0 ok (safe, satisfied, valid),
+//! 1 the input has findings (violations, diagnostics, unreachable targets),
+//! 2 bad input or usage (the message says where and what).
+
+use std::fmt;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+// Subcommand modules. Each exposes an `Args` struct (clap::Args) and
+// `fn run(args: &Args, format: Format) -> Result<Status, CliError>`.
+// -- subcommand modules --
+pub mod demo;
+pub mod run;
+pub mod spec;
+
+/// Output format shared by every subcommand.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Human-readable text.
+    #[default]
+    Human,
+    /// One JSON document on stdout.
+    Json,
+}
+
+/// What a command found, mapped to the process exit code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Exit 0: safe, satisfied, valid.
+    Ok,
+    /// Exit 1: the plan, spec, formula or target has findings.
+    Findings,
+}
+
+/// Bad input or usage: printed on stderr, exit code 2.
+#[derive(Debug)]
+pub struct CliError(pub String);
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl<E: std::error::Error> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError(e.to_string())
+    }
+}
+
+/// Read a file argument; `-` means standard input.
+pub fn read_input(path: &str) -> Result<String, CliError> {
+    use std::io::Read;
+    if path == "-" {
+        let mut s = String::new();
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| CliError(format!("cannot read standard input: {e}")))?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(path).map_err(|e| CliError(format!("cannot read `{path}`: {e}")))
+    }
+}
+
+/// Load a panel by built-in name or path.
+pub fn load_panel(name_or_path: &str) -> Result<panelshield_ir::Panel, CliError> {
+    panelshield_bench::panels::load(name_or_path).map_err(|e| CliError(e.to_string()))
+}
+
+/// Load a plan from a JSON file (`-` for standard input).
+pub fn load_plan(path: &str) -> Result<panelshield_ir::Plan, CliError> {
+    let text = read_input(path)?;
+    panelshield_ir::Plan::from_json(&text).map_err(|e| CliError(format!("{path}: {e}")))
+}
+
+/// The initial snapshot: a named snapshot of the panel or a JSON file; when
+/// `state` is `None`, the panel's first declared snapshot. Returns the name
+/// it was taken from (printed by every command, so the choice is visible).
+pub fn load_snapshot(
+    panel: &panelshield_ir::Panel,
+    state: Option<&str>,
+) -> Result<(String, panelshield_ir::Snapshot), CliError> {
+    match state {
+        None => panel
+            .snapshots
+            .first()
+            .map(|(n, s)| {
+                (
+                    format!("{n} (the panel's first snapshot; pass --state to choose)"),
+                    s.clone(),
+                )
+            })
+            .ok_or_else(|| {
+                CliError(format!(
+                    "panel `{}` declares no snapshot; pass --state FILE",
+                    panel.name()
+                ))
+            }),
+        Some(name) => {
+            if let Some(s) = panel.snapshot(name) {
+                return Ok((name.to_string(), s.clone()));
+            }
+            let text = read_input(name).map_err(|e| {
+                let names: Vec<&str> = panel.snapshots.iter().map(|(n, _)| n.as_str()).collect();
+                CliError(format!(
+                    "{e} (nor is it a snapshot of panel `{}`: {})",
+                    panel.name(),
+                    names.join(", ")
+                ))
+            })?;
+            let s = panelshield_ir::Snapshot::from_json(&text)
+                .map_err(|e| CliError(format!("{name}: {e}")))?;
+            Ok((name.to_string(), s))
+        }
+    }
+}
+
+/// Abs of a snapshot, with malformed snapshots as bad input.
+pub fn abstract_state(
+    panel: &panelshield_ir::Panel,
+    snap: &panelshield_ir::Snapshot,
+) -> Result<(Vec<panelshield_ir::Value>, Vec<panelshield_ir::Ambiguity>), CliError> {
+    panel
+        .model
+        .abstract_snapshot(snap)
+        .map_err(|e| CliError(format!("malformed snapshot:\n{e}")))
+}
+
+/// Print a JSON value on stdout.
+pub fn print_json(v: &serde_json::Value) {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    );
+}
+
+/// PanelShield: verify, explain and repair plans for robots that operate
+/// industrial control panels.
+#[derive(Debug, Parser)]
+#[command(name = "panelshield", version, about, long_about = None)]
+pub struct Cli {
+    /// Output format.
+    #[arg(long, value_enum, global = true, default_value_t = Format::Human)]
+    pub format: Format,
+    /// The subcommand to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    // -- subcommand variants --
+    /// Run the paper's case study on the built-in VFD panel.
+    Demo(demo::Args),
+    /// Panel specs: validate and print every diagnostic.
+    Spec(spec::Args),
+    /// Print the run of a plan: each step and the symbolic state after it.
+    Run(run::Args),
+}
+
+/// Parse arguments, run the command, map the result to an exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let result: Result<Status, CliError> = match &cli.command {
+        // -- subcommand dispatch --
+        Command::Demo(a) => demo::run(a, cli.format),
+        Command::Spec(a) => spec::run(a, cli.format),
+        Command::Run(a) => run::run(a, cli.format),
+    };
+    match result {
+        Ok(Status::Ok) => ExitCode::SUCCESS,
+        Ok(Status::Findings) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

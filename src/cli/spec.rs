@@ -1,0 +1,80 @@
+//! `panelshield spec check`: validate a panel spec, print all diagnostics.
+
+use serde_json::json;
+
+use super::{CliError, Format, Status, print_json};
+
+/// Panel spec commands.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
+    /// Validate a spec; print every diagnostic with file, line and column.
+    Check {
+        /// Built-in panel name (vfd) or path to a TOML spec.
+        #[arg(long)]
+        panel: String,
+    },
+    /// Print the JSON Schema of the plan format (for structured LLM output).
+    PlanSchema,
+}
+
+/// Run `spec ...`.
+pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    match &args.cmd {
+        Cmd::PlanSchema => {
+            print_json(&panelshield_ir::plan_json_schema());
+            Ok(Status::Ok)
+        }
+        Cmd::Check { panel } => match panelshield_bench::panels::load(panel) {
+            Ok(p) => {
+                match format {
+                    Format::Json => print_json(&json!({
+                        "panel": p.name(),
+                        "valid": true,
+                        "hash": p.source_hash(),
+                        "variables": p.model.vars().len(),
+                        "controls": p.model.controls().len(),
+                        "actions": p.model.actions().len(),
+                        "clauses": p.model.clauses().len(),
+                        "rules": p.rules.len(),
+                        "tasks": p.tasks.len(),
+                        "snapshots": p.snapshots.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>(),
+                        "diagnostics": [],
+                    })),
+                    Format::Human => println!(
+                        "{}: ok — {} variables, {} controls, {} actions, {} clauses, {} rules, {} tasks, {} snapshots",
+                        p.source().name(),
+                        p.model.vars().len(),
+                        p.model.controls().len(),
+                        p.model.actions().len(),
+                        p.model.clauses().len(),
+                        p.rules.len(),
+                        p.tasks.len(),
+                        p.snapshots.len()
+                    ),
+                }
+                Ok(Status::Ok)
+            }
+            Err(panelshield_bench::panels::LoadError::Invalid(d)) => {
+                match format {
+                    Format::Json => print_json(&json!({ "valid": false, "diagnostics": d.0 })),
+                    Format::Human => {
+                        println!("{d}");
+                        println!(
+                            "{} diagnostic{}",
+                            d.0.len(),
+                            if d.0.len() == 1 { "" } else { "s" }
+                        );
+                    }
+                }
+                Ok(Status::Findings)
+            }
+            Err(e) => Err(CliError(e.to_string())),
+        },
+    }
+}
