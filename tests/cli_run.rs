@@ -1,0 +1,161 @@
+//! The `demo`, `spec check` and `run` commands: output, JSON shape and exit
+//! codes (0 ok, 1 findings, 2 bad input).
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn panelshield(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_panelshield"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn panelshield");
+    if let Some(s) = stdin {
+        child.stdin.take().unwrap().write_all(s.as_bytes()).unwrap();
+    } else {
+        drop(child.stdin.take());
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn tmp(name: &str, body: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("panelshield-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn spec_check_builtin_ok() {
+    let o = panelshield(&["spec", "check", "--panel", "vfd"], None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("ok"), "{}", text(&o.stdout));
+    let o = panelshield(
+        &["--format", "json", "spec", "check", "--panel", "vfd"],
+        None,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["valid"], true);
+    assert!(v["rules"].as_u64().unwrap() >= 15);
+}
+
+#[test]
+fn spec_check_reports_all_diagnostics_with_exit_1() {
+    let p = tmp(
+        "bad.toml",
+        "[panel]\nname = \"x\"\ntitle = \"t\"\nconfidence_threshold = 2.0\n\n[[variable]]\nname = \"a\"\ntype = \"bool\"\nrole = \"nope\"\n",
+    );
+    let o = panelshield(&["spec", "check", "--panel", &p], None);
+    assert_eq!(o.status.code(), Some(1));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("bad.toml:4:24: confidence_threshold 2 outside [0, 1]"),
+        "{out}"
+    );
+    assert!(out.contains("bad.toml:9:8: unknown role `nope`"), "{out}");
+    assert!(out.contains("2 diagnostics"), "{out}");
+}
+
+#[test]
+fn unknown_panel_is_bad_input() {
+    let o = panelshield(&["spec", "check", "--panel", "nope"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("unknown panel `nope`"));
+}
+
+#[test]
+fn run_prints_every_state() {
+    let plan = r#"{"steps": [
+        {"primitive": "mode_switch", "control": "main_switch", "mode": "ON"},
+        {"primitive": "selector", "control": "direction_selector", "position": "OFF"}
+    ]}"#;
+    let o = panelshield(
+        &[
+            "run",
+            "--panel",
+            "vfd",
+            "--plan",
+            "-",
+            "--state",
+            "cold_start",
+        ],
+        Some(plan),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("s0")
+            && out.contains("η1  mode_switch(main_switch, ON)")
+            && out.contains("s2"),
+        "{out}"
+    );
+    assert!(out.contains("*direction=OFF"), "{out}");
+    let o = panelshield(
+        &[
+            "--format",
+            "json",
+            "run",
+            "--panel",
+            "vfd",
+            "--plan",
+            "-",
+            "--state",
+            "ambiguous_direction",
+        ],
+        Some(plan),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["states"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        v["states"][0]["values"]["direction"],
+        serde_json::Value::Null
+    );
+    assert_eq!(v["ambiguous"][0]["variable"], "direction");
+    assert_eq!(v["states"][2]["values"]["direction"], "OFF");
+}
+
+#[test]
+fn run_bad_inputs_exit_2_with_location() {
+    let o = panelshield(
+        &["run", "--panel", "vfd", "--plan", "-"],
+        Some("{\"steps\": [\n {\"primitive\": \"selector\"}]}"),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("line 2"), "{}", text(&o.stderr));
+    let o = panelshield(
+        &["run", "--panel", "vfd", "--plan", "-"],
+        Some(
+            r#"{"steps": [{"primitive": "selector", "control": "direction_selector", "position": "UP"}]}"#,
+        ),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("step 1"), "{}", text(&o.stderr));
+    let snap = tmp("snap.json", r#"{"bits": {"main_powr": true}}"#);
+    let o = panelshield(
+        &["run", "--panel", "vfd", "--plan", "-", "--state", &snap],
+        Some(r#"{"steps": []}"#),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("bits.main_powr: unknown variable"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = panelshield(&["run", "--panel", "vfd"], None);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn plan_schema_is_json() {
+    let o = panelshield(&["spec", "plan-schema"], None);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.to_string().contains("set_point"));
+}
