@@ -965,6 +965,99 @@ impl Model {
         p.eval(run.state(i), run.facts(i), &self.derived)
     }
 
+    /// Every step this model gives semantics to: each selector and toggle
+    /// position (as `selector` and `mode_switch`), button press and release,
+    /// toggle flip, safety check and observation, plus a `set_point` on each
+    /// knob and a `wait` for each of `numbers` (set-points only within the
+    /// range of the variable the knob sets, waits only for `n >= 0`).
+    /// Deterministic order; every returned step resolves.
+    pub fn step_catalog(&self, numbers: &[f64]) -> Vec<Step> {
+        use crate::plan::TriggerAction;
+        let mut out = Vec::new();
+        for c in &self.controls {
+            let id = c.id.clone();
+            match c.kind {
+                ControlKind::Selector | ControlKind::Toggle => {
+                    for p in &c.positions {
+                        out.push(Step::Selector { control: id.clone(), position: p.clone() });
+                        out.push(Step::ModeSwitch { control: id.clone(), mode: p.clone() });
+                    }
+                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Toggle });
+                }
+                ControlKind::Button => {
+                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Press });
+                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Release });
+                }
+                ControlKind::Knob => {
+                    let cid = self.control_id(&c.id);
+                    let range = self
+                        .actions
+                        .iter()
+                        .filter(|a| a.control == cid && a.primitive == PrimitiveKind::SetPoint)
+                        .flat_map(|a| a.cases.iter().flat_map(|k| k.set.iter()))
+                        .find(|(_, e)| *e == Effect::Arg)
+                        .and_then(|(v, _)| match &self.var(*v).ty {
+                            VarType::Number { min, max, .. } => Some((*min, *max)),
+                            _ => None,
+                        });
+                    for &x in numbers {
+                        if range.is_none_or(|(lo, hi)| x >= lo && x <= hi) && x.is_finite() {
+                            out.push(Step::SetPoint { control: id.clone(), value: x, unit: c.unit.clone().unwrap_or_default() });
+                        }
+                    }
+                }
+                ControlKind::Indicator | ControlKind::Display => {
+                    out.push(Step::Observe { control: id.clone() });
+                    for a in &self.actions {
+                        if a.primitive == PrimitiveKind::SafetyCheck
+                            && a.control.map(|x| self.control(x).id.as_str()) == Some(c.id.as_str())
+                            && let Some(arg) = a.arg
+                        {
+                            out.push(Step::SafetyCheck { control: id.clone(), condition: self.symbol(arg).to_string() });
+                        }
+                    }
+                }
+            }
+        }
+        for &x in numbers {
+            if x.is_finite() && x >= 0.0 {
+                out.push(Step::Wait { seconds: x });
+            }
+        }
+        out.retain(|s| self.resolve_step(s).is_ok());
+        out.dedup();
+        out
+    }
+
+    /// The numeric constants the model's guards compare step arguments with
+    /// (`arg >= 10` in a wait guard gives 10), sorted and deduplicated.
+    pub fn arg_constants(&self) -> Vec<f64> {
+        fn walk(p: &Prop, derived: &[Prop], out: &mut Vec<f64>) {
+            match p {
+                Prop::Atom(Atom::ArgNum { rhs, .. }) => out.push(*rhs),
+                Prop::Atom(Atom::Derived(d)) => {
+                    if let Some(q) = derived.get(d.index()) {
+                        walk(q, derived, out)
+                    }
+                }
+                Prop::Not(q) => walk(q, derived, out),
+                Prop::And(qs) | Prop::Or(qs) => qs.iter().for_each(|q| walk(q, derived, out)),
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        for a in &self.actions {
+            for c in &a.cases {
+                if let Some(w) = &c.when {
+                    walk(w, &self.derived, &mut out);
+                }
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
+    }
+
     /// `name = value` pairs of a state, for display.
     pub fn show_state(&self, state: &[Value]) -> Vec<(String, String)> {
         self.vars

@@ -1,7 +1,7 @@
 //! Property tests of the IR: plan JSON round trips, Trans is deterministic
 //! and sound on ambiguous states, runs have T + 1 states.
 
-use panelshield_ir::{ControlKind, Model, Panel, Plan, Step, TriggerAction, Value, VarType};
+use panelshield_ir::{Model, Panel, Plan, Step, Value, VarType};
 use proptest::prelude::*;
 
 const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
@@ -12,74 +12,9 @@ fn vfd() -> Panel {
 
 /// Every step the VFD model accepts, with a few set-point and wait values.
 fn valid_steps(m: &Model) -> Vec<Step> {
-    let mut out = Vec::new();
-    for c in m.controls() {
-        let id = c.id.clone();
-        match c.kind {
-            ControlKind::Selector => {
-                for p in &c.positions {
-                    out.push(Step::Selector {
-                        control: id.clone(),
-                        position: p.clone(),
-                    });
-                    out.push(Step::ModeSwitch {
-                        control: id.clone(),
-                        mode: p.clone(),
-                    });
-                }
-            }
-            ControlKind::Toggle => {
-                for p in &c.positions {
-                    out.push(Step::ModeSwitch {
-                        control: id.clone(),
-                        mode: p.clone(),
-                    });
-                }
-                out.push(Step::ControlTrigger {
-                    control: id.clone(),
-                    action: TriggerAction::Toggle,
-                });
-            }
-            ControlKind::Button => {
-                out.push(Step::ControlTrigger {
-                    control: id.clone(),
-                    action: TriggerAction::Press,
-                });
-                out.push(Step::ControlTrigger {
-                    control: id.clone(),
-                    action: TriggerAction::Release,
-                });
-            }
-            ControlKind::Knob => {
-                for v in [0.0, 5.0, 12.5, 50.0, 70.0] {
-                    out.push(Step::SetPoint {
-                        control: id.clone(),
-                        value: v,
-                        unit: c.unit.clone().unwrap(),
-                    });
-                }
-            }
-            ControlKind::Indicator | ControlKind::Display => {
-                out.push(Step::Observe {
-                    control: id.clone(),
-                });
-            }
-        }
-    }
-    for a in m.actions() {
-        if let (panelshield_ir::PrimitiveKind::SafetyCheck, Some(c), Some(arg)) =
-            (a.primitive, a.control, a.arg)
-        {
-            out.push(Step::SafetyCheck {
-                control: m.control(c).id.clone(),
-                condition: m.symbol(arg).to_string(),
-            });
-        }
-    }
-    out.push(Step::Wait { seconds: 2.0 });
-    out.push(Step::Wait { seconds: 15.0 });
-    out.retain(|s| m.resolve_step(s).is_ok());
-    out
+    let steps = m.step_catalog(&[0.0, 2.0, 5.0, 12.5, 15.0, 50.0]);
+    assert!(steps.len() > 40, "catalog too small: {}", steps.len());
+    steps
 }
 
 /// A random state: each variable some legal value or Unknown.

@@ -1,4 +1,11 @@
-//! The PanelShield shield and repair loop (work in progress: see issue 5).
-//! It will combine the LTL and FSM checkers into one verifier, build
-//! counterexamples and drive planners through generate, verify, repair.
+//! The PanelShield shield and repair loop (in progress: issue 5).
+//!
+//! Today this crate holds the planner interface ([`planner`]); the shield,
+//! counterexamples, edit synthesis and the loop land with issue 5.
 #![deny(missing_docs)]
+
+pub mod edit;
+pub mod evidence;
+pub mod openai;
+pub mod planner;
+pub mod scripted;

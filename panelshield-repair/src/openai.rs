@@ -1,0 +1,1637 @@
+//! `OpenAiPlanner`: a planner behind any OpenAI-compatible chat-completions
+//! endpoint — OpenAI, Ollama, a llama.cpp server, vLLM.
+//!
+//! One blocking HTTP request per proposal ([`ureq`], no async runtime). The
+//! prompt is built by the pure function [`build_messages`]; the reply's
+//! message content is parsed with [`Plan::from_json`] after Markdown fences
+//! (and a leading `<think>` block of reasoning models) are stripped. Nothing
+//! a server sends can crash the planner:
+//!
+//! | what happened | result |
+//! |---|---|
+//! | the content is not a plan of the schema | [`PlannerError::Malformed`] with the raw content and the parse error (the loop feeds it back) |
+//! | HTTP status ≥ 300 | [`PlannerError::Http`]: status, endpoint and the server's error message (truncated) |
+//! | no answer within the timeout | [`PlannerError::Timeout`] |
+//! | connection refused, unknown host, TLS failure | [`PlannerError::Http`] naming the endpoint |
+//! | a 2xx body that is not a chat completion | [`PlannerError::Http`] ("unexpected reply") |
+//!
+//! # Configuration
+//!
+//! [`OpenAiConfig::builder`] takes explicit values (CLI flags); whatever is
+//! not given is read from the environment:
+//!
+//! | setting | variable | default |
+//! |---|---|---|
+//! | base URL (with the API prefix, e.g. `/v1`) | `PANELSHIELD_LLM_BASE_URL` | see below |
+//! | model | `PANELSHIELD_LLM_MODEL` | none: required |
+//! | API key | `PANELSHIELD_LLM_API_KEY`, else `OPENAI_API_KEY` | none: no `Authorization` header |
+//! | timeout (seconds, whole request) | `PANELSHIELD_LLM_TIMEOUT_SECS` | [`DEFAULT_TIMEOUT`] |
+//! | temperature | `PANELSHIELD_LLM_TEMPERATURE` | not sent (server default) |
+//! | max tokens | `PANELSHIELD_LLM_MAX_TOKENS` | not sent (server default) |
+//! | response format | `PANELSHIELD_LLM_RESPONSE_FORMAT` (`json_schema`, `json_object`, `none`) | `json_schema` |
+//!
+//! **No silent defaults for where a prompt goes.** The base URL defaults to
+//! [`OPENAI_BASE_URL`] only when none is given *and* the key was taken from
+//! `OPENAI_API_KEY` — a key that is unambiguously OpenAI's. Any other
+//! combination without a base URL (a `PANELSHIELD_LLM_API_KEY`, an explicit
+//! key, no key at all) is a [`PlannerError::Config`], because the key may
+//! belong to another provider and a local server has no canonical address.
+//! Empty variables count as unset. A malformed timeout, temperature, token
+//! count or response format is a configuration error, not ignored.
+//!
+//! Note that `OPENAI_API_KEY`, when it is the key in use, is sent to whatever
+//! base URL is configured, as the OpenAI client libraries do; and over a
+//! plain `http://` URL it travels unencrypted.
+//!
+//! # Transport
+//!
+//! Plain `http://` works (local servers). `https://` uses rustls with the
+//! `ring` crypto provider (no OpenSSL, no aws-lc C build) and the operating
+//! system's trust store through `rustls-platform-verifier` (on Linux the
+//! CA bundle of the `ca-certificates` package, or `SSL_CERT_FILE`); a
+//! machine without one cannot verify any server, and says so as an
+//! [`PlannerError::Http`] error. Key exchange is classical ECDHE: *ring*
+//! has no post-quantum groups.
+//! Proxy variables (`HTTPS_PROXY`, `ALL_PROXY`, `NO_PROXY`, …) are honoured,
+//! except for loopback base URLs (`localhost`, `127.0.0.0/8`, `[::1]`), which
+//! are always reached directly. Redirects are not followed (a POST cannot be
+//! redirected safely): a 3xx reply is an error naming the new location.
+
+use std::fmt;
+use std::net::IpAddr;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use panelshield_ir::{
+    ControlKind, Panel, Plan, PrimitiveKind, Step, TriggerAction, VarType, plan_json_schema,
+};
+use serde::Serialize;
+
+use crate::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
+
+/// Variable holding the base URL (`http://127.0.0.1:11434/v1`).
+pub const ENV_BASE_URL: &str = "PANELSHIELD_LLM_BASE_URL";
+/// Variable holding the model name.
+pub const ENV_MODEL: &str = "PANELSHIELD_LLM_MODEL";
+/// Variable holding the API key.
+pub const ENV_API_KEY: &str = "PANELSHIELD_LLM_API_KEY";
+/// OpenAI's own key variable, the fallback for [`ENV_API_KEY`].
+pub const ENV_OPENAI_API_KEY: &str = "OPENAI_API_KEY";
+/// Variable holding the request timeout in seconds (a decimal number).
+pub const ENV_TIMEOUT_SECS: &str = "PANELSHIELD_LLM_TIMEOUT_SECS";
+/// Variable holding the sampling temperature.
+pub const ENV_TEMPERATURE: &str = "PANELSHIELD_LLM_TEMPERATURE";
+/// Variable holding the completion token limit.
+pub const ENV_MAX_TOKENS: &str = "PANELSHIELD_LLM_MAX_TOKENS";
+/// Variable holding the response format (`json_schema`, `json_object`, `none`).
+pub const ENV_RESPONSE_FORMAT: &str = "PANELSHIELD_LLM_RESPONSE_FORMAT";
+
+/// OpenAI's API base URL; the default only for a key from `OPENAI_API_KEY`.
+pub const OPENAI_BASE_URL: &str = "https://api.openai.com/v1";
+/// Timeout of one request when none is configured: generous, because a
+/// local model on a CPU can take a minute for a plan.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Longest excerpt of a server's error body kept in an error message.
+const MAX_ERROR_CHARS: usize = 400;
+/// Largest reply body read (a plan is a few kilobytes).
+const MAX_BODY_BYTES: u64 = 4 * 1024 * 1024;
+
+/// How the request asks for structured output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResponseFormat {
+    /// `{"type": "json_schema", "json_schema": {"name": "plan", "schema": …,
+    /// "strict": false}}` with [`plan_json_schema`] (OpenAI, vLLM, recent
+    /// Ollama and llama.cpp).
+    #[default]
+    JsonSchema,
+    /// `{"type": "json_object"}`, for servers without JSON-schema support.
+    JsonObject,
+    /// No `response_format` at all, for servers that reject the field.
+    None,
+}
+
+impl ResponseFormat {
+    /// Parse `json_schema`, `json_object` or `none`.
+    pub fn from_name(s: &str) -> Option<ResponseFormat> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "json_schema" => Some(ResponseFormat::JsonSchema),
+            "json_object" => Some(ResponseFormat::JsonObject),
+            "none" | "off" => Some(ResponseFormat::None),
+            _ => None,
+        }
+    }
+
+    /// The request's `response_format` value, if any.
+    pub fn to_json(self) -> Option<serde_json::Value> {
+        match self {
+            ResponseFormat::JsonSchema => Some(serde_json::json!({
+                "type": "json_schema",
+                "json_schema": {"name": "plan", "schema": plan_json_schema(), "strict": false},
+            })),
+            ResponseFormat::JsonObject => Some(serde_json::json!({"type": "json_object"})),
+            ResponseFormat::None => None,
+        }
+    }
+}
+
+/// A resolved planner configuration. Build one with
+/// [`OpenAiConfig::builder`] or [`OpenAiConfig::from_env`]; its `Debug`
+/// output never shows the key.
+#[derive(Clone, PartialEq)]
+pub struct OpenAiConfig {
+    /// Base URL including the API prefix, without a trailing slash
+    /// (`https://api.openai.com/v1`); requests go to `{base_url}/chat/completions`.
+    pub base_url: String,
+    /// The model name the server knows.
+    pub model: String,
+    /// Bearer token; `None` sends no `Authorization` header.
+    pub api_key: Option<String>,
+    /// Timeout of one whole request (connect, send, wait, read).
+    pub timeout: Duration,
+    /// Sampling temperature; `None` leaves the server's default.
+    pub temperature: Option<f64>,
+    /// Completion token limit (`max_tokens`); `None` leaves the server's default.
+    pub max_tokens: Option<u32>,
+    /// How structured output is requested.
+    pub response_format: ResponseFormat,
+}
+
+impl fmt::Debug for OpenAiConfig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("OpenAiConfig")
+            .field("base_url", &self.base_url)
+            .field("model", &self.model)
+            .field("api_key", &self.api_key.as_ref().map(|_| "<redacted>"))
+            .field("timeout", &self.timeout)
+            .field("temperature", &self.temperature)
+            .field("max_tokens", &self.max_tokens)
+            .field("response_format", &self.response_format)
+            .finish()
+    }
+}
+
+impl OpenAiConfig {
+    /// A builder: explicit values first, the environment for the rest.
+    pub fn builder() -> OpenAiConfigBuilder {
+        OpenAiConfigBuilder::default()
+    }
+
+    /// Everything from the environment (see the module docs).
+    pub fn from_env() -> Result<OpenAiConfig, PlannerError> {
+        OpenAiConfig::builder().build()
+    }
+
+    /// The chat-completions endpoint, `{base_url}/chat/completions`.
+    pub fn endpoint(&self) -> String {
+        format!("{}/chat/completions", self.base_url)
+    }
+}
+
+/// Explicit configuration values; unset ones come from the environment when
+/// the builder is built.
+#[derive(Clone, Default)]
+pub struct OpenAiConfigBuilder {
+    base_url: Option<String>,
+    model: Option<String>,
+    api_key: Option<String>,
+    timeout: Option<Duration>,
+    temperature: Option<f64>,
+    max_tokens: Option<u32>,
+    response_format: Option<ResponseFormat>,
+}
+
+impl fmt::Debug for OpenAiConfigBuilder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("OpenAiConfigBuilder")
+            .field("base_url", &self.base_url)
+            .field("model", &self.model)
+            .field("api_key", &self.api_key.as_ref().map(|_| "<redacted>"))
+            .field("timeout", &self.timeout)
+            .field("temperature", &self.temperature)
+            .field("max_tokens", &self.max_tokens)
+            .field("response_format", &self.response_format)
+            .finish()
+    }
+}
+
+/// Where the key came from: it decides whether OpenAI's URL may be assumed.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum KeySource {
+    None,
+    Explicit,
+    PanelShield,
+    OpenAi,
+}
+
+impl OpenAiConfigBuilder {
+    /// The base URL, with its API prefix (`http://127.0.0.1:8080/v1`). A
+    /// trailing `/` or `/chat/completions` is removed.
+    pub fn base_url(mut self, url: impl Into<String>) -> Self {
+        self.base_url = Some(url.into());
+        self
+    }
+
+    /// The model name.
+    pub fn model(mut self, model: impl Into<String>) -> Self {
+        self.model = Some(model.into());
+        self
+    }
+
+    /// The API key.
+    pub fn api_key(mut self, key: impl Into<String>) -> Self {
+        self.api_key = Some(key.into());
+        self
+    }
+
+    /// The timeout of one request.
+    pub fn timeout(mut self, timeout: Duration) -> Self {
+        self.timeout = Some(timeout);
+        self
+    }
+
+    /// The sampling temperature.
+    pub fn temperature(mut self, t: f64) -> Self {
+        self.temperature = Some(t);
+        self
+    }
+
+    /// The completion token limit.
+    pub fn max_tokens(mut self, n: u32) -> Self {
+        self.max_tokens = Some(n);
+        self
+    }
+
+    /// How structured output is requested.
+    pub fn response_format(mut self, f: ResponseFormat) -> Self {
+        self.response_format = Some(f);
+        self
+    }
+
+    /// Resolve against the process environment.
+    pub fn build(self) -> Result<OpenAiConfig, PlannerError> {
+        self.build_with(|name| std::env::var(name).ok())
+    }
+
+    /// Resolve against `lookup` instead of the process environment (for
+    /// tests, or a configuration file mapped to the same names). `lookup`
+    /// returns a variable's value, `None` when it is unset.
+    pub fn build_with(
+        self,
+        lookup: impl Fn(&str) -> Option<String>,
+    ) -> Result<OpenAiConfig, PlannerError> {
+        let env = |name: &str| lookup(name).filter(|v| !v.trim().is_empty());
+        let nonempty = |v: Option<String>| v.filter(|v| !v.trim().is_empty());
+
+        let model = nonempty(self.model)
+            .or_else(|| env(ENV_MODEL))
+            .ok_or_else(|| {
+                PlannerError::Config(format!(
+                    "no model: set {ENV_MODEL} (or pass the model explicitly)"
+                ))
+            })?;
+
+        let (api_key, key_source) = if let Some(k) = nonempty(self.api_key) {
+            (Some(k), KeySource::Explicit)
+        } else if let Some(k) = env(ENV_API_KEY) {
+            (Some(k), KeySource::PanelShield)
+        } else if let Some(k) = env(ENV_OPENAI_API_KEY) {
+            (Some(k), KeySource::OpenAi)
+        } else {
+            (None, KeySource::None)
+        };
+        let api_key = api_key.map(|k| k.trim().to_string());
+
+        let base_url = match nonempty(self.base_url).or_else(|| env(ENV_BASE_URL)) {
+            Some(u) => normalize_base_url(&u)?,
+            None if key_source == KeySource::OpenAi => OPENAI_BASE_URL.to_string(),
+            None => {
+                let why = match key_source {
+                    KeySource::None => "",
+                    _ => " (a key alone does not say which server it is for)",
+                };
+                return Err(PlannerError::Config(format!(
+                    "no base URL{why}: set {ENV_BASE_URL}, e.g. {OPENAI_BASE_URL} or \
+                     http://127.0.0.1:11434/v1 for a local Ollama"
+                )));
+            }
+        };
+
+        let timeout = match self.timeout {
+            Some(t) if t.is_zero() => {
+                return Err(PlannerError::Config("the timeout must be positive".into()));
+            }
+            Some(t) => t,
+            None => match env(ENV_TIMEOUT_SECS) {
+                None => DEFAULT_TIMEOUT,
+                Some(v) => parse_timeout(&v)?,
+            },
+        };
+
+        let temperature = match self.temperature {
+            Some(t) => Some(check_temperature(t)?),
+            None => match env(ENV_TEMPERATURE) {
+                None => None,
+                Some(v) => {
+                    let t = v.trim().parse::<f64>().map_err(|_| {
+                        PlannerError::Config(format!("{ENV_TEMPERATURE}={v:?} is not a number"))
+                    })?;
+                    Some(check_temperature(t)?)
+                }
+            },
+        };
+
+        let max_tokens = match self.max_tokens {
+            Some(0) => {
+                return Err(PlannerError::Config("max tokens must be positive".into()));
+            }
+            Some(n) => Some(n),
+            None => match env(ENV_MAX_TOKENS) {
+                None => None,
+                Some(v) => match v.trim().parse::<u32>() {
+                    Ok(n) if n > 0 => Some(n),
+                    _ => {
+                        return Err(PlannerError::Config(format!(
+                            "{ENV_MAX_TOKENS}={v:?} is not a positive whole number"
+                        )));
+                    }
+                },
+            },
+        };
+
+        let response_format = match self.response_format {
+            Some(f) => f,
+            None => match env(ENV_RESPONSE_FORMAT) {
+                None => ResponseFormat::default(),
+                Some(v) => ResponseFormat::from_name(&v).ok_or_else(|| {
+                    PlannerError::Config(format!(
+                        "{ENV_RESPONSE_FORMAT}={v:?}: expected json_schema, json_object or none"
+                    ))
+                })?,
+            },
+        };
+
+        Ok(OpenAiConfig {
+            base_url,
+            model: model.trim().to_string(),
+            api_key,
+            timeout,
+            temperature,
+            max_tokens,
+            response_format,
+        })
+    }
+}
+
+fn parse_timeout(v: &str) -> Result<Duration, PlannerError> {
+    match v.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 1e9 => Ok(Duration::from_secs_f64(s)),
+        _ => Err(PlannerError::Config(format!(
+            "{ENV_TIMEOUT_SECS}={v:?} is not a positive number of seconds"
+        ))),
+    }
+}
+
+fn check_temperature(t: f64) -> Result<f64, PlannerError> {
+    if t.is_finite() && (0.0..=2.0).contains(&t) {
+        Ok(t)
+    } else {
+        Err(PlannerError::Config(format!(
+            "temperature {t} outside 0..=2"
+        )))
+    }
+}
+
+/// Check the scheme and host; drop a trailing `/` or `/chat/completions`.
+fn normalize_base_url(url: &str) -> Result<String, PlannerError> {
+    let mut u = url.trim().trim_end_matches('/').to_string();
+    if let Some(s) = u.strip_suffix("/chat/completions") {
+        u = s.trim_end_matches('/').to_string();
+    }
+    let rest = u
+        .strip_prefix("http://")
+        .or_else(|| u.strip_prefix("https://"))
+        .ok_or_else(|| {
+            PlannerError::Config(format!(
+                "base URL {url:?} must start with http:// or https://"
+            ))
+        })?;
+    if host_of(rest).is_empty() {
+        return Err(PlannerError::Config(format!(
+            "base URL {url:?} has no host"
+        )));
+    }
+    if u.contains(['?', '#']) {
+        return Err(PlannerError::Config(format!(
+            "base URL {url:?} must not have a query or fragment"
+        )));
+    }
+    Ok(u)
+}
+
+/// The host of `host[:port][/path]` (without brackets for IPv6 literals).
+fn host_of(after_scheme: &str) -> &str {
+    let authority = after_scheme.split('/').next().unwrap_or("");
+    let authority = authority.rsplit('@').next().unwrap_or(authority);
+    if let Some(v6) = authority.strip_prefix('[') {
+        return v6.split(']').next().unwrap_or("");
+    }
+    authority.split(':').next().unwrap_or("")
+}
+
+/// `true` for `localhost` and loopback IP literals.
+fn is_loopback_url(url: &str) -> bool {
+    let rest = url
+        .strip_prefix("http://")
+        .or_else(|| url.strip_prefix("https://"))
+        .unwrap_or(url);
+    let host = host_of(rest);
+    host.eq_ignore_ascii_case("localhost")
+        || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+}
+
+/// Who speaks a chat message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ChatRole {
+    /// Standing instructions.
+    System,
+    /// The request.
+    User,
+    /// The model.
+    Assistant,
+}
+
+/// One chat message of the request.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Message {
+    /// Who speaks.
+    pub role: ChatRole,
+    /// What is said.
+    pub content: String,
+}
+
+impl Message {
+    /// A system message.
+    pub fn system(content: impl Into<String>) -> Message {
+        Message {
+            role: ChatRole::System,
+            content: content.into(),
+        }
+    }
+
+    /// A user message.
+    pub fn user(content: impl Into<String>) -> Message {
+        Message {
+            role: ChatRole::User,
+            content: content.into(),
+        }
+    }
+}
+
+/// Token counts the server reported for one request (fields it left out
+/// are `None`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Usage {
+    /// Tokens of the prompt.
+    pub prompt_tokens: Option<u64>,
+    /// Tokens of the completion.
+    pub completion_tokens: Option<u64>,
+    /// Their sum, as reported.
+    pub total_tokens: Option<u64>,
+}
+
+/// The prompt for a plan request: a system message describing the panel,
+/// its primitives and the reply format, and a user message with the
+/// evidence, the snapshot, the instruction (and goal), and on repair
+/// iterations the previous plan and the feedback on it.
+///
+/// Pure and deterministic: the same request gives the same messages.
+pub fn build_messages(req: &PlanRequest<'_>) -> Vec<Message> {
+    vec![
+        Message::system(system_prompt(req.panel)),
+        Message::user(user_prompt(req)),
+    ]
+}
+
+fn system_prompt(panel: &Panel) -> String {
+    use std::fmt::Write as _;
+    let model = &panel.model;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "You plan for a robot that operates an industrial control panel: {} (`{}`).",
+        panel.title,
+        panel.name()
+    );
+    if !panel.description.is_empty() {
+        let _ = writeln!(s, "{}", panel.description);
+    }
+    s.push_str(
+        "\nA plan is a JSON object {\"steps\": [...], \"rationale\": \"...\"}: the steps are \
+         action primitives the robot executes in order. PanelShield verifies every plan \
+         against the panel's safety rules before it runs; a plan that violates a rule is \
+         rejected and sent back to you with the violating step, the rule and the manual \
+         clause it comes from.\n",
+    );
+
+    s.push_str("\n# Primitives (the JSON of one step)\n");
+    for (kind, what) in [
+        (
+            PrimitiveKind::ModeSwitch,
+            "put a mode control (key switch, mode selector) into one of its positions",
+        ),
+        (
+            PrimitiveKind::Selector,
+            "turn a selector to one of its positions",
+        ),
+        (
+            PrimitiveKind::ControlTrigger,
+            "press or release a button, or flip a toggle",
+        ),
+        (
+            PrimitiveKind::SetPoint,
+            "enter a numeric set-point, in the control's unit",
+        ),
+        (
+            PrimitiveKind::SafetyCheck,
+            "confirm a named condition on an indicator; a check that fails rejects the plan",
+        ),
+        (PrimitiveKind::Observe, "read an indicator or display"),
+        (PrimitiveKind::Wait, "wait a number of seconds (>= 0)"),
+    ] {
+        let _ = writeln!(s, "- {kind}: {} — {what}", example_step(kind));
+    }
+
+    s.push_str(
+        "\n# Controls\nUse exactly these control ids and, for each, only the steps listed with \
+         exactly these positions, actions, conditions and units; any other name is rejected.\n",
+    );
+    let actions = model.actions();
+    for (i, c) in model.controls().iter().enumerate() {
+        let mut line = format!("- `{}` ({}", c.id, c.kind.name());
+        if !c.label.is_empty() {
+            let _ = write!(line, ", label \"{}\"", c.label);
+        }
+        if !c.positions.is_empty() {
+            let _ = write!(line, ", positions {}", c.positions.join(" | "));
+        }
+        if let Some(u) = &c.unit {
+            let _ = write!(line, ", unit {u}");
+        }
+        if let Some(v) = c.shows {
+            let _ = write!(line, ", shows `{}`", model.var(v).name);
+        }
+        line.push(')');
+        // The steps the model gives semantics to, per primitive in order.
+        let mut steps = Vec::new();
+        for kind in PrimitiveKind::ALL {
+            let on_this: Vec<_> = actions
+                .iter()
+                .filter(|a| a.primitive == kind && a.control.is_some_and(|k| k.index() == i))
+                .collect();
+            if on_this.is_empty() {
+                continue;
+            }
+            let any_arg = on_this.iter().any(|a| a.arg.is_none());
+            let mut args: Vec<String> = if any_arg {
+                match kind {
+                    PrimitiveKind::Selector | PrimitiveKind::ModeSwitch => c.positions.clone(),
+                    PrimitiveKind::ControlTrigger => match c.kind {
+                        ControlKind::Toggle => vec![TriggerAction::Toggle.name().into()],
+                        _ => vec![
+                            TriggerAction::Press.name().into(),
+                            TriggerAction::Release.name().into(),
+                        ],
+                    },
+                    _ => vec![],
+                }
+            } else {
+                vec![]
+            };
+            for a in &on_this {
+                if let Some(sym) = a.arg {
+                    let name = model.symbol(sym).to_string();
+                    if !args.contains(&name) {
+                        args.push(name);
+                    }
+                }
+            }
+            // Positions in the control's order, anything else after them.
+            args.sort_by_key(|a| {
+                c.positions
+                    .iter()
+                    .position(|p| p == a)
+                    .unwrap_or(c.positions.len())
+            });
+            let step = match kind {
+                PrimitiveKind::ModeSwitch => format!("mode_switch (mode: {})", args.join(" | ")),
+                PrimitiveKind::Selector => format!("selector (position: {})", args.join(" | ")),
+                PrimitiveKind::ControlTrigger => {
+                    format!("control_trigger (action: {})", args.join(" | "))
+                }
+                PrimitiveKind::SafetyCheck => {
+                    format!("safety_check (condition: {})", args.join(" | "))
+                }
+                PrimitiveKind::SetPoint => match &c.unit {
+                    Some(u) => format!("set_point (value: a number, unit: \"{u}\")"),
+                    None => "set_point (value: a number)".to_string(),
+                },
+                PrimitiveKind::Observe => "observe".to_string(),
+                PrimitiveKind::Wait => "wait".to_string(),
+            };
+            steps.push(step);
+        }
+        if steps.is_empty() {
+            line.push_str(". Steps: none (the panel model gives this control no effect)");
+        } else {
+            let _ = write!(line, ". Steps: {}", steps.join("; "));
+        }
+        if !c.description.is_empty() {
+            let _ = write!(line, ". {}", c.description.trim_end_matches('.'));
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    if actions
+        .iter()
+        .any(|a| a.primitive == PrimitiveKind::Wait && a.control.is_none())
+    {
+        s.push_str("- no control: wait (seconds: a number >= 0)\n");
+    }
+
+    s.push_str("\n# State variables (what the snapshot reports)\n");
+    for v in model.vars() {
+        let ty = match &v.ty {
+            VarType::Bool => "true | false".to_string(),
+            VarType::Enum { values } => values.join(" | "),
+            VarType::Number { unit, min, max, .. } => format!("number in {unit}, {min}..{max}"),
+        };
+        let mut line = format!("- `{}`: {ty}", v.name);
+        if !v.description.is_empty() {
+            let _ = write!(line, " — {}", v.description);
+        }
+        let _ = writeln!(s, "{line}");
+    }
+
+    s.push_str(
+        "\n# Reply\nReply with the plan as one JSON object and nothing else: no prose, no \
+         Markdown fences. Its keys are \"steps\" (required: the array of steps, each exactly \
+         one of the shapes above, with no other fields) and \"rationale\" (optional: one short \
+         string). Follow the manual evidence you are given; do not skip confirmations it \
+         requires.\n",
+    );
+    s
+}
+
+/// The JSON of a step of this primitive with placeholder arguments.
+fn example_step(kind: PrimitiveKind) -> String {
+    let c = || "<control id>".to_string();
+    let step = match kind {
+        PrimitiveKind::ModeSwitch => Step::ModeSwitch {
+            control: c(),
+            mode: "<position>".into(),
+        },
+        PrimitiveKind::SafetyCheck => Step::SafetyCheck {
+            control: c(),
+            condition: "<condition>".into(),
+        },
+        PrimitiveKind::ControlTrigger => Step::ControlTrigger {
+            control: c(),
+            action: TriggerAction::Press,
+        },
+        PrimitiveKind::SetPoint => Step::SetPoint {
+            control: c(),
+            value: 10.0,
+            unit: "<unit>".into(),
+        },
+        PrimitiveKind::Selector => Step::Selector {
+            control: c(),
+            position: "<position>".into(),
+        },
+        PrimitiveKind::Wait => Step::Wait { seconds: 10.0 },
+        PrimitiveKind::Observe => Step::Observe { control: c() },
+    };
+    let json = serde_json::to_string(&step).unwrap_or_default();
+    match kind {
+        PrimitiveKind::ControlTrigger => {
+            json.replace("\"press\"", "\"press\" (or \"release\", \"toggle\")")
+        }
+        _ => json,
+    }
+}
+
+fn user_prompt(req: &PlanRequest<'_>) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+
+    s.push_str("# Manual evidence\n");
+    if req.evidence.is_empty() {
+        s.push_str("No manual clause was retrieved for this instruction.\n");
+    } else {
+        let ids: Vec<&str> = req.evidence.iter().map(|e| e.id.as_str()).collect();
+        let _ = writeln!(
+            s,
+            "The clauses most relevant to the instruction ({}):",
+            ids.join(", ")
+        );
+        for e in req.evidence {
+            if e.source.is_empty() {
+                let _ = writeln!(s, "- [{}] {}", e.id, e.text);
+            } else {
+                let _ = writeln!(s, "- [{}] ({}) {}", e.id, e.source, e.text);
+            }
+        }
+    }
+
+    s.push_str("\n# Current panel state (snapshot)\n");
+    let snapshot = serde_json::to_string_pretty(req.snapshot)
+        .unwrap_or_else(|e| format!("(snapshot not serializable: {e})"));
+    let _ = writeln!(s, "{snapshot}");
+    s.push_str(
+        "A variable the snapshot leaves out, or reports with low confidence, is unknown: \
+         confirm it before relying on it.\n",
+    );
+
+    s.push_str("\n# Instruction\n");
+    let _ = writeln!(s, "{}", req.instruction.trim());
+    if let Some(goal) = req.goal {
+        s.push_str("\n# Goal (must hold when the plan ends)\n");
+        let _ = writeln!(s, "{}", goal.trim());
+    }
+
+    if let Some(prev) = req.previous {
+        let _ = write!(
+            s,
+            "\n# Your previous plan (iteration {})\n{}\n",
+            req.iteration.saturating_sub(1),
+            prev.to_json()
+        );
+    }
+    if let Some(fb) = req.feedback {
+        let what = match fb.kind {
+            FeedbackKind::Counterexample => "it violates a safety rule",
+            FeedbackKind::Verdict => "the verifier rejected it as unsafe",
+            FeedbackKind::ParseError => "the reply was not a valid plan",
+            FeedbackKind::GoalNotReached => "it is safe but does not reach the goal",
+        };
+        let _ = write!(
+            s,
+            "\n# Feedback on the previous plan: {what}\n{}\n",
+            fb.text.trim()
+        );
+    }
+    if req.previous.is_some() || req.feedback.is_some() {
+        s.push_str(
+            "\nReturn a corrected complete plan: fix what the feedback points at, keep the steps \
+             that were right.\n",
+        );
+    } else {
+        s.push_str("\nReturn the plan.\n");
+    }
+    s
+}
+
+/// Parse a model's message content into a plan: Markdown fences and a
+/// leading `<think>…</think>` block are stripped, the rest must be a plan
+/// of the schema ([`Plan::from_json`]).
+pub fn plan_from_reply(content: &str) -> Result<Plan, PlannerError> {
+    let json = extract_json(content);
+    Plan::from_json(json).map_err(|e| PlannerError::Malformed {
+        raw: content.to_string(),
+        error: e.to_string(),
+    })
+}
+
+/// The JSON text of a reply: the inside of the first ``` fence if there is
+/// one, else the trimmed content (after any leading `<think>` block).
+fn extract_json(content: &str) -> &str {
+    let mut t = content.trim();
+    if t.starts_with("<think>")
+        && let Some(end) = t.find("</think>")
+    {
+        t = t[end + "</think>".len()..].trim();
+    }
+    let Some(start) = t.find("```") else {
+        return t;
+    };
+    let after = &t[start + 3..];
+    // An info string (`json`) runs to the end of the fence's first line.
+    let body = match after.find('\n') {
+        Some(nl)
+            if after[..nl]
+                .trim()
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
+        {
+            &after[nl + 1..]
+        }
+        _ => after,
+    };
+    match body.find("```") {
+        Some(end) => body[..end].trim(),
+        None => body.trim(),
+    }
+}
+
+/// A planner behind an OpenAI-compatible chat-completions endpoint.
+pub struct OpenAiPlanner {
+    config: OpenAiConfig,
+    endpoint: String,
+    agent: ureq::Agent,
+    last_usage: Option<Usage>,
+    last_latency: Option<Duration>,
+}
+
+impl fmt::Debug for OpenAiPlanner {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("OpenAiPlanner")
+            .field("config", &self.config)
+            .field("last_usage", &self.last_usage)
+            .field("last_latency", &self.last_latency)
+            .finish_non_exhaustive()
+    }
+}
+
+impl OpenAiPlanner {
+    /// A planner for the configuration (the base URL is checked again).
+    pub fn new(mut config: OpenAiConfig) -> Result<OpenAiPlanner, PlannerError> {
+        config.base_url = normalize_base_url(&config.base_url)?;
+        if config.model.trim().is_empty() {
+            return Err(PlannerError::Config("the model name is empty".into()));
+        }
+        if config.timeout.is_zero() {
+            return Err(PlannerError::Config("the timeout must be positive".into()));
+        }
+        // Both settings are required: with `rustls-no-provider` and without
+        // `rustls-webpki-roots`, ureq's defaults would panic on the first
+        // https connection. ring's provider is deprecated in rustls 0.23.48
+        // because it lacks post-quantum (ML-KEM) key exchange; classical
+        // ECDHE is the price of not building aws-lc-rs (see Cargo.toml).
+        #[allow(deprecated)]
+        let provider = rustls::crypto::ring::default_provider();
+        let tls = ureq::tls::TlsConfig::builder()
+            .provider(ureq::tls::TlsProvider::Rustls)
+            .unversioned_rustls_crypto_provider(Arc::new(provider))
+            .root_certs(ureq::tls::RootCerts::PlatformVerifier)
+            .build();
+        let mut builder = ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .timeout_global(Some(config.timeout))
+            .max_redirects(0)
+            .user_agent(concat!("panelshield/", env!("CARGO_PKG_VERSION")))
+            .tls_config(tls);
+        if is_loopback_url(&config.base_url) {
+            builder = builder.proxy(None);
+        }
+        let agent = ureq::Agent::new_with_config(builder.build());
+        Ok(OpenAiPlanner {
+            endpoint: config.endpoint(),
+            config,
+            agent,
+            last_usage: None,
+            last_latency: None,
+        })
+    }
+
+    /// A planner configured from the environment ([`OpenAiConfig::from_env`]).
+    pub fn from_env() -> Result<OpenAiPlanner, PlannerError> {
+        OpenAiPlanner::new(OpenAiConfig::from_env()?)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &OpenAiConfig {
+        &self.config
+    }
+
+    /// The URL requests go to.
+    pub fn endpoint(&self) -> &str {
+        &self.endpoint
+    }
+
+    /// Token usage of the last request, when the server reported it.
+    pub fn last_usage(&self) -> Option<Usage> {
+        self.last_usage
+    }
+
+    /// Wall-clock time of the last request (sent to reply read, or to the
+    /// error), `None` before the first.
+    pub fn last_latency(&self) -> Option<Duration> {
+        self.last_latency
+    }
+
+    /// The JSON body of a chat-completions request for these messages.
+    pub fn request_body(&self, messages: &[Message]) -> serde_json::Value {
+        let mut body = serde_json::json!({
+            "model": self.config.model,
+            "messages": messages,
+            "stream": false,
+        });
+        if let Some(obj) = body.as_object_mut() {
+            if let Some(f) = self.config.response_format.to_json() {
+                obj.insert("response_format".into(), f);
+            }
+            if let Some(t) = self.config.temperature {
+                obj.insert("temperature".into(), serde_json::json!(t));
+            }
+            if let Some(n) = self.config.max_tokens {
+                obj.insert("max_tokens".into(), serde_json::json!(n));
+            }
+        }
+        body
+    }
+
+    /// Send the messages; the reply's message content. Records usage and
+    /// latency.
+    pub fn complete(&mut self, messages: &[Message]) -> Result<String, PlannerError> {
+        self.complete_with_reason(messages)
+            .map(|(content, _)| content)
+    }
+
+    fn complete_with_reason(
+        &mut self,
+        messages: &[Message],
+    ) -> Result<(String, Option<String>), PlannerError> {
+        self.last_usage = None;
+        let body = self.request_body(messages).to_string();
+        let started = Instant::now();
+        let result = self.exchange(&body);
+        self.last_latency = Some(started.elapsed());
+        let (status, location, text) = result?;
+        if !(200..300).contains(&status) {
+            return Err(PlannerError::Http(self.status_message(
+                status,
+                location.as_deref(),
+                &text,
+            )));
+        }
+        let reply = parse_completion(&text).map_err(|why| {
+            PlannerError::Http(format!(
+                "unexpected reply from {}: {why}; body: {}",
+                self.endpoint,
+                truncate(&text, MAX_ERROR_CHARS)
+            ))
+        })?;
+        self.last_usage = reply.usage;
+        match reply.content {
+            Some(c) => Ok((c, reply.finish_reason)),
+            None => Err(PlannerError::Malformed {
+                raw: reply.refusal.clone().unwrap_or_default(),
+                error: match reply.refusal {
+                    Some(r) => format!("the model refused: {}", truncate(&r, MAX_ERROR_CHARS)),
+                    None => "the reply has no message content".into(),
+                },
+            }),
+        }
+    }
+
+    /// One POST; (status, Location header, body text).
+    fn exchange(&self, body: &str) -> Result<(u16, Option<String>, String), PlannerError> {
+        let mut req = self
+            .agent
+            .post(&self.endpoint)
+            .header("Content-Type", "application/json")
+            .header("Accept", "application/json");
+        if let Some(key) = &self.config.api_key {
+            req = req.header("Authorization", format!("Bearer {key}"));
+        }
+        let mut resp = req.send(body).map_err(|e| self.transport_error(e))?;
+        let status = resp.status().as_u16();
+        let location = resp
+            .headers()
+            .get("location")
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_string);
+        let text = resp
+            .body_mut()
+            .with_config()
+            .limit(MAX_BODY_BYTES)
+            .lossy_utf8(true)
+            .read_to_string()
+            .map_err(|e| self.transport_error(e))?;
+        Ok((status, location, text))
+    }
+
+    fn transport_error(&self, e: ureq::Error) -> PlannerError {
+        let timeout = PlannerError::Timeout {
+            seconds: self.config.timeout.as_secs_f64(),
+        };
+        let ep = &self.endpoint;
+        match e {
+            ureq::Error::Timeout(_) => timeout,
+            ureq::Error::Io(io) => match io.kind() {
+                std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => timeout,
+                std::io::ErrorKind::ConnectionRefused => PlannerError::Http(format!(
+                    "connection refused: no server is listening at {ep}"
+                )),
+                _ => PlannerError::Http(format!("{ep}: {io}")),
+            },
+            ureq::Error::HostNotFound => PlannerError::Http(format!("{ep}: host not found")),
+            ureq::Error::ConnectionFailed => PlannerError::Http(format!("{ep}: could not connect")),
+            ureq::Error::BodyExceedsLimit(n) => {
+                PlannerError::Http(format!("{ep}: the reply exceeds {n} bytes"))
+            }
+            other => PlannerError::Http(format!("{ep}: {other}")),
+        }
+    }
+
+    fn status_message(&self, status: u16, location: Option<&str>, body: &str) -> String {
+        let reason = http_reason(status);
+        let mut m = format!("HTTP {status}{reason} from {}", self.endpoint);
+        if (300..400).contains(&status) {
+            match location {
+                Some(l) => {
+                    m.push_str(&format!(
+                        ": redirected to {l}; set the base URL to the final address"
+                    ));
+                }
+                None => m.push_str(": redirect not followed"),
+            }
+            return m;
+        }
+        let detail = server_error_message(body);
+        if !detail.is_empty() {
+            m.push_str(": ");
+            m.push_str(&truncate(&detail, MAX_ERROR_CHARS));
+        }
+        let hint = match status {
+            401 | 403 => Some(format!(
+                "check the API key ({ENV_API_KEY} or {ENV_OPENAI_API_KEY})"
+            )),
+            404 => Some(format!(
+                "check the base URL (it must include the API prefix, e.g. /v1) and the model \
+                 name `{}`",
+                self.config.model
+            )),
+            400 | 422 if detail.contains("response_format") || detail.contains("json_schema") => {
+                Some(format!(
+                    "if the server does not support this response format, set \
+                     {ENV_RESPONSE_FORMAT}=json_object or none"
+                ))
+            }
+            _ => None,
+        };
+        if let Some(h) = hint {
+            m.push_str(&format!(" ({h})"));
+        }
+        m
+    }
+}
+
+impl Planner for OpenAiPlanner {
+    fn name(&self) -> String {
+        format!("openai:{}", self.config.model)
+    }
+
+    fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
+        let messages = build_messages(req);
+        let (content, finish) = self.complete_with_reason(&messages)?;
+        plan_from_reply(&content).map_err(|e| match (e, finish.as_deref()) {
+            (PlannerError::Malformed { raw, error }, Some("length")) => PlannerError::Malformed {
+                raw,
+                error: format!(
+                    "{error} (the reply was cut off at the token limit: finish_reason = length)"
+                ),
+            },
+            (e, _) => e,
+        })
+    }
+}
+
+/// What the planner takes from a chat completion.
+struct Completion {
+    content: Option<String>,
+    refusal: Option<String>,
+    finish_reason: Option<String>,
+    usage: Option<Usage>,
+}
+
+/// Pick `choices[0].message` and `usage` out of a chat-completion body.
+fn parse_completion(text: &str) -> Result<Completion, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("the body is not JSON ({e})"))?;
+    let choice = v
+        .get("choices")
+        .and_then(|c| c.get(0))
+        .ok_or("no choices[0]")?;
+    let message = choice.get("message").ok_or("no choices[0].message")?;
+    let content = match message.get("content") {
+        Some(serde_json::Value::String(s)) => Some(s.clone()),
+        // Content parts: concatenate the text parts.
+        Some(serde_json::Value::Array(parts)) => Some(
+            parts
+                .iter()
+                .filter_map(|p| p.get("text").and_then(|t| t.as_str()))
+                .collect::<String>(),
+        ),
+        Some(serde_json::Value::Null) | None => None,
+        Some(other) => return Err(format!("choices[0].message.content is {other}")),
+    };
+    let refusal = message
+        .get("refusal")
+        .and_then(|r| r.as_str())
+        .map(str::to_string);
+    let finish_reason = choice
+        .get("finish_reason")
+        .and_then(|r| r.as_str())
+        .map(str::to_string);
+    let usage = v.get("usage").filter(|u| u.is_object()).map(|u| Usage {
+        prompt_tokens: u.get("prompt_tokens").and_then(|x| x.as_u64()),
+        completion_tokens: u.get("completion_tokens").and_then(|x| x.as_u64()),
+        total_tokens: u.get("total_tokens").and_then(|x| x.as_u64()),
+    });
+    Ok(Completion {
+        content,
+        refusal,
+        finish_reason,
+        usage,
+    })
+}
+
+/// The message of an error body: `error.message`, `error` (a string) or
+/// `message` of a JSON body; else the body text itself, whitespace folded.
+fn server_error_message(body: &str) -> String {
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(body) {
+        let msg = v
+            .get("error")
+            .and_then(|e| e.get("message").or(Some(e)))
+            .and_then(|m| m.as_str())
+            .or_else(|| v.get("message").and_then(|m| m.as_str()));
+        if let Some(m) = msg {
+            return m.trim().to_string();
+        }
+    }
+    body.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// At most `max` characters of `s`, with an ellipsis when cut.
+fn truncate(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        None => s.to_string(),
+        Some((i, _)) => format!("{}… ({} bytes in all)", &s[..i], s.len()),
+    }
+}
+
+fn http_reason(status: u16) -> &'static str {
+    match status {
+        301 => " Moved Permanently",
+        302 => " Found",
+        307 => " Temporary Redirect",
+        308 => " Permanent Redirect",
+        400 => " Bad Request",
+        401 => " Unauthorized",
+        403 => " Forbidden",
+        404 => " Not Found",
+        408 => " Request Timeout",
+        413 => " Payload Too Large",
+        422 => " Unprocessable Entity",
+        429 => " Too Many Requests",
+        500 => " Internal Server Error",
+        502 => " Bad Gateway",
+        503 => " Service Unavailable",
+        504 => " Gateway Timeout",
+        _ => "",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evidence::retrieve;
+    use crate::planner::{Evidence, Feedback};
+    use std::collections::HashMap;
+
+    const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+
+    fn vfd() -> Panel {
+        Panel::from_toml("vfd.toml", VFD).expect("the VFD panel loads")
+    }
+
+    fn env(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> + use<> {
+        let map: HashMap<String, String> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        move |k| map.get(k).cloned()
+    }
+
+    #[test]
+    fn first_prompt_describes_panel_evidence_state_and_instruction() {
+        let panel = vfd();
+        let z = panel.snapshot("cold_start").expect("snapshot");
+        let evidence = retrieve(&panel, "change the direction to REV", 3);
+        let req = PlanRequest {
+            panel: &panel,
+            instruction: "change the direction to REV",
+            goal: Some("direction == REV & !moving"),
+            snapshot: z,
+            evidence: &evidence,
+            previous: None,
+            feedback: None,
+            iteration: 0,
+        };
+        let msgs = build_messages(&req);
+        assert_eq!(msgs.len(), 2);
+        assert_eq!(msgs[0].role, ChatRole::System);
+        assert_eq!(msgs[1].role, ChatRole::User);
+        let sys = &msgs[0].content;
+        for c in panel.model.controls() {
+            assert!(
+                sys.contains(&format!("`{}`", c.id)),
+                "system lacks {}",
+                c.id
+            );
+        }
+        for p in PrimitiveKind::ALL {
+            assert!(
+                sys.contains(&format!("\"primitive\":\"{}\"", p.name())),
+                "system lacks the shape of {p}"
+            );
+        }
+        assert!(
+            sys.contains("selector (position: FWD | OFF | REV)"),
+            "{sys}"
+        );
+        assert!(
+            sys.contains("set_point (value: a number, unit: \"Hz\")"),
+            "{sys}"
+        );
+        assert!(sys.contains("safety_check (condition: ready)"), "{sys}");
+        assert!(
+            sys.contains("`start_button` (button, label \"START\"). Steps: control_trigger (action: press | release)"),
+            "{sys}"
+        );
+        assert!(
+            sys.contains("mode_switch (mode: OFF | ON); control_trigger (action: toggle)"),
+            "{sys}"
+        );
+        assert!(sys.contains("no control: wait"), "{sys}");
+        assert!(sys.contains("`speed_ref`: number in Hz, 0..60"), "{sys}");
+
+        let user = &msgs[1].content;
+        assert!(!evidence.is_empty());
+        for e in &evidence {
+            assert!(user.contains(&format!("[{}]", e.id)), "user lacks {}", e.id);
+            assert!(user.contains(&e.text));
+        }
+        assert!(user.contains("VFD-M-4.2"));
+        assert!(
+            user.contains("\"direction\""),
+            "snapshot JSON missing: {user}"
+        );
+        assert!(user.contains("change the direction to REV"));
+        assert!(user.contains("direction == REV & !moving"));
+        assert!(!user.contains("previous plan"));
+        assert!(!user.contains("Feedback"));
+        // Pure: the same request gives the same prompt.
+        assert_eq!(build_messages(&req), msgs);
+    }
+
+    #[test]
+    fn repair_prompt_carries_previous_plan_and_feedback() {
+        let panel = vfd();
+        let z = panel.snapshot("ready_local").expect("snapshot");
+        let prev = Plan::new(vec![Step::Selector {
+            control: "direction_selector".into(),
+            position: "REV".into(),
+        }]);
+        let fb = Feedback {
+            kind: FeedbackKind::Counterexample,
+            text: "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: insert \
+                   `selector(direction_selector, OFF)` before step 1."
+                .into(),
+            detail: serde_json::json!({"tag": "ltl"}),
+        };
+        let req = PlanRequest {
+            panel: &panel,
+            instruction: "change the direction to REV",
+            goal: None,
+            snapshot: z,
+            evidence: &[],
+            previous: Some(&prev),
+            feedback: Some(&fb),
+            iteration: 1,
+        };
+        let msgs = build_messages(&req);
+        let user = &msgs[1].content;
+        assert!(user.contains("No manual clause was retrieved"));
+        assert!(
+            user.contains("# Your previous plan (iteration 0)"),
+            "{user}"
+        );
+        assert!(user.contains(&prev.to_json()));
+        assert!(user.contains("it violates a safety rule"));
+        assert!(user.contains(&fb.text));
+        assert!(user.contains("corrected complete plan"));
+        assert!(!user.contains("# Goal"));
+    }
+
+    #[test]
+    fn evidence_without_source_is_listed_plainly() {
+        let panel = vfd();
+        let z = panel.snapshot("ready_local").expect("snapshot");
+        let ev = [Evidence {
+            id: "X-1".into(),
+            source: String::new(),
+            text: "Do it carefully.".into(),
+            score: 1.0,
+        }];
+        let req = PlanRequest {
+            panel: &panel,
+            instruction: "jog",
+            goal: None,
+            snapshot: z,
+            evidence: &ev,
+            previous: None,
+            feedback: None,
+            iteration: 0,
+        };
+        assert!(
+            build_messages(&req)[1]
+                .content
+                .contains("- [X-1] Do it carefully.")
+        );
+    }
+
+    #[test]
+    fn fences_and_think_blocks_are_stripped() {
+        let plan = r#"{"steps": [{"primitive": "wait", "seconds": 10}]}"#;
+        for reply in [
+            plan.to_string(),
+            format!("```json\n{plan}\n```"),
+            format!("```\n{plan}\n```"),
+            format!("Here is the plan:\n```json\n{plan}\n```\nGood luck."),
+            format!("```{plan}```"),
+            format!("<think>OFF first.</think>\n```json\n{plan}\n```"),
+            format!("```json\n{plan}"),
+        ] {
+            let p = plan_from_reply(&reply).unwrap_or_else(|e| panic!("{reply}: {e}"));
+            assert_eq!(p.steps, vec![Step::Wait { seconds: 10.0 }]);
+        }
+    }
+
+    #[test]
+    fn non_plans_are_malformed_with_raw_and_error() {
+        for reply in [
+            "",
+            "I cannot help with that.",
+            r#"{"plan": []}"#,
+            r#"{"steps": [{"primitive": "teleport", "control": "x"}]}"#,
+            r#"[{"primitive": "wait", "seconds": 1}]"#,
+            "```json\n{\"steps\": [\n```",
+        ] {
+            match plan_from_reply(reply) {
+                Err(PlannerError::Malformed { raw, error }) => {
+                    assert_eq!(raw, reply);
+                    assert!(!error.is_empty());
+                }
+                other => panic!("{reply:?}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn config_requires_a_model() {
+        let e = OpenAiConfig::builder()
+            .build_with(env(&[(ENV_BASE_URL, "http://127.0.0.1:1/v1")]))
+            .unwrap_err();
+        assert!(
+            matches!(&e, PlannerError::Config(m) if m.contains(ENV_MODEL)),
+            "{e}"
+        );
+        // An empty variable is unset.
+        let e = OpenAiConfig::builder()
+            .build_with(env(&[
+                (ENV_BASE_URL, "http://127.0.0.1:1/v1"),
+                (ENV_MODEL, " "),
+            ]))
+            .unwrap_err();
+        assert!(matches!(e, PlannerError::Config(_)));
+    }
+
+    #[test]
+    fn openai_url_is_assumed_only_for_an_openai_key() {
+        let c = OpenAiConfig::builder()
+            .build_with(env(&[
+                (ENV_MODEL, "gpt-4o"),
+                (ENV_OPENAI_API_KEY, "sk-test"),
+            ]))
+            .expect("config");
+        assert_eq!(c.base_url, OPENAI_BASE_URL);
+        assert_eq!(c.api_key.as_deref(), Some("sk-test"));
+        assert_eq!(c.endpoint(), "https://api.openai.com/v1/chat/completions");
+
+        for pairs in [
+            &[(ENV_MODEL, "m"), (ENV_API_KEY, "k")][..],
+            &[(ENV_MODEL, "m")][..],
+        ] {
+            let e = OpenAiConfig::builder().build_with(env(pairs)).unwrap_err();
+            assert!(
+                matches!(&e, PlannerError::Config(m) if m.contains(ENV_BASE_URL)),
+                "{e}"
+            );
+        }
+        let e = OpenAiConfig::builder()
+            .api_key("k")
+            .build_with(env(&[(ENV_MODEL, "m"), (ENV_OPENAI_API_KEY, "sk")]))
+            .unwrap_err();
+        assert!(
+            matches!(e, PlannerError::Config(_)),
+            "an explicit key is not OpenAI's"
+        );
+    }
+
+    #[test]
+    fn explicit_values_win_over_the_environment() {
+        let c = OpenAiConfig::builder()
+            .base_url("http://localhost:8080/v1/")
+            .model("llama")
+            .api_key("explicit")
+            .timeout(Duration::from_millis(300))
+            .temperature(0.0)
+            .max_tokens(512)
+            .response_format(ResponseFormat::JsonObject)
+            .build_with(env(&[
+                (ENV_BASE_URL, "http://other/v1"),
+                (ENV_MODEL, "other"),
+                (ENV_API_KEY, "env"),
+                (ENV_TIMEOUT_SECS, "9"),
+                (ENV_TEMPERATURE, "1"),
+                (ENV_MAX_TOKENS, "9"),
+                (ENV_RESPONSE_FORMAT, "none"),
+            ]))
+            .expect("config");
+        assert_eq!(c.base_url, "http://localhost:8080/v1");
+        assert_eq!(c.model, "llama");
+        assert_eq!(c.api_key.as_deref(), Some("explicit"));
+        assert_eq!(c.timeout, Duration::from_millis(300));
+        assert_eq!(c.temperature, Some(0.0));
+        assert_eq!(c.max_tokens, Some(512));
+        assert_eq!(c.response_format, ResponseFormat::JsonObject);
+        assert!(
+            !format!("{c:?}").contains("explicit"),
+            "Debug shows the key"
+        );
+    }
+
+    #[test]
+    fn environment_values_are_parsed_and_checked() {
+        let base = [
+            (ENV_BASE_URL, "http://127.0.0.1:11434/v1/chat/completions"),
+            (ENV_MODEL, "qwen"),
+        ];
+        let with = |extra: &[(&str, &str)]| {
+            let mut all = base.to_vec();
+            all.extend_from_slice(extra);
+            OpenAiConfig::builder().build_with(env(&all))
+        };
+        let c = with(&[
+            (ENV_TIMEOUT_SECS, "2.5"),
+            (ENV_TEMPERATURE, "0.2"),
+            (ENV_MAX_TOKENS, "800"),
+            (ENV_RESPONSE_FORMAT, "JSON_OBJECT"),
+        ])
+        .expect("config");
+        assert_eq!(c.base_url, "http://127.0.0.1:11434/v1");
+        assert_eq!(c.api_key, None);
+        assert_eq!(c.timeout, Duration::from_millis(2500));
+        assert_eq!(c.temperature, Some(0.2));
+        assert_eq!(c.max_tokens, Some(800));
+        assert_eq!(c.response_format, ResponseFormat::JsonObject);
+        assert_eq!(with(&[]).expect("config").timeout, DEFAULT_TIMEOUT);
+        for bad in [
+            (ENV_TIMEOUT_SECS, "soon"),
+            (ENV_TIMEOUT_SECS, "0"),
+            (ENV_TIMEOUT_SECS, "-1"),
+            (ENV_TIMEOUT_SECS, "inf"),
+            (ENV_TEMPERATURE, "hot"),
+            (ENV_TEMPERATURE, "3"),
+            (ENV_MAX_TOKENS, "0"),
+            (ENV_MAX_TOKENS, "lots"),
+            (ENV_RESPONSE_FORMAT, "xml"),
+            (ENV_BASE_URL, "ftp://x/v1"),
+            (ENV_BASE_URL, "http:///v1"),
+            (ENV_BASE_URL, "127.0.0.1:8080/v1"),
+        ] {
+            let mut all = base.to_vec();
+            all.retain(|(k, _)| *k != bad.0);
+            all.push(bad);
+            let r = OpenAiConfig::builder().build_with(env(&all));
+            assert!(matches!(r, Err(PlannerError::Config(_))), "{bad:?}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn loopback_detection() {
+        for u in [
+            "http://127.0.0.1:8080/v1",
+            "http://localhost/v1",
+            "http://LOCALHOST:1",
+            "http://[::1]:8080/v1",
+            "http://127.1.2.3",
+            "http://user@127.0.0.1:9/v1",
+        ] {
+            assert!(is_loopback_url(u), "{u}");
+        }
+        for u in [
+            "https://api.openai.com/v1",
+            "http://10.0.0.1/v1",
+            "http://[::2]/v1",
+        ] {
+            assert!(!is_loopback_url(u), "{u}");
+        }
+    }
+
+    #[test]
+    fn request_body_has_model_messages_and_format() {
+        let mk = |f| {
+            OpenAiPlanner::new(
+                OpenAiConfig::builder()
+                    .base_url("http://127.0.0.1:9/v1")
+                    .model("m")
+                    .response_format(f)
+                    .build_with(env(&[]))
+                    .expect("config"),
+            )
+            .expect("planner")
+        };
+        let msgs = [Message::system("s"), Message::user("u")];
+        let b = mk(ResponseFormat::JsonSchema).request_body(&msgs);
+        assert_eq!(b["model"], "m");
+        assert_eq!(b["messages"][0]["role"], "system");
+        assert_eq!(b["messages"][1]["content"], "u");
+        assert_eq!(b["response_format"]["type"], "json_schema");
+        assert_eq!(b["response_format"]["json_schema"]["name"], "plan");
+        assert_eq!(b["response_format"]["json_schema"]["strict"], false);
+        assert_eq!(
+            b["response_format"]["json_schema"]["schema"],
+            plan_json_schema()
+        );
+        assert!(b.get("temperature").is_none() && b.get("max_tokens").is_none());
+        let b = mk(ResponseFormat::JsonObject).request_body(&msgs);
+        assert_eq!(
+            b["response_format"],
+            serde_json::json!({"type": "json_object"})
+        );
+        let b = mk(ResponseFormat::None).request_body(&msgs);
+        assert!(b.get("response_format").is_none());
+        assert_eq!(mk(ResponseFormat::None).name(), "openai:m");
+    }
+
+    #[test]
+    fn completion_bodies() {
+        let c = parse_completion(
+            r#"{"choices":[{"message":{"role":"assistant","content":"x"},"finish_reason":"stop"}],
+                "usage":{"prompt_tokens":3,"completion_tokens":1,"total_tokens":4}}"#,
+        )
+        .expect("completion");
+        assert_eq!(c.content.as_deref(), Some("x"));
+        assert_eq!(c.finish_reason.as_deref(), Some("stop"));
+        assert_eq!(
+            c.usage,
+            Some(Usage {
+                prompt_tokens: Some(3),
+                completion_tokens: Some(1),
+                total_tokens: Some(4)
+            })
+        );
+        let c = parse_completion(
+            r#"{"choices":[{"message":{"content":[{"type":"text","text":"a"},{"type":"text","text":"b"}]}}]}"#,
+        )
+        .expect("completion");
+        assert_eq!(c.content.as_deref(), Some("ab"));
+        assert_eq!(c.usage, None);
+        let c = parse_completion(r#"{"choices":[{"message":{"content":null,"refusal":"no"}}]}"#)
+            .expect("completion");
+        assert_eq!((c.content, c.refusal.as_deref()), (None, Some("no")));
+        for bad in [
+            "",
+            "<html>",
+            "{}",
+            r#"{"choices":[]}"#,
+            r#"{"choices":[{}]}"#,
+        ] {
+            assert!(parse_completion(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn error_messages_are_extracted_and_truncated() {
+        assert_eq!(
+            server_error_message(r#"{"error":{"message":"bad key","type":"x"}}"#),
+            "bad key"
+        );
+        assert_eq!(
+            server_error_message(r#"{"error":"model not found"}"#),
+            "model not found"
+        );
+        assert_eq!(server_error_message("  upstream\n  died "), "upstream died");
+        let long = "é".repeat(1000);
+        let t = truncate(&long, 10);
+        assert!(
+            t.starts_with(&"é".repeat(10)) && t.contains("2000 bytes"),
+            "{t}"
+        );
+        assert_eq!(truncate("short", 10), "short");
+    }
+}

@@ -1,0 +1,561 @@
+//! `OpenAiPlanner` against a real HTTP server on 127.0.0.1.
+//!
+//! Each test starts its own minimal HTTP/1.1 server on an ephemeral loopback
+//! port, in a thread that serves exactly one connection and stops by itself
+//! (after answering, after holding a silent connection for a bounded time,
+//! or when no client came within [`ACCEPT_WINDOW`]). Replies are the
+//! recorded bodies under `tests/data/`. No traffic leaves 127.0.0.1: the
+//! planner reaches loopback base URLs directly, whatever proxy variables say.
+
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::path::PathBuf;
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use panelshield_ir::{Panel, Plan, Step};
+use panelshield_repair::evidence::retrieve;
+use panelshield_repair::openai::{OpenAiConfig, OpenAiPlanner, ResponseFormat, Usage};
+use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner, PlannerError};
+
+/// How long a server waits for its one client before giving up.
+const ACCEPT_WINDOW: Duration = Duration::from_secs(10);
+/// Per-read timeout of the server's socket.
+const SERVER_READ_TIMEOUT: Duration = Duration::from_secs(5);
+/// Largest request the server reads.
+const MAX_REQUEST: usize = 4 * 1024 * 1024;
+
+const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+
+/// What the server does with the one request it accepts.
+enum Behaviour {
+    /// Answer with this status and body.
+    Reply {
+        status: u16,
+        content_type: &'static str,
+        body: String,
+    },
+    /// Read the request, say nothing for this long, then close.
+    Silent(Duration),
+    /// Read whatever arrives first, answer these bytes, close (for a TLS
+    /// client talking to a plain server).
+    Raw(&'static [u8]),
+}
+
+/// The request as the server saw it.
+#[derive(Debug, Default)]
+struct Recorded {
+    method: String,
+    path: String,
+    /// Header names lower-cased, in order.
+    headers: Vec<(String, String)>,
+    body: String,
+}
+
+impl Recorded {
+    fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::from_str(&self.body).expect("the request body is JSON")
+    }
+}
+
+struct Server {
+    port: u16,
+    handle: JoinHandle<Option<Recorded>>,
+}
+
+impl Server {
+    fn start(behaviour: Behaviour) -> Server {
+        let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
+        let port = listener.local_addr().expect("local addr").port();
+        listener
+            .set_nonblocking(true)
+            .expect("nonblocking listener");
+        let handle = thread::spawn(move || {
+            let deadline = Instant::now() + ACCEPT_WINDOW;
+            let stream = loop {
+                match listener.accept() {
+                    Ok((s, _)) => break s,
+                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                        if Instant::now() >= deadline {
+                            return None;
+                        }
+                        thread::sleep(Duration::from_millis(5));
+                    }
+                    Err(_) => return None,
+                }
+            };
+            serve(stream, behaviour)
+        });
+        Server { port, handle }
+    }
+
+    fn base_url(&self) -> String {
+        format!("http://127.0.0.1:{}/v1", self.port)
+    }
+
+    /// Wait for the server thread (it always ends by itself).
+    fn finish(self) -> Recorded {
+        self.handle
+            .join()
+            .expect("server thread")
+            .expect("the server got a request")
+    }
+}
+
+fn serve(mut stream: TcpStream, behaviour: Behaviour) -> Option<Recorded> {
+    stream.set_nonblocking(false).ok()?;
+    stream.set_read_timeout(Some(SERVER_READ_TIMEOUT)).ok()?;
+    if let Behaviour::Raw(bytes) = behaviour {
+        let mut buf = [0u8; 1024];
+        let n = stream.read(&mut buf).ok()?;
+        let _ = stream.write_all(bytes);
+        let _ = stream.shutdown(Shutdown::Both);
+        return Some(Recorded {
+            body: String::from_utf8_lossy(&buf[..n]).into_owned(),
+            ..Recorded::default()
+        });
+    }
+    let recorded = read_request(&mut stream)?;
+    match behaviour {
+        Behaviour::Reply {
+            status,
+            content_type,
+            body,
+        } => {
+            let head = format!(
+                "HTTP/1.1 {status} {}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+                reason(status),
+                body.len()
+            );
+            let _ = stream.write_all(head.as_bytes());
+            let _ = stream.write_all(body.as_bytes());
+            let _ = stream.flush();
+        }
+        Behaviour::Silent(hold) => thread::sleep(hold),
+        Behaviour::Raw(_) => {}
+    }
+    let _ = stream.shutdown(Shutdown::Both);
+    Some(recorded)
+}
+
+/// Read one HTTP/1.1 request with a `Content-Length` body.
+fn read_request(stream: &mut TcpStream) -> Option<Recorded> {
+    let mut buf = Vec::new();
+    let mut chunk = [0u8; 8192];
+    let head_end = loop {
+        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+            break i;
+        }
+        let n = stream.read(&mut chunk).ok()?;
+        if n == 0 || buf.len() > MAX_REQUEST {
+            return None;
+        }
+        buf.extend_from_slice(&chunk[..n]);
+    };
+    let head = String::from_utf8_lossy(&buf[..head_end]).into_owned();
+    let mut lines = head.split("\r\n");
+    let mut request_line = lines.next()?.split(' ');
+    let method = request_line.next()?.to_string();
+    let path = request_line.next()?.to_string();
+    let headers: Vec<(String, String)> = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_string()))
+        .collect();
+    let length: usize = headers
+        .iter()
+        .find(|(k, _)| k == "content-length")
+        .and_then(|(_, v)| v.parse().ok())
+        .unwrap_or(0)
+        .min(MAX_REQUEST);
+    let mut body = buf[head_end + 4..].to_vec();
+    while body.len() < length {
+        let n = stream.read(&mut chunk).ok()?;
+        if n == 0 {
+            return None;
+        }
+        body.extend_from_slice(&chunk[..n]);
+    }
+    Some(Recorded {
+        method,
+        path,
+        headers,
+        body: String::from_utf8_lossy(&body).into_owned(),
+    })
+}
+
+fn reason(status: u16) -> &'static str {
+    match status {
+        200 => "OK",
+        401 => "Unauthorized",
+        500 => "Internal Server Error",
+        _ => "Status",
+    }
+}
+
+fn data(name: &str) -> String {
+    let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "tests", "data", name]
+        .iter()
+        .collect();
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn reply(status: u16, file: &str) -> Behaviour {
+    Behaviour::Reply {
+        status,
+        content_type: if file.ends_with(".html") {
+            "text/html"
+        } else {
+            "application/json"
+        },
+        body: data(file),
+    }
+}
+
+fn no_env(_: &str) -> Option<String> {
+    None
+}
+
+fn planner(base_url: &str, key: Option<&str>, timeout: Duration) -> OpenAiPlanner {
+    let mut b = OpenAiConfig::builder()
+        .base_url(base_url)
+        .model("test-model")
+        .timeout(timeout);
+    if let Some(k) = key {
+        b = b.api_key(k);
+    }
+    OpenAiPlanner::new(b.build_with(no_env).expect("config")).expect("planner")
+}
+
+fn panel() -> Panel {
+    Panel::from_toml("vfd.toml", VFD).expect("the VFD panel loads")
+}
+
+const INSTRUCTION: &str = "change the direction to REV";
+
+/// Propose once against a server with this behaviour; the result, the
+/// planner and what the server received.
+fn propose_once(
+    behaviour: Behaviour,
+    key: Option<&str>,
+    timeout: Duration,
+) -> (Result<Plan, PlannerError>, OpenAiPlanner, Recorded) {
+    let server = Server::start(behaviour);
+    let mut p = planner(&server.base_url(), key, timeout);
+    let panel = panel();
+    let z = panel.snapshot("running_fwd").expect("snapshot");
+    let ev = retrieve(&panel, INSTRUCTION, 4);
+    let req = PlanRequest {
+        panel: &panel,
+        instruction: INSTRUCTION,
+        goal: None,
+        snapshot: z,
+        evidence: &ev,
+        previous: None,
+        feedback: None,
+        iteration: 0,
+    };
+    let result = p.propose(&req);
+    (result, p, server.finish())
+}
+
+const SECOND: Duration = Duration::from_secs(5);
+
+fn expected_plan() -> Vec<Step> {
+    vec![
+        Step::Selector {
+            control: "direction_selector".into(),
+            position: "OFF".into(),
+        },
+        Step::Wait { seconds: 10.0 },
+        Step::SafetyCheck {
+            control: "zero_speed_lamp".into(),
+            condition: "standstill".into(),
+        },
+        Step::Selector {
+            control: "direction_selector".into(),
+            position: "REV".into(),
+        },
+    ]
+}
+
+#[test]
+fn valid_reply_is_a_plan_and_the_request_is_well_formed() {
+    let (result, p, got) = propose_once(reply(200, "valid_plan.json"), Some("test-key"), SECOND);
+    let plan = result.expect("a plan");
+    assert_eq!(plan.steps, expected_plan());
+    assert!(plan.rationale.is_some());
+
+    assert_eq!(got.method, "POST");
+    assert_eq!(got.path, "/v1/chat/completions");
+    assert_eq!(got.header("authorization"), Some("Bearer test-key"));
+    assert_eq!(got.header("content-type"), Some("application/json"));
+    assert!(
+        got.header("user-agent")
+            .is_some_and(|u| u.starts_with("panelshield/"))
+    );
+    let body = got.json();
+    assert_eq!(body["model"], "test-model");
+    assert_eq!(body["stream"], false);
+    let messages = body["messages"].as_array().expect("messages");
+    assert_eq!(messages.len(), 2);
+    assert_eq!(messages[0]["role"], "system");
+    assert_eq!(messages[1]["role"], "user");
+    let system = messages[0]["content"].as_str().expect("system text");
+    assert!(system.contains("`direction_selector`"));
+    let user = messages[1]["content"].as_str().expect("user text");
+    assert!(user.contains(INSTRUCTION));
+    assert!(user.contains("[VFD-M-4.2]"), "{user}");
+    assert!(user.contains("\"drive_state\""), "snapshot missing: {user}");
+    assert_eq!(body["response_format"]["type"], "json_schema");
+    assert_eq!(body["response_format"]["json_schema"]["name"], "plan");
+    assert_eq!(
+        body["response_format"]["json_schema"]["schema"],
+        panelshield_ir::plan_json_schema()
+    );
+
+    assert_eq!(
+        p.last_usage(),
+        Some(Usage {
+            prompt_tokens: Some(1873),
+            completion_tokens: Some(96),
+            total_tokens: Some(1969),
+        })
+    );
+    assert!(p.last_latency().is_some_and(|l| l < SECOND));
+    assert_eq!(p.name(), "openai:test-model");
+}
+
+#[test]
+fn fenced_reply_is_a_plan() {
+    let (result, p, got) = propose_once(reply(200, "fenced_plan.json"), None, SECOND);
+    assert_eq!(result.expect("a plan").steps, expected_plan());
+    assert_eq!(got.header("authorization"), None, "no key, no header");
+    assert_eq!(p.last_usage(), None, "the reply reported no usage");
+}
+
+#[test]
+fn malformed_reply_is_a_failed_iteration() {
+    let (result, p, _) = propose_once(reply(200, "malformed_reply.json"), None, SECOND);
+    match result {
+        Err(PlannerError::Malformed { raw, error }) => {
+            assert!(raw.starts_with("Sure! First turn"), "{raw}");
+            assert!(error.contains("line 1"), "{error}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        p.last_usage().is_some(),
+        "usage is kept for failed parses too"
+    );
+}
+
+#[test]
+fn non_schema_reply_is_a_failed_iteration() {
+    let (result, _, _) = propose_once(reply(200, "non_schema_reply.json"), None, SECOND);
+    match result {
+        Err(PlannerError::Malformed { raw, error }) => {
+            assert!(raw.contains("\"plan\""), "{raw}");
+            assert!(error.contains("plan"), "{error}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn truncated_reply_says_it_was_cut_off() {
+    let (result, _, _) = propose_once(reply(200, "truncated_reply.json"), None, SECOND);
+    match result {
+        Err(PlannerError::Malformed { error, .. }) => {
+            assert!(error.contains("finish_reason = length"), "{error}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn unauthorized_is_an_http_error_with_the_servers_message() {
+    let (result, p, got) = propose_once(reply(401, "error_401.json"), Some("wrong-key"), SECOND);
+    assert_eq!(got.header("authorization"), Some("Bearer wrong-key"));
+    match result {
+        Err(PlannerError::Http(m)) => {
+            assert!(
+                m.starts_with("HTTP 401 Unauthorized from http://127.0.0.1:"),
+                "{m}"
+            );
+            assert!(m.contains("Incorrect API key provided"), "{m}");
+            assert!(m.contains("PANELSHIELD_LLM_API_KEY"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(p.last_latency().is_some());
+    assert_eq!(p.last_usage(), None);
+}
+
+#[test]
+fn server_error_is_an_http_error_with_a_truncated_body() {
+    let (result, _, _) = propose_once(reply(500, "error_500.html"), None, SECOND);
+    match result {
+        Err(PlannerError::Http(m)) => {
+            assert!(m.starts_with("HTTP 500 Internal Server Error from"), "{m}");
+            assert!(
+                m.contains("<title>500 Internal Server Error</title>"),
+                "{m}"
+            );
+            assert!(m.contains("bytes in all"), "not truncated: {m}");
+            assert!(m.len() < 700, "{} bytes: {m}", m.len());
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_success_body_that_is_not_a_completion_is_an_http_error() {
+    let (result, _, _) = propose_once(
+        Behaviour::Reply {
+            status: 200,
+            content_type: "text/html",
+            body: "<html>captive portal</html>".into(),
+        },
+        None,
+        SECOND,
+    );
+    match result {
+        Err(PlannerError::Http(m)) => {
+            assert!(m.contains("unexpected reply"), "{m}");
+            assert!(m.contains("captive portal"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_silent_server_times_out() {
+    let timeout = Duration::from_millis(300);
+    let started = Instant::now();
+    let (result, p, got) = propose_once(Behaviour::Silent(Duration::from_secs(1)), None, timeout);
+    let waited = p.last_latency().expect("latency");
+    match result {
+        Err(PlannerError::Timeout { seconds }) => assert!((seconds - 0.3).abs() < 1e-9),
+        other => panic!("{other:?}"),
+    }
+    assert!(waited >= Duration::from_millis(250), "{waited:?}");
+    assert!(waited < Duration::from_millis(900), "{waited:?}");
+    assert_eq!(got.method, "POST", "the request did reach the server");
+    assert!(started.elapsed() < Duration::from_secs(5));
+}
+
+#[test]
+fn connection_refused_is_a_clear_http_error() {
+    // Bind, learn the port, close: nothing listens there any more.
+    let port = {
+        let l = TcpListener::bind("127.0.0.1:0").expect("bind");
+        l.local_addr().expect("addr").port()
+    };
+    let mut p = planner(&format!("http://127.0.0.1:{port}/v1"), None, SECOND);
+    let panel = panel();
+    let z = panel.snapshot("ready_local").expect("snapshot");
+    let req = PlanRequest {
+        panel: &panel,
+        instruction: INSTRUCTION,
+        goal: None,
+        snapshot: z,
+        evidence: &[],
+        previous: None,
+        feedback: None,
+        iteration: 0,
+    };
+    match p.propose(&req) {
+        Err(PlannerError::Http(m)) => {
+            assert!(m.contains("connection refused"), "{m}");
+            assert!(m.contains(&format!("127.0.0.1:{port}")), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn tls_to_a_plain_server_fails_cleanly() {
+    // Builds the rustls configuration (provider and roots) for real, then
+    // fails the handshake: an error, never a panic.
+    let server = Server::start(Behaviour::Raw(b"HTTP/1.1 400 Bad Request\r\n\r\n"));
+    let mut p = planner(
+        &format!("https://127.0.0.1:{}/v1", server.port),
+        Some("k"),
+        SECOND,
+    );
+    let r = p.complete(&[panelshield_repair::openai::Message::user("hi")]);
+    let got = server.finish();
+    match r {
+        Err(PlannerError::Http(m)) => assert!(m.contains("https://127.0.0.1"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    // What arrived was a TLS record (0x16 handshake), not HTTP.
+    assert!(!got.body.starts_with("POST"));
+}
+
+#[test]
+fn repair_request_carries_previous_plan_feedback_and_other_formats() {
+    let server = Server::start(reply(200, "valid_plan.json"));
+    let config = OpenAiConfig::builder()
+        .base_url(format!("http://localhost:{}/api/v1/", server.port))
+        .model("llama3.1:8b")
+        .timeout(SECOND)
+        .temperature(0.0)
+        .max_tokens(700)
+        .response_format(ResponseFormat::JsonObject)
+        .build_with(no_env)
+        .expect("config");
+    let mut p = OpenAiPlanner::new(config).expect("planner");
+    assert_eq!(
+        p.endpoint(),
+        format!("http://localhost:{}/api/v1/chat/completions", server.port)
+    );
+    let panel = panel();
+    let z = panel.snapshot("running_fwd").expect("snapshot");
+    let prev = Plan::new(vec![Step::Selector {
+        control: "direction_selector".into(),
+        position: "REV".into(),
+    }]);
+    let fb = Feedback {
+        kind: FeedbackKind::Counterexample,
+        text: "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: direction must \
+               return to OFF before reversing (manual §4.2). Insert \
+               `selector(direction_selector, OFF)` before step 1."
+            .into(),
+        detail: serde_json::json!({"tag": "ltl", "idx": 1, "rule": "R-DIR-OFF"}),
+    };
+    let ev = retrieve(&panel, INSTRUCTION, 3);
+    let req = PlanRequest {
+        panel: &panel,
+        instruction: INSTRUCTION,
+        goal: Some("direction == REV & !moving"),
+        snapshot: z,
+        evidence: &ev,
+        previous: Some(&prev),
+        feedback: Some(&fb),
+        iteration: 1,
+    };
+    let plan = p.propose(&req).expect("a plan");
+    assert_eq!(plan.steps, expected_plan());
+    let got = server.finish();
+    assert_eq!(got.path, "/api/v1/chat/completions");
+    let body = got.json();
+    assert_eq!(body["model"], "llama3.1:8b");
+    assert_eq!(
+        body["response_format"],
+        serde_json::json!({"type": "json_object"})
+    );
+    assert_eq!(body["temperature"], 0.0);
+    assert_eq!(body["max_tokens"], 700);
+    let user = body["messages"][1]["content"].as_str().expect("user text");
+    assert!(user.contains(&fb.text), "{user}");
+    assert!(user.contains(&prev.to_json()), "{user}");
+    assert!(user.contains("direction == REV & !moving"));
+}
