@@ -979,14 +979,29 @@ impl Model {
             match c.kind {
                 ControlKind::Selector | ControlKind::Toggle => {
                     for p in &c.positions {
-                        out.push(Step::Selector { control: id.clone(), position: p.clone() });
-                        out.push(Step::ModeSwitch { control: id.clone(), mode: p.clone() });
+                        out.push(Step::Selector {
+                            control: id.clone(),
+                            position: p.clone(),
+                        });
+                        out.push(Step::ModeSwitch {
+                            control: id.clone(),
+                            mode: p.clone(),
+                        });
                     }
-                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Toggle });
+                    out.push(Step::ControlTrigger {
+                        control: id.clone(),
+                        action: TriggerAction::Toggle,
+                    });
                 }
                 ControlKind::Button => {
-                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Press });
-                    out.push(Step::ControlTrigger { control: id.clone(), action: TriggerAction::Release });
+                    out.push(Step::ControlTrigger {
+                        control: id.clone(),
+                        action: TriggerAction::Press,
+                    });
+                    out.push(Step::ControlTrigger {
+                        control: id.clone(),
+                        action: TriggerAction::Release,
+                    });
                 }
                 ControlKind::Knob => {
                     let cid = self.control_id(&c.id);
@@ -1002,18 +1017,27 @@ impl Model {
                         });
                     for &x in numbers {
                         if range.is_none_or(|(lo, hi)| x >= lo && x <= hi) && x.is_finite() {
-                            out.push(Step::SetPoint { control: id.clone(), value: x, unit: c.unit.clone().unwrap_or_default() });
+                            out.push(Step::SetPoint {
+                                control: id.clone(),
+                                value: x,
+                                unit: c.unit.clone().unwrap_or_default(),
+                            });
                         }
                     }
                 }
                 ControlKind::Indicator | ControlKind::Display => {
-                    out.push(Step::Observe { control: id.clone() });
+                    out.push(Step::Observe {
+                        control: id.clone(),
+                    });
                     for a in &self.actions {
                         if a.primitive == PrimitiveKind::SafetyCheck
                             && a.control.map(|x| self.control(x).id.as_str()) == Some(c.id.as_str())
                             && let Some(arg) = a.arg
                         {
-                            out.push(Step::SafetyCheck { control: id.clone(), condition: self.symbol(arg).to_string() });
+                            out.push(Step::SafetyCheck {
+                                control: id.clone(),
+                                condition: self.symbol(arg).to_string(),
+                            });
                         }
                     }
                 }
