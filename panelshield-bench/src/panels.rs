@@ -3,7 +3,11 @@
 use panelshield_ir::{Diagnostics, Panel};
 
 /// Name and TOML text of every built-in panel.
-pub const BUILTIN: &[(&str, &str)] = &[("vfd", include_str!("../panels/vfd.toml"))];
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("vfd", include_str!("../panels/vfd.toml")),
+    ("pms", include_str!("../panels/pms.toml")),
+    ("hcu", include_str!("../panels/hcu.toml")),
+];
 
 /// The names of the built-in panels.
 pub fn names() -> impl Iterator<Item = &'static str> {
