@@ -6,8 +6,8 @@
 //!
 //! ```text
 //! prop    = iff ;
-//! iff     = implies { "<->" implies } ;
-//! implies = or [ "->" implies ] ;            (* right associative *)
+//! iff     = implies [ "<->" implies ] ;       (* a chain is an error *)
+//! implies = or [ "->" or ] ;                 (* a chain a -> b -> c is an error *)
 //! or      = and { ("|" | "||") and } ;
 //! and     = unary { ("&" | "&&") unary } ;
 //! unary   = ("!" | "~") unary | "(" prop ")" | "true" | "false" | atom ;
@@ -277,11 +277,14 @@ impl Parser<'_> {
     }
 
     fn iff(&mut self) -> Result<PropAst, PropError> {
-        let mut lhs = self.implies()?;
-        while *self.peek() == Tok::Iff {
+        let lhs = self.implies()?;
+        if *self.peek() == Tok::Iff {
             self.bump();
             let rhs = self.implies()?;
-            lhs = PropAst::Iff(Box::new(lhs), Box::new(rhs));
+            if *self.peek() == Tok::Iff {
+                return self.err("chained `<->` is ambiguous; add parentheses");
+            }
+            return Ok(PropAst::Iff(Box::new(lhs), Box::new(rhs)));
         }
         Ok(lhs)
     }
@@ -289,7 +292,12 @@ impl Parser<'_> {
         let lhs = self.or()?;
         if *self.peek() == Tok::Implies {
             self.bump();
-            let rhs = self.nested(Self::implies)?;
+            let rhs = self.or()?;
+            if *self.peek() == Tok::Implies {
+                return self.err(
+                    "chained `->` is ambiguous (LTL rules read it left-associative, as flloat does); add parentheses",
+                );
+            }
             return Ok(PropAst::Implies(Box::new(lhs), Box::new(rhs)));
         }
         Ok(lhs)
@@ -719,6 +727,9 @@ mod tests {
         assert_eq!(e.span, 0..7);
         let e = parse_prop("a $ b").unwrap_err();
         assert_eq!(e.span, 2..3);
+        let e = parse_prop("a -> b -> c").unwrap_err();
+        assert!(e.message.contains("chained `->`"), "{e}");
+        assert!(parse_prop("a -> (b -> c)").is_ok());
         let deep = "!".repeat(1000) + "a";
         assert!(
             parse_prop(&deep)
