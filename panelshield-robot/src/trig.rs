@@ -1,0 +1,392 @@
+//! Fast sine/cosine and arctangent kernels for the kinematics hot paths.
+//!
+//! The forward kinematics needs six sine/cosine pairs and the inverse
+//! kinematics about twenty arctangents plus eight verifying forward
+//! kinematics per pose; the platform's `libm` spends about 10 ns on each
+//! call, which alone would exceed the inverse kinematics' time budget. These
+//! kernels are branch-light and accurate to a few units in the last place
+//! (the test `kernels_match_std` bounds them against `std` over millions of
+//! arguments); the kinematics' accuracy target, 1e-10, is five orders of
+//! magnitude coarser.
+//!
+//! Arguments outside the fast path's range (|x| ≥ 2²⁰·π/2 for `sin_cos`,
+//! zeros and non-finite values for `atan2`) are handed to `std`, so the
+//! functions are total and agree with `std` on special values.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+/// π/2 split in three parts for Cody–Waite argument reduction: `HI` keeps
+/// the top 33 significant bits, so `n·HI` is exact for |n| < 2²⁰; `MID` is
+/// the rest of the f64 nearest to π/2 (20 bits, so `n·MID` is exact too);
+/// `LO` is π/2 − `FRAC_PI_2` rounded (the classic 6.123e-17).
+const PIO2_HI: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 20) - 1));
+const PIO2_MID: f64 = FRAC_PI_2 - PIO2_HI;
+const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+/// π − `PI` rounded.
+const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
+/// The largest |n| of the fast reduction path.
+const MAX_QUADRANT: f64 = 1_048_575.0;
+
+// Taylor coefficients (−1)ᵏ/(2k+1)! and (−1)ᵏ/(2k)!; on |r| ≤ π/4 the
+// truncation error is below 1e-19.
+const S3: f64 = -1.0 / 6.0;
+const S5: f64 = 1.0 / 120.0;
+const S7: f64 = -1.0 / 5040.0;
+const S9: f64 = 1.0 / 362_880.0;
+const S11: f64 = -1.0 / 39_916_800.0;
+const S13: f64 = 1.0 / 6_227_020_800.0;
+const S15: f64 = -1.0 / 1_307_674_368_000.0;
+const S17: f64 = 1.0 / 355_687_428_096_000.0;
+const C4: f64 = 1.0 / 24.0;
+const C6: f64 = -1.0 / 720.0;
+const C8: f64 = 1.0 / 40_320.0;
+const C10: f64 = -1.0 / 3_628_800.0;
+const C12: f64 = 1.0 / 479_001_600.0;
+const C14: f64 = -1.0 / 87_178_291_200.0;
+const C16: f64 = 1.0 / 20_922_789_888_000.0;
+const C18: f64 = -1.0 / 6_402_373_705_728_000.0;
+
+/// `floor(x)` for |x| < 2⁶², without a `libm` call (the baseline x86-64
+/// target has no rounding instruction, so `f64::floor` is a function call).
+/// Callers guarantee the range; NaN maps to 0.
+#[inline]
+pub fn floor_small(x: f64) -> f64 {
+    // The cast truncates toward zero.
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `ceil(x)` for |x| < 2⁶² (see [`floor_small`]).
+#[inline]
+pub fn ceil_small(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t < x { t + 1.0 } else { t }
+}
+
+/// Nearest integer (halves rounded up) for |x| < 2⁶² (see [`floor_small`]).
+#[inline]
+pub fn round_small(x: f64) -> f64 {
+    floor_small(x + 0.5)
+}
+
+/// 1.5·2⁵²: adding it rounds a double of magnitude below 2⁵¹ to an integer
+/// (round-to-nearest-even) and leaves that integer, offset by 2⁵¹, in the
+/// low mantissa bits.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+
+/// The reduced argument and the quadrant bits of `x` (|x| within range).
+#[inline(always)]
+fn reduce(x: f64) -> (f64, u64) {
+    let t = x * (2.0 / PI) + ROUNDER;
+    let n = t - ROUNDER;
+    let r = ((x - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
+    // The mantissa holds 2⁵¹ + n, which is n modulo 4 in its low bits.
+    (r, t.to_bits())
+}
+
+/// sin and cos of a reduced argument, then the quadrant fix-up: odd
+/// quadrants swap sin and cos; sin changes sign in quadrants 2 and 3, cos in
+/// 1 and 2.
+#[inline(always)]
+fn kernel(r: f64, q: u64) -> (f64, f64) {
+    let z = r * r;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = (S3 + S5 * z) + z2 * (S7 + S9 * z) + z4 * ((S11 + S13 * z) + z2 * (S15 + S17 * z));
+    let pc = (C4 + C6 * z) + z2 * (C8 + C10 * z) + z4 * ((C12 + C14 * z) + z2 * (C16 + C18 * z));
+    let sin_r = r + r * z * ps;
+    let cos_r = (1.0 - 0.5 * z) + z2 * pc;
+    let (a, b) = if q & 1 == 0 {
+        (sin_r, cos_r)
+    } else {
+        (cos_r, sin_r)
+    };
+    let s = f64::from_bits(a.to_bits() ^ ((q & 2) << 62));
+    let c = f64::from_bits(b.to_bits() ^ ((q.wrapping_add(1) & 2) << 62));
+    (s, c)
+}
+
+/// Arguments up to this magnitude take the fast path (|n| < 2²⁰, so that
+/// `n·PIO2_HI` and `n·PIO2_MID` are exact).
+const FAST_LIMIT: f64 = (MAX_QUADRANT - 1.0) * FRAC_PI_2;
+
+/// `(sin x, cos x)`.
+///
+/// Cody–Waite reduction to r ∈ [−π/4, π/4], then the Taylor polynomials of
+/// sin and cos evaluated by Estrin's scheme (short dependency chains), and a
+/// branch-free quadrant fix-up.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    // NaN fails the comparison and goes to std too.
+    if x.abs() <= FAST_LIMIT {
+        let (r, q) = reduce(x);
+        kernel(r, q)
+    } else {
+        x.sin_cos()
+    }
+}
+
+/// `sin_cos` of `N` arguments at once (see [`sin_cos6`]).
+#[inline(always)]
+pub fn sin_cos_batch<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    if x.iter().all(|v| v.abs() <= FAST_LIMIT) {
+        for i in 0..N {
+            let (r, q) = reduce(x[i]);
+            (s[i], c[i]) = kernel(r, q);
+        }
+    } else {
+        for i in 0..N {
+            (s[i], c[i]) = sin_cos(x[i]);
+        }
+    }
+    (s, c)
+}
+
+/// `sin_cos` of six arguments at once (one forward kinematics' worth).
+#[inline(always)]
+pub fn sin_cos6(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
+    sin_cos_batch(x)
+}
+
+/// atan(k/8) for k = 0…8, correctly rounded (checked against `std` by the
+/// test `atan_table_matches_std`).
+const ATAN_EIGHTHS: [f64; 9] = [
+    0.0,
+    0.124_354_994_546_761_44,
+    0.244_978_663_126_864_14,
+    0.358_770_670_270_572_25,
+    0.463_647_609_000_806_1,
+    0.558_599_315_343_562_4,
+    0.643_501_108_793_284_4,
+    0.718_829_999_621_624_5,
+    FRAC_PI_4,
+];
+
+/// `atan2(y, x)`, the angle of the vector `(x, y)` in [−π, π].
+#[inline(always)]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    if special(y, x) {
+        y.atan2(x)
+    } else {
+        atan2_core(y, x)
+    }
+}
+
+/// Zero abscissae, infinities and NaN keep std's conventions (signed zeros,
+/// exact ±π/2).
+#[inline(always)]
+fn special(y: f64, x: f64) -> bool {
+    // NaN fails both comparisons.
+    !(x.abs() < f64::INFINITY && y.abs() < f64::INFINITY) || x == 0.0
+}
+
+/// `atan2` of several vectors at once: one straight loop of independent
+/// evaluations, which the processor overlaps.
+#[inline(always)]
+pub fn atan2_batch<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    if (0..N).any(|i| special(y[i], x[i])) {
+        for i in 0..N {
+            out[i] = atan2(y[i], x[i]);
+        }
+    } else {
+        for i in 0..N {
+            out[i] = atan2_core(y[i], x[i]);
+        }
+    }
+    out
+}
+
+/// atan2 for finite `y` and finite non-zero `x`.
+#[inline(always)]
+fn atan2_core(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let steep = ay > ax;
+    let n = if steep { ax } else { ay };
+    let d = if steep { ay } else { ax };
+    // t = n/d ∈ [0, 1]: atan(t) = atan(c) + atan(u), u = (t − c)/(1 + t·c),
+    // with c = k/8 the eighth nearest to t, so that |u| ≤ 1/16 and seven
+    // odd Taylor terms leave a truncation error below 1e-19. The two
+    // divisions are serial within one call, but the batched callers have
+    // many independent calls in flight.
+    let t = n / d;
+    // t ≥ 0, so the truncating cast rounds 8t to the nearest integer.
+    let k = ((t * 8.0 + 0.5) as usize).min(8);
+    let c = k as f64 * 0.125;
+    let u = (t - c) / (1.0 + t * c);
+    let z = u * u;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let p = (1.0 / 3.0 - z * (1.0 / 5.0))
+        + z2 * (1.0 / 7.0 - z * (1.0 / 9.0))
+        + z4 * (1.0 / 11.0 - z * (1.0 / 13.0));
+    let a = ATAN_EIGHTHS[k] + (u - u * z * p);
+    let a = if steep {
+        (PIO2_HI - a) + PIO2_MID + PIO2_LO
+    } else {
+        a
+    };
+    let a = if x < 0.0 { (PI - a) + PI_LO } else { a };
+    // a ≥ 0 here: give it the sign of y (−0.0 included, as std does).
+    f64::from_bits(a.to_bits() | (y.to_bits() & (1u64 << 63)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic xorshift generator.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        // Error in units of the last place of the larger magnitude, with a
+        // floor at the subnormal-free ulp of 1e-300 for values near zero.
+        let scale = a.abs().max(b.abs()).max(1e-300);
+        let ulp = f64::from_bits(scale.to_bits() + 1) - scale;
+        (a - b).abs() / ulp
+    }
+
+    #[test]
+    fn small_rounding_matches_std() {
+        let mut rng = Rng(42);
+        for i in 0..200_000 {
+            let x = match i % 3 {
+                0 => (rng.next() - 0.5) * 40.0,
+                1 => ((rng.next() - 0.5) * 40.0).round() + [0.0, 0.5, -0.5, 1e-12, -1e-12][i % 5],
+                _ => (rng.next() - 0.5) * 1e15,
+            };
+            assert_eq!(floor_small(x), x.floor(), "floor {x}");
+            assert_eq!(ceil_small(x), x.ceil(), "ceil {x}");
+            assert_eq!(round_small(x), (x + 0.5).floor(), "round {x}");
+        }
+        assert_eq!(floor_small(-0.5), -1.0);
+        assert_eq!(ceil_small(-0.5), 0.0);
+        assert_eq!(round_small(2.5), 3.0);
+    }
+
+    #[test]
+    fn reduction_constants() {
+        assert_eq!(PIO2_HI + PIO2_MID, FRAC_PI_2);
+        assert_eq!(PIO2_HI.to_bits() & ((1u64 << 20) - 1), 0);
+        assert_eq!(PIO2_LO, FRAC_PI_2.cos());
+        assert_eq!(PI_LO, PI.sin());
+    }
+
+    #[test]
+    fn atan_table_matches_std() {
+        for (k, &v) in ATAN_EIGHTHS.iter().enumerate() {
+            assert_eq!(v, (k as f64 / 8.0).atan(), "atan({k}/8)");
+        }
+    }
+
+    #[test]
+    fn kernels_match_std() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut worst_sin, mut worst_cos, mut worst_atan) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut abs_sc, mut abs_atan) = (0.0f64, 0.0f64);
+        let mut checked = 0usize;
+        for i in 0..1_000_000 {
+            // Angles over ±8π, plus points crowded at multiples of π/4.
+            let x = match i % 4 {
+                0 => (rng.next() - 0.5) * 16.0 * PI,
+                1 => ((rng.next() * 32.0).round() - 16.0) * FRAC_PI_4 + (rng.next() - 0.5) * 1e-6,
+                2 => (rng.next() - 0.5) * 1e-3,
+                _ => (rng.next() - 0.5) * 2e5,
+            };
+            let (s, c) = sin_cos(x);
+            let (rs, rc) = x.sin_cos();
+            worst_sin = worst_sin.max(ulps(s, rs));
+            worst_cos = worst_cos.max(ulps(c, rc));
+            abs_sc = abs_sc.max((s - rs).abs()).max((c - rc).abs());
+            let (y, xx) = match i % 3 {
+                0 => ((rng.next() - 0.5) * 4.0, (rng.next() - 0.5) * 4.0),
+                1 => ((rng.next() - 0.5) * 1e-9, (rng.next() - 0.5) * 2.0),
+                _ => ((rng.next() - 0.5) * 2.0, (rng.next() - 0.5) * 1e-12),
+            };
+            let a = atan2(y, xx);
+            let ra = y.atan2(xx);
+            worst_atan = worst_atan.max(ulps(a, ra));
+            abs_atan = abs_atan.max((a - ra).abs());
+            checked += 1;
+        }
+        assert_eq!(checked, 1_000_000, "nothing was tested");
+        // Absolute errors matter for the kinematics; ulps near zero crossings
+        // of sin/cos are not meaningful, so both are bounded.
+        assert!(abs_sc <= 4.5e-16, "sin/cos abs error {abs_sc:e}");
+        assert!(abs_atan <= 4.5e-16, "atan2 abs error {abs_atan:e}");
+        assert!(worst_atan <= 2.0, "atan2 error {worst_atan} ulp");
+        // sin and cos near their zeros: the reduced argument is exact to
+        // ~1e-32, so relative errors stay small there too.
+        assert!(
+            worst_sin <= 2.0 && worst_cos <= 2.0,
+            "sin {worst_sin} ulp, cos {worst_cos} ulp"
+        );
+    }
+
+    #[test]
+    fn batches_match_scalars() {
+        let mut rng = Rng(77);
+        for _ in 0..10_000 {
+            let y: [f64; 5] = std::array::from_fn(|_| (rng.next() - 0.5) * 3.0);
+            let x: [f64; 5] = std::array::from_fn(|_| (rng.next() - 0.5) * 3.0);
+            let a = atan2_batch(&y, &x);
+            for i in 0..5 {
+                assert_eq!(a[i], atan2(y[i], x[i]));
+            }
+            let q: [f64; 6] = std::array::from_fn(|_| (rng.next() - 0.5) * 20.0);
+            let (s, c) = sin_cos6(&q);
+            for i in 0..6 {
+                assert_eq!((s[i], c[i]), sin_cos(q[i]));
+            }
+        }
+        // Special values route the whole batch through the scalar path.
+        let a = atan2_batch(&[1.0, 0.0, f64::NAN], &[0.0, -1.0, 1.0]);
+        assert_eq!(a[0], std::f64::consts::FRAC_PI_2);
+        assert_eq!(a[1], PI);
+        assert!(a[2].is_nan());
+        let (s, _) = sin_cos6(&[0.0, 1.0, 2.0, 3.0, 4.0, f64::INFINITY]);
+        assert!(s[5].is_nan());
+        assert_eq!(s[1], 1f64.sin());
+    }
+
+    #[test]
+    fn special_values_follow_std() {
+        for &(y, x) in &[
+            (0.0, 0.0),
+            (-0.0, 0.0),
+            (0.0, -0.0),
+            (-0.0, -0.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, -0.0),
+            (f64::INFINITY, 1.0),
+            (1.0, f64::NEG_INFINITY),
+        ] {
+            assert_eq!(
+                atan2(y, x).to_bits(),
+                y.atan2(x).to_bits(),
+                "atan2({y}, {x})"
+            );
+        }
+        assert!(atan2(f64::NAN, 1.0).is_nan());
+        assert!(sin_cos(f64::NAN).0.is_nan());
+        assert!(sin_cos(f64::INFINITY).1.is_nan());
+        assert_eq!(sin_cos(1e300), 1e300f64.sin_cos());
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(atan2(1.0, 1.0), FRAC_PI_4);
+        assert_eq!(atan2(1.0, -1.0), 3.0 * FRAC_PI_4);
+        assert_eq!(atan2(0.0, -1.0), PI);
+        assert_eq!(atan2(1.0, 0.0), FRAC_PI_2);
+    }
+}
