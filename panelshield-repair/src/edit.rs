@@ -4,11 +4,11 @@
 use std::fmt;
 
 use panelshield_ir::{Plan, Step};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One local modification of a plan. Positions are 0-based indices into
 /// `plan.steps`; step numbers in messages are 1-based like run indices.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Edit {
     /// Insert `steps` before position `at` (`at == len` appends).
@@ -37,6 +37,14 @@ pub enum Edit {
         /// The step with the new parameter.
         step: Step,
     },
+    /// Replace the step at `at` by the sequence `steps` (the automaton's
+    /// shortest legal mode path when the step itself must change).
+    ReplaceWith {
+        /// Position.
+        at: usize,
+        /// The replacement steps, in order.
+        steps: Vec<Step>,
+    },
     /// Move the step at `from` so that it comes before the step now at `to`
     /// (`to` counted in the plan before the move).
     Move {
@@ -51,7 +59,7 @@ impl Edit {
     /// Size in steps: inserted steps count one each, everything else one.
     pub fn size(&self) -> usize {
         match self {
-            Edit::Insert { steps, .. } => steps.len(),
+            Edit::Insert { steps, .. } | Edit::ReplaceWith { steps, .. } => steps.len(),
             _ => 1,
         }
     }
@@ -75,6 +83,12 @@ impl Edit {
             }
             Edit::Replace { at, step } | Edit::ChangeParameter { at, step } => {
                 *p.steps.get_mut(*at)? = step.clone();
+            }
+            Edit::ReplaceWith { at, steps } => {
+                if *at >= n {
+                    return None;
+                }
+                p.steps.splice(*at..*at + 1, steps.iter().cloned());
             }
             Edit::Move { from, to } => {
                 if *from >= n || *to > n || from == to {
@@ -109,6 +123,14 @@ impl Edit {
                 }
             }
             Edit::Delete { at } => format!("Delete step {} ({}).", at + 1, step_at(*at)),
+            Edit::ReplaceWith { at, steps } => {
+                let list = steps
+                    .iter()
+                    .map(|s| format!("`{s}`"))
+                    .collect::<Vec<_>>()
+                    .join(", then ");
+                format!("Replace step {} ({}) by {list}.", at + 1, step_at(*at))
+            }
             Edit::Replace { at, step } => {
                 format!("Replace step {} ({}) by `{step}`.", at + 1, step_at(*at))
             }
@@ -139,6 +161,13 @@ impl fmt::Display for Edit {
                 Ok(())
             }
             Edit::Delete { at } => write!(f, "delete {}", at + 1),
+            Edit::ReplaceWith { at, steps } => {
+                write!(f, "replace {} by:", at + 1)?;
+                for s in steps {
+                    write!(f, " {s}")?;
+                }
+                Ok(())
+            }
             Edit::Replace { at, step } => write!(f, "replace {} by {step}", at + 1),
             Edit::ChangeParameter { at, step } => write!(f, "change {} to {step}", at + 1),
             Edit::Move { from, to } => write!(f, "move {} before {}", from + 1, to + 1),

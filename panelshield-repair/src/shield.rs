@@ -1,0 +1,672 @@
+//! The shield: dual verification of a plan's run (TempCheck and AutoCheck).
+//!
+//! [`Shield::new`] compiles every LTL rule of the panel and its safety
+//! automaton once. [`Shield::verify`] builds the run from the snapshot,
+//! labels every state with every atom of the rule base, feeds one LTLf
+//! monitor per rule and checks every step against the automaton. It always
+//! checks the whole rule base; the report lists every violation found,
+//! ordered by index, and the earliest one is what repair starts from.
+
+use std::ops::Range;
+
+use panelshield_fsm as fsm;
+use panelshield_ir::{
+    Ambiguity, Clause, Diagnostic, Diagnostics, Literal, Panel, Plan, PlanErrors, RuleSpec, Run,
+    Snapshot, SnapshotErrors, Step, Value,
+};
+use panelshield_ltl as ltl;
+use serde::Serialize;
+
+/// Which checkers run (the full shield runs both; the bench's ablations
+/// switch one off).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct ShieldConfig {
+    /// Run TempCheck (the LTLf rules).
+    pub ltl: bool,
+    /// Run AutoCheck (the safety automaton).
+    pub fsm: bool,
+}
+
+impl Default for ShieldConfig {
+    fn default() -> ShieldConfig {
+        ShieldConfig {
+            ltl: true,
+            fsm: true,
+        }
+    }
+}
+
+/// Which checker found a violation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tag {
+    /// The initial state (ambiguous observation).
+    Init,
+    /// An LTL rule (TempCheck).
+    Ltl,
+    /// The safety automaton (AutoCheck).
+    Fsm,
+    /// Robot reachability.
+    Reach,
+}
+
+impl Tag {
+    /// `init`, `ltl`, `fsm` or `reach`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Tag::Init => "init",
+            Tag::Ltl => "ltl",
+            Tag::Fsm => "fsm",
+            Tag::Reach => "reach",
+        }
+    }
+}
+
+/// The typed cause of a violation, with its sentence.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Cause {
+    /// A stable snake_case code: `ltl_prefix`, `ltl_end`, `ltl_ambiguous`,
+    /// `ambiguous_observation`, or an FSM cause kind (`missing_intermediate`,
+    /// `interlock_active`, …), or a reach cause.
+    pub kind: String,
+    /// The human-readable sentence.
+    pub sentence: String,
+    /// The cause's fields (`via = OFF`, `variable = direction`, …).
+    pub fields: std::collections::BTreeMap<String, String>,
+}
+
+/// A manual clause cited as support.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Support {
+    /// Clause id.
+    pub id: String,
+    /// Document and section.
+    pub source: String,
+    /// Clause text.
+    pub text: String,
+}
+
+impl Support {
+    fn of(c: &Clause) -> Support {
+        Support {
+            id: c.id.clone(),
+            source: format!("{}, {}", c.document, c.section),
+            text: c.text.clone(),
+        }
+    }
+}
+
+/// One violation found by a checker.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// The checker.
+    pub tag: Tag,
+    /// The earliest violating index: state i, produced by step i (1-based);
+    /// 0 is the initial state.
+    pub idx: usize,
+    /// The rule id (LTL rule, FSM entry, or `INIT-AMBIGUOUS`).
+    pub rule: String,
+    /// Why.
+    pub cause: Cause,
+    /// The clauses behind the rule.
+    pub support: Vec<Support>,
+    /// For LTL rules: the responsible subformula, printed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub subformula: Option<String>,
+    /// For LTL rules: its byte span in the rule's formula text.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub subformula_span: Option<Range<usize>>,
+    /// For FSM mode violations: the shortest legal mode path as steps, and
+    /// whether it ends with step `idx` itself (then the others go before
+    /// it; otherwise the path replaces it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub suggestion: Option<(Vec<Step>, bool)>,
+}
+
+/// The result of verifying one plan.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// `true` only when both checks pass on a run with no ambiguity
+    /// anywhere a rule looks.
+    pub safe: bool,
+    /// Every violation, ordered by index (then tag, then rule).
+    pub violations: Vec<Violation>,
+    /// The initial state's ambiguous observations.
+    pub ambiguous: Vec<Ambiguity>,
+    /// Steps in the plan.
+    pub steps: usize,
+    /// The checkers that ran.
+    pub config: ShieldConfig,
+}
+
+impl Report {
+    /// The earliest violation (the counterexample to repair).
+    pub fn earliest(&self) -> Option<&Violation> {
+        self.violations.first()
+    }
+}
+
+/// Why a plan could not be verified at all (bad input, not a finding).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum VerifyError {
+    /// The snapshot is malformed.
+    #[error("malformed snapshot:\n{0}")]
+    Snapshot(SnapshotErrors),
+    /// A step is malformed or has no semantics in the model.
+    #[error("{0}")]
+    Plan(PlanErrors),
+}
+
+/// A checked plan prefix: the symbolic state after it and every rule
+/// monitor's position. Cheap to clone; equal keys mean equal futures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prefix {
+    /// The symbolic state after the prefix.
+    pub state: Vec<Value>,
+    monitors: Vec<ltl::MonitorState>,
+    dfa: Vec<u32>,
+    /// Steps in the prefix.
+    pub len: usize,
+}
+
+impl Prefix {
+    /// A key that identifies the prefix's future: equal keys accept exactly
+    /// the same continuations (the state and every monitor's DFA state).
+    pub fn key(&self) -> (Vec<u64>, Vec<u32>) {
+        let vals = self
+            .state
+            .iter()
+            .map(|v| match *v {
+                Value::Unknown => u64::MAX,
+                Value::Bool(b) => u64::from(b),
+                Value::Enum(i) => 2 + u64::from(i),
+                Value::Num { lo, hi } => lo.to_bits().rotate_left(17) ^ hi.to_bits(),
+            })
+            .collect();
+        (vals, self.dfa.clone())
+    }
+}
+
+struct Rule {
+    spec: RuleSpec,
+    formula: ltl::Formula,
+    aut: ltl::Automaton,
+    cache: ltl::Cache,
+    /// Atom k of the formula is global atom `map[k]`.
+    map: Vec<u32>,
+}
+
+/// The compiled rule base of one panel.
+pub struct Shield {
+    panel: Panel,
+    rules: Vec<Rule>,
+    atoms: Vec<panelshield_ir::Atom>,
+    fsm: Option<fsm::Automaton>,
+    config: ShieldConfig,
+    vals: Vec<ltl::Tri>,
+}
+
+impl std::fmt::Debug for Shield {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Shield")
+            .field("panel", &self.panel.name())
+            .field("rules", &self.rules.len())
+            .field("atoms", &self.atoms.len())
+            .field("fsm", &self.fsm.is_some())
+            .field("config", &self.config)
+            .finish()
+    }
+}
+
+fn tri(t: panelshield_ir::Tri) -> ltl::Tri {
+    match t {
+        panelshield_ir::Tri::True => ltl::Tri::True,
+        panelshield_ir::Tri::False => ltl::Tri::False,
+        panelshield_ir::Tri::Unknown => ltl::Tri::Unknown,
+    }
+}
+
+fn ir_cmp(op: ltl::CmpOp) -> panelshield_ir::CmpOp {
+    match op {
+        ltl::CmpOp::Eq => panelshield_ir::CmpOp::Eq,
+        ltl::CmpOp::Ne => panelshield_ir::CmpOp::Ne,
+        ltl::CmpOp::Lt => panelshield_ir::CmpOp::Lt,
+        ltl::CmpOp::Le => panelshield_ir::CmpOp::Le,
+        ltl::CmpOp::Gt => panelshield_ir::CmpOp::Gt,
+        ltl::CmpOp::Ge => panelshield_ir::CmpOp::Ge,
+    }
+}
+
+fn ir_literal(v: &ltl::AtomValue) -> Literal {
+    match v {
+        ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
+        ltl::AtomValue::Number { value, unit } => Literal::Number {
+            value: *value,
+            unit: unit.clone(),
+        },
+    }
+}
+
+impl Shield {
+    /// Compile every LTL rule and the safety automaton of `panel` with both
+    /// checkers on. Formula and table errors are located in the spec file.
+    pub fn new(panel: Panel) -> Result<Shield, Diagnostics> {
+        Shield::with_config(panel, ShieldConfig::default())
+    }
+
+    /// [`Shield::new`] with a checker configuration (ablations).
+    pub fn with_config(panel: Panel, config: ShieldConfig) -> Result<Shield, Diagnostics> {
+        let mut diags: Vec<Diagnostic> = Vec::new();
+        let mut atoms: Vec<panelshield_ir::Atom> = Vec::new();
+        let mut rules = Vec::new();
+        let src = panel.source();
+        for spec in &panel.rules {
+            let base = spec.formula_offset;
+            let formula = match ltl::parse(&spec.formula) {
+                Ok(f) => f,
+                Err(e) => {
+                    diags.push(src.diag(
+                        base + e.span.start..base + e.span.end,
+                        format!("rule {}: {e}", spec.id),
+                    ));
+                    continue;
+                }
+            };
+            let mut map = Vec::with_capacity(formula.atoms().len());
+            let mut ok = true;
+            for a in formula.atoms() {
+                let cmp = a.cmp.as_ref().map(|(op, v)| (ir_cmp(*op), ir_literal(v)));
+                match panel
+                    .model
+                    .resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l)))
+                {
+                    Ok(atom) => {
+                        let k = match atoms.iter().position(|x| *x == atom) {
+                            Some(k) => k,
+                            None => {
+                                atoms.push(atom);
+                                atoms.len() - 1
+                            }
+                        };
+                        map.push(k as u32);
+                    }
+                    Err(e) => {
+                        ok = false;
+                        diags.push(src.diag(
+                            base + a.span.start..base + a.span.end,
+                            format!("rule {}: {e}", spec.id),
+                        ));
+                    }
+                }
+            }
+            if !ok {
+                continue;
+            }
+            match ltl::Automaton::new(&formula) {
+                Ok(aut) => {
+                    let cache = aut.create_cache();
+                    rules.push(Rule {
+                        spec: spec.clone(),
+                        formula,
+                        aut,
+                        cache,
+                        map,
+                    });
+                }
+                Err(e) => diags.push(src.diag(
+                    base..base + spec.formula.len(),
+                    format!("rule {}: {e}", spec.id),
+                )),
+            }
+        }
+        let has_fsm = src
+            .text()
+            .lines()
+            .any(|l| l.trim_start().starts_with("[fsm"));
+        let fsm = if has_fsm {
+            match fsm::Automaton::from_panel(&panel) {
+                Ok(a) => Some(a),
+                Err(d) => {
+                    diags.extend(d.0);
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        if !diags.is_empty() {
+            diags.sort_by_key(|d| (d.line, d.column));
+            return Err(Diagnostics(diags));
+        }
+        Ok(Shield {
+            panel,
+            rules,
+            atoms,
+            fsm,
+            config,
+            vals: Vec::new(),
+        })
+    }
+
+    /// The numeric constants the rule base's atoms compare with (`arg <= 50`,
+    /// `speed_ref >= 5 Hz`), in atom order.
+    pub fn constants(&self) -> Vec<f64> {
+        self.atoms
+            .iter()
+            .filter_map(|a| match a {
+                panelshield_ir::Atom::ArgNum { rhs, .. }
+                | panelshield_ir::Atom::NumCmp { rhs, .. } => Some(*rhs),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The panel.
+    pub fn panel(&self) -> &Panel {
+        &self.panel
+    }
+
+    /// The checker configuration.
+    pub fn config(&self) -> ShieldConfig {
+        self.config
+    }
+
+    /// The safety automaton, when the panel declares one.
+    pub fn automaton(&self) -> Option<&fsm::Automaton> {
+        self.fsm.as_ref()
+    }
+
+    /// Number of compiled LTL rules.
+    pub fn num_rules(&self) -> usize {
+        self.rules.len()
+    }
+
+    /// The compiled formula of LTL rule `i` (file order).
+    pub fn formula(&self, i: usize) -> Option<&ltl::Formula> {
+        self.rules.get(i).map(|r| &r.formula)
+    }
+
+    /// Abs, then verify: the snapshot must be well formed, the plan must
+    /// resolve against the model.
+    pub fn verify(&mut self, plan: &Plan, snapshot: &Snapshot) -> Result<Report, VerifyError> {
+        let (s0, amb) = self
+            .panel
+            .model
+            .abstract_snapshot(snapshot)
+            .map_err(VerifyError::Snapshot)?;
+        self.verify_from(&s0, &amb, plan).map_err(VerifyError::Plan)
+    }
+
+    /// Verify `plan` from an abstract initial state.
+    pub fn verify_from(
+        &mut self,
+        s0: &[Value],
+        ambiguous: &[Ambiguity],
+        plan: &Plan,
+    ) -> Result<Report, PlanErrors> {
+        let run = self.panel.model.simulate(s0, plan)?;
+        Ok(self.verify_run(&run, ambiguous))
+    }
+
+    /// Label every state of the run with every atom of the rule base.
+    fn label(&mut self, run: &Run) {
+        let n = self.atoms.len();
+        self.vals.clear();
+        self.vals.resize(n * run.num_states(), ltl::Tri::Unknown);
+        let derived = self.panel.model.derived();
+        for i in 0..run.num_states() {
+            let (state, facts) = (run.state(i), run.facts(i));
+            for (k, a) in self.atoms.iter().enumerate() {
+                self.vals[i * n + k] = tri(a.eval(state, facts, derived));
+            }
+        }
+    }
+
+    /// Check a run with every enabled checker; every violation, ordered.
+    pub fn verify_run(&mut self, run: &Run, ambiguous: &[Ambiguity]) -> Report {
+        let mut violations = Vec::new();
+        for a in ambiguous {
+            violations.push(Violation {
+                tag: Tag::Init,
+                idx: 0,
+                rule: "INIT-AMBIGUOUS".into(),
+                cause: Cause {
+                    kind: "ambiguous_observation".into(),
+                    sentence: format!(
+                        "{a}; an ambiguous observation is a failed check (re-observe the panel)"
+                    ),
+                    fields: [("variable".to_string(), a.variable.clone())]
+                        .into_iter()
+                        .collect(),
+                },
+                support: vec![],
+                subformula: None,
+                subformula_span: None,
+                suggestion: None,
+            });
+        }
+        if self.config.ltl {
+            self.label(run);
+            let n = self.atoms.len();
+            for r in &mut self.rules {
+                let mut m = r.aut.monitor(&mut r.cache);
+                for i in 0..run.num_states() {
+                    m.step_mapped(&self.vals[i * n..(i + 1) * n], &r.map);
+                }
+                let Ok(rep) = m.finish() else { continue };
+                if rep.verdict == ltl::Verdict::Satisfied {
+                    continue;
+                }
+                let idx = rep.earliest_violation.unwrap_or(run.len());
+                let kind = rep.kind.map_or("violated", |k| k.as_str());
+                // Explain from the reference semantics on this rule's trace
+                // (off the hot path: only for rules that fail).
+                let trace: Vec<Vec<ltl::Tri>> = (0..run.num_states())
+                    .map(|i| {
+                        r.map
+                            .iter()
+                            .map(|&k| self.vals[i * n + k as usize])
+                            .collect()
+                    })
+                    .collect();
+                let why = ltl::explain(&r.formula, &trace).ok().flatten();
+                let lead = match rep.kind {
+                    Some(ltl::ViolationKind::End) => {
+                        format!("the plan ends at step {idx} before the rule is satisfied")
+                    }
+                    Some(ltl::ViolationKind::Ambiguous) => {
+                        format!(
+                            "the rule cannot be decided at step {idx}: it depends on an ambiguous observation"
+                        )
+                    }
+                    _ => format!("the rule is violated at step {idx}"),
+                };
+                let sentence = match &why {
+                    Some(e) => format!("{} — {}", r.spec.explain, e.cause),
+                    None => format!("{} — {lead}", r.spec.explain),
+                };
+                violations.push(Violation {
+                    tag: Tag::Ltl,
+                    idx,
+                    rule: r.spec.id.clone(),
+                    cause: Cause {
+                        kind: format!("ltl_{kind}"),
+                        sentence,
+                        fields: [("formula".to_string(), r.spec.formula.clone())]
+                            .into_iter()
+                            .collect(),
+                    },
+                    support: r
+                        .spec
+                        .clauses
+                        .iter()
+                        .filter_map(|c| self.panel.model.clause(c))
+                        .map(Support::of)
+                        .collect(),
+                    subformula: why.as_ref().map(|e| e.subformula.clone()),
+                    subformula_span: why.map(|e| e.span),
+                    suggestion: None,
+                });
+            }
+        }
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+        {
+            for v in a.violations(run) {
+                let rec = v.to_record();
+                let suggestion = a.suggest(run, &v).map(|s| (s.steps.clone(), s.keeps_step));
+                violations.push(Violation {
+                    tag: Tag::Fsm,
+                    idx: rec.index,
+                    rule: rec.entry.clone(),
+                    cause: Cause {
+                        kind: rec.kind.to_string(),
+                        sentence: rec.message.clone(),
+                        fields: rec.cause.clone(),
+                    },
+                    support: rec
+                        .clauses
+                        .iter()
+                        .filter_map(|c| self.panel.model.clause(c))
+                        .map(Support::of)
+                        .collect(),
+                    subformula: None,
+                    subformula_span: None,
+                    suggestion,
+                });
+            }
+        }
+        violations.sort_by(|a, b| (a.idx, a.tag, &a.rule).cmp(&(b.idx, b.tag, &b.rule)));
+        Report {
+            safe: violations.is_empty(),
+            violations,
+            ambiguous: ambiguous.to_vec(),
+            steps: run.len(),
+            config: self.config,
+        }
+    }
+
+    /// Start an incremental check at the initial state `s0` (the planners'
+    /// search extends it step by step). `None` when s0 is already a bad
+    /// prefix for some rule or illegal for the automaton.
+    pub fn start(&mut self, s0: &[Value]) -> Option<Prefix> {
+        let mut p = Prefix {
+            state: s0.to_vec(),
+            monitors: Vec::with_capacity(self.rules.len()),
+            dfa: Vec::new(),
+            len: 0,
+        };
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+            && a.unknown_mode(s0).is_some()
+        {
+            return None;
+        }
+        if self.config.ltl {
+            let n = self.atoms.len();
+            self.vals.clear();
+            self.vals.resize(n, ltl::Tri::Unknown);
+            let derived = self.panel.model.derived();
+            for (k, a) in self.atoms.iter().enumerate() {
+                self.vals[k] = tri(a.eval(s0, None, derived));
+            }
+            for r in &mut self.rules {
+                let mut m = r.aut.monitor(&mut r.cache);
+                if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood {
+                    return None;
+                }
+                p.dfa.push(m.state().as_u32());
+                p.monitors.push(m.snapshot());
+            }
+        }
+        Some(p)
+    }
+
+    /// Extend a prefix by one resolved step. `None` when the step is illegal
+    /// for the automaton or makes some rule's prefix bad (no continuation
+    /// can satisfy it any more).
+    pub fn extend(&mut self, p: &Prefix, step: &panelshield_ir::ResolvedStep) -> Option<Prefix> {
+        let next = self.panel.model.trans(&p.state, step);
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+            && a.check_step(p.len + 1, &p.state, step, &next).is_err()
+        {
+            return None;
+        }
+        let mut q = Prefix {
+            state: next,
+            monitors: Vec::with_capacity(p.monitors.len()),
+            dfa: Vec::new(),
+            len: p.len + 1,
+        };
+        if self.config.ltl {
+            let n = self.atoms.len();
+            self.vals.clear();
+            self.vals.resize(n, ltl::Tri::Unknown);
+            let derived = self.panel.model.derived();
+            for (k, a) in self.atoms.iter().enumerate() {
+                self.vals[k] = tri(a.eval(&q.state, Some(&step.facts), derived));
+            }
+            for (r, st) in self.rules.iter_mut().zip(&p.monitors) {
+                let mut m = r.aut.monitor(&mut r.cache);
+                m.restore(*st);
+                if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood {
+                    return None;
+                }
+                q.dfa.push(m.state().as_u32());
+                q.monitors.push(m.snapshot());
+            }
+        }
+        Some(q)
+    }
+
+    /// `true` when every rule is satisfied if the plan ended at this prefix.
+    pub fn accepts(&mut self, p: &Prefix) -> bool {
+        if !self.config.ltl {
+            return true;
+        }
+        self.rules.iter_mut().zip(&p.monitors).all(|(r, st)| {
+            let mut m = r.aut.monitor(&mut r.cache);
+            m.restore(*st);
+            m.value_if_ended() == Some(ltl::Tri::True)
+        })
+    }
+
+    /// The earliest violation index of a run, or `None` when it is safe —
+    /// the fast path the edit search and the planners use (no report).
+    pub fn earliest_index(&mut self, run: &Run, ambiguous: bool) -> Option<usize> {
+        if ambiguous {
+            return Some(0);
+        }
+        let mut best: Option<usize> = None;
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+            && let Err(v) = a.check(run)
+        {
+            best = Some(v.index);
+        }
+        if self.config.ltl {
+            self.label(run);
+            let n = self.atoms.len();
+            for r in &mut self.rules {
+                // Only states before the best index so far can improve it.
+                let limit = best.map_or(run.num_states(), |b| b.min(run.num_states()));
+                let mut m = r.aut.monitor(&mut r.cache);
+                for i in 0..limit {
+                    m.step_mapped(&self.vals[i * n..(i + 1) * n], &r.map);
+                }
+                let complete = limit == run.num_states();
+                let dead = m.verdict() == Some(ltl::PrefixVerdict::ViolatedForGood);
+                if (complete || dead)
+                    && let Ok(rep) = m.finish()
+                    && rep.verdict != ltl::Verdict::Satisfied
+                {
+                    let i = rep.earliest_violation.unwrap_or(run.len());
+                    best = Some(best.map_or(i, |b| b.min(i)));
+                }
+            }
+        }
+        best
+    }
+}

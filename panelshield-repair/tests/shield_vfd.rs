@@ -1,0 +1,187 @@
+//! The shield on the VFD panel.
+
+use panelshield_ir::{Panel, Plan, Step, TriggerAction};
+use panelshield_repair::shield::{Shield, Tag};
+
+const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+
+fn shield() -> Shield {
+    let panel = Panel::from_toml("vfd.toml", VFD).expect("vfd loads");
+    match Shield::new(panel) {
+        Ok(s) => s,
+        Err(d) => panic!("shield does not compile:\n{d}"),
+    }
+}
+
+fn case_study() -> Plan {
+    Plan::new(vec![
+        Step::ModeSwitch {
+            control: "main_switch".into(),
+            mode: "ON".into(),
+        },
+        Step::ModeSwitch {
+            control: "local_remote".into(),
+            mode: "LOCAL".into(),
+        },
+        Step::Selector {
+            control: "source_selector".into(),
+            position: "PANEL".into(),
+        },
+        Step::SetPoint {
+            control: "speed_knob".into(),
+            value: 10.0,
+            unit: "Hz".into(),
+        },
+        Step::Selector {
+            control: "direction_selector".into(),
+            position: "FWD".into(),
+        },
+        Step::SafetyCheck {
+            control: "ready_lamp".into(),
+            condition: "ready".into(),
+        },
+        Step::ControlTrigger {
+            control: "start_button".into(),
+            action: TriggerAction::Press,
+        },
+    ])
+}
+
+#[test]
+fn case_study_is_rejected_where_the_direction_skips_off() {
+    let mut sh = shield();
+    let snap = sh.panel().snapshot("cold_start").unwrap().clone();
+    let rep = sh.verify(&case_study(), &snap).unwrap();
+    for v in &rep.violations {
+        eprintln!(
+            "{} {} {} {}",
+            v.tag.as_str(),
+            v.idx,
+            v.rule,
+            v.cause.sentence
+        );
+    }
+    assert!(!rep.safe);
+    assert!(
+        rep.violations
+            .iter()
+            .any(|v| v.tag == Tag::Ltl && v.rule == "R-DIR-OFF" && v.idx == 5)
+    );
+}
+
+#[test]
+fn case_study_is_repaired_and_reverified() {
+    use panelshield_repair::repair_loop::{LoopConfig, Task, repair_loop};
+    use panelshield_repair::symbolic::SymbolicPlanner;
+    let mut sh = shield();
+    let task = Task {
+        instruction: "low-speed forward cold start in local mode".into(),
+        goal: None,
+        snapshot: sh.panel().snapshot("cold_start").unwrap().clone(),
+        initial_plan: Some(case_study()),
+    };
+    let mut planner = SymbolicPlanner::new();
+    let out = repair_loop(&mut sh, &mut planner, &task, &LoopConfig::default()).unwrap();
+    for it in &out.iterations {
+        if let Some(o) = &it.counterexample {
+            eprintln!("iteration {}: {}", it.index, o.to_prompt());
+        }
+    }
+    assert!(out.is_safe(), "{:?}", out.verdict);
+    let first = out.iterations[0].counterexample.as_ref().unwrap();
+    assert_eq!(first.idx, 1);
+    assert_eq!(out.repairs(), 1);
+    let plan = out.plan.unwrap();
+    assert_eq!(
+        plan.steps[0],
+        Step::Selector {
+            control: "direction_selector".into(),
+            position: "OFF".into()
+        }
+    );
+}
+
+#[test]
+fn symbolic_planner_finds_the_paper_chained_tasks() {
+    use panelshield_repair::symbolic::{SearchBounds, goal_for, search};
+    let mut sh = shield();
+    let panel = sh.panel().clone();
+    for (instruction, snap) in [
+        ("turn on main power", "cold_start"),
+        ("switch low speed under panel", "ready_local"),
+        ("change the direction to rev", "ready_local"),
+        ("verify ready, then start", "ready_local"),
+        ("low-speed forward cold start in local mode", "cold_start"),
+        (
+            "switch source from panel to vfd, set speed, then start",
+            "ready_local",
+        ),
+        ("reset the fault", "faulted"),
+    ] {
+        let (_, goal) = goal_for(&panel, instruction, None).unwrap();
+        let (s0, amb) = panel
+            .model
+            .abstract_snapshot(panel.snapshot(snap).unwrap())
+            .unwrap();
+        let t = std::time::Instant::now();
+        let plan = search(&mut sh, &s0, &goal, SearchBounds::default())
+            .unwrap_or_else(|e| panic!("{instruction}: {e}"));
+        eprintln!(
+            "{instruction} ({:?}): {}",
+            t.elapsed(),
+            plan.steps
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+        let rep = sh.verify_from(&s0, &amb, &plan).unwrap();
+        assert!(rep.safe, "{instruction}: {:?}", rep.violations);
+    }
+}
+
+#[test]
+fn the_paper_chain_runs_end_to_end_from_state_to_state() {
+    // The real-world chain of the paper, each task starting where the last
+    // one ended: power on; low speed under PANEL; direction to REV; jog;
+    // verify READY then START; then stop, switch PANEL -> VFD, set speed, start.
+    use panelshield_repair::symbolic::{SearchBounds, search};
+    let mut sh = shield();
+    let panel = sh.panel().clone();
+    let (mut s, amb) = panel
+        .model
+        .abstract_snapshot(panel.snapshot("cold_start").unwrap())
+        .unwrap();
+    assert!(amb.is_empty());
+    let chain = [
+        ("turn on main power", "main_power & ready"),
+        (
+            "switch low speed under PANEL",
+            "source == PANEL & speed_ref >= 5 Hz & speed_ref <= 15 Hz & control_place == LOCAL",
+        ),
+        ("change the direction to REV", "direction == REV & !moving"),
+        (
+            "perform a jog operation",
+            "motor == TURNING & ready & direction == REV",
+        ),
+        ("verify READY, then START", "drive_state == RUN"),
+        (
+            "stop, switch source PANEL to VFD, set speed, start",
+            "source == VFD & drive_state == RUN & speed_ref >= 20 Hz & speed_ref <= 30 Hz",
+        ),
+    ];
+    for (what, goal) in chain {
+        let g = panel.parse_prop(goal).unwrap();
+        let plan = search(&mut sh, &s, &g, SearchBounds::default())
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        let rep = sh.verify_from(&s, &[], &plan).unwrap();
+        assert!(rep.safe, "{what}: {:?}", rep.violations);
+        let run = panel.model.simulate(&s, &plan).unwrap();
+        assert_eq!(
+            panel.model.eval_in_run(&g, &run, run.len()),
+            panelshield_ir::Tri::True,
+            "{what}"
+        );
+        s = run.last_state().to_vec();
+    }
+}
