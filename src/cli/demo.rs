@@ -1,8 +1,12 @@
-//! `panelshield demo`: the paper's case study on the built-in VFD panel.
+//! `panelshield demo`: the paper's case study on the built-in VFD panel —
+//! the flawed initial plan is verified, rejected at the right step, repaired
+//! from Ω by the symbolic planner, re-verified and printed.
 
 use panelshield_bench::case_study;
+use panelshield_repair::repair_loop::{LoopConfig, Task, repair_loop};
+use panelshield_repair::symbolic::SymbolicPlanner;
 
-use super::{CliError, Format, Status, abstract_state, load_panel, print_json};
+use super::{CliError, Format, Status, load_panel, print_json};
 
 /// Run the case study.
 #[derive(Debug, clap::Args)]
@@ -11,39 +15,41 @@ pub struct Args {}
 /// Run `demo`.
 pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
     let panel = load_panel(case_study::PANEL)?;
-    let snap = panel.snapshot(case_study::SNAPSHOT).ok_or_else(|| {
-        CliError(format!(
-            "the VFD spec lacks snapshot `{}`",
-            case_study::SNAPSHOT
-        ))
-    })?;
-    let (s0, ambiguous) = abstract_state(&panel, snap)?;
-    let plan = case_study::initial_plan();
-    let run = panel
-        .model
-        .simulate(&s0, &plan)
+    let snapshot = panel
+        .snapshot(case_study::SNAPSHOT)
+        .ok_or_else(|| {
+            CliError(format!(
+                "the VFD spec lacks snapshot `{}`",
+                case_study::SNAPSHOT
+            ))
+        })?
+        .clone();
+    let mut shield = super::verify::shield_of(panel)?;
+    let task = Task {
+        instruction: case_study::INSTRUCTION.into(),
+        goal: Some(case_study::GOAL.into()),
+        snapshot,
+        initial_plan: Some(case_study::initial_plan()),
+    };
+    let mut planner = SymbolicPlanner::new();
+    let out = repair_loop(&mut shield, &mut planner, &task, &LoopConfig::default())
         .map_err(|e| CliError(e.to_string()))?;
     match format {
-        Format::Json => print_json(&serde_json::json!({
-            "instruction": case_study::INSTRUCTION,
-            "plan": plan,
-            "run": super::run::run_json(&panel, &run, case_study::SNAPSHOT, &ambiguous),
-        })),
+        Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
         Format::Human => {
+            println!("PanelShield demo — the paper's case study on the built-in VFD panel.");
             println!(
-                "PanelShield demo — instruction: \"{}\"",
-                case_study::INSTRUCTION
+                "The drive was last run in reverse, so at cold start the direction selector stands at REV."
             );
-            println!("initial plan ({} steps):", plan.len());
-            for (i, s) in plan.steps.iter().enumerate() {
-                println!("  {}. {s}", i + 1);
-            }
-            println!();
-            print!(
-                "{}",
-                super::run::run_text(&panel, &run, case_study::SNAPSHOT, &ambiguous)
+            println!(
+                "The initial plan (as an LLM that skipped clause VFD-M-4.2 writes it) is verified first.\n"
             );
+            print!("{}", super::repair::render(&out, case_study::SNAPSHOT));
         }
     }
-    Ok(Status::Ok)
+    Ok(if out.is_safe() {
+        Status::Ok
+    } else {
+        Status::Findings
+    })
 }

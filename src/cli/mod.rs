@@ -13,8 +13,13 @@ use clap::{Parser, Subcommand, ValueEnum};
 // `fn run(args: &Args, format: Format) -> Result<Status, CliError>`.
 // -- subcommand modules --
 pub mod demo;
+pub mod fsm;
+pub mod ltl;
+pub mod repair;
+pub mod robot;
 pub mod run;
 pub mod spec;
+pub mod verify;
 
 /// Output format shared by every subcommand.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -154,12 +159,22 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants --
+    /// LTLf tools: check a formula against a trace.
+    Ltl(ltl::Args),
+    /// Safety automaton: check a plan, draw the mode graph.
+    Fsm(fsm::Args),
+    /// UR3/UR3e kinematics.
+    Robot(robot::Args),
     /// Run the paper's case study on the built-in VFD panel.
     Demo(demo::Args),
     /// Panel specs: validate and print every diagnostic.
     Spec(spec::Args),
     /// Print the run of a plan: each step and the symbolic state after it.
     Run(run::Args),
+    /// Verify a plan: LTL rules and safety automaton; Ω for the earliest violation.
+    Verify(verify::Args),
+    /// Plan, verify and repair until safe or out of budget.
+    Repair(repair::Args),
 }
 
 /// Parse arguments, run the command, map the result to an exit code.
@@ -177,9 +192,14 @@ pub fn main() -> ExitCode {
     };
     let result: Result<Status, CliError> = match &cli.command {
         // -- subcommand dispatch --
+        Command::Ltl(a) => ltl::run(a, cli.format),
+        Command::Fsm(a) => fsm::run(a, cli.format),
+        Command::Robot(a) => robot::run(a, cli.format),
         Command::Demo(a) => demo::run(a, cli.format),
         Command::Spec(a) => spec::run(a, cli.format),
         Command::Run(a) => run::run(a, cli.format),
+        Command::Verify(a) => verify::run(a, cli.format),
+        Command::Repair(a) => repair::run(a, cli.format),
     };
     match result {
         Ok(Status::Ok) => ExitCode::SUCCESS,

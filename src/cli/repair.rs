@@ -1,0 +1,208 @@
+//! `panelshield repair`: the closed loop generate → verify → repair.
+
+use std::fmt::Write;
+
+use panelshield_repair::openai::OpenAiPlanner;
+use panelshield_repair::planner::Planner;
+use panelshield_repair::repair_loop::{LoopConfig, Outcome, Task, Verdict, repair_loop};
+use panelshield_repair::scripted::ScriptedPlanner;
+use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
+
+use super::{
+    CliError, Format, Status, load_panel, load_plan, load_snapshot, print_json, read_input,
+};
+
+/// Plan, verify and repair until safe or out of budget.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Built-in panel name (vfd) or path to a TOML spec.
+    #[arg(long)]
+    panel: String,
+    /// The operator's instruction.
+    #[arg(long, required_unless_present = "goal")]
+    instruction: Option<String>,
+    /// The goal as a proposition, e.g. "mode == LOCAL & running".
+    #[arg(long)]
+    goal: Option<String>,
+    /// Initial snapshot: a snapshot name of the panel or a JSON file.
+    #[arg(long)]
+    state: Option<String>,
+    /// A plan to start from (verified and repaired instead of generated).
+    #[arg(long)]
+    plan: Option<String>,
+    /// The planner: symbolic, openai, or scripted:FILE (JSON array or JSONL of plans).
+    #[arg(long, default_value = "symbolic")]
+    planner: String,
+    /// Most planner calls.
+    #[arg(long, default_value_t = 8)]
+    max_iters: usize,
+}
+
+/// Build a planner from its CLI name.
+pub fn make_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
+    if name == "symbolic" {
+        return Ok(Box::new(SymbolicPlanner::new()));
+    }
+    if name == "openai" {
+        return Ok(Box::new(
+            OpenAiPlanner::from_env().map_err(|e| CliError(e.to_string()))?,
+        ));
+    }
+    if let Some(path) = name.strip_prefix("scripted:") {
+        let text = read_input(path)?;
+        return Ok(Box::new(
+            ScriptedPlanner::from_json(&text).map_err(|e| CliError(format!("{path}: {e}")))?,
+        ));
+    }
+    Err(CliError(format!(
+        "unknown planner `{name}`; expected symbolic, openai or scripted:FILE"
+    )))
+}
+
+/// Run `repair`.
+pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    if args.max_iters == 0 {
+        return Err(CliError("--max-iters must be at least 1".into()));
+    }
+    let panel = load_panel(&args.panel)?;
+    let (state_name, snapshot) = load_snapshot(&panel, args.state.as_deref())?;
+    let initial_plan = args.plan.as_deref().map(load_plan).transpose()?;
+    let instruction = args.instruction.clone().unwrap_or_default();
+    // The goal: explicit, or from the panel's task templates.
+    let goal = match (&args.goal, args.planner.as_str()) {
+        (Some(g), _) => {
+            panel
+                .parse_prop(g)
+                .map_err(|e| CliError(format!("--goal: {e}")))?;
+            Some(g.clone())
+        }
+        (None, _) => goal_for(&panel, &instruction, None).ok().map(|(g, _)| g),
+    };
+    if goal.is_none() && args.planner == "symbolic" {
+        goal_for(&panel, &instruction, None).map_err(|e| CliError(e.to_string()))?;
+    }
+    let mut planner = make_planner(&args.planner)?;
+    let mut shield = super::verify::shield_of(panel)?;
+    let task = Task {
+        instruction,
+        goal,
+        snapshot,
+        initial_plan,
+    };
+    let config = LoopConfig {
+        max_iters: args.max_iters,
+        ..LoopConfig::default()
+    };
+    let out = repair_loop(&mut shield, planner.as_mut(), &task, &config)
+        .map_err(|e| CliError(e.to_string()))?;
+    match format {
+        Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
+        Format::Human => print!("{}", render(&out, &state_name)),
+    }
+    Ok(if out.is_safe() {
+        Status::Ok
+    } else {
+        Status::Findings
+    })
+}
+
+/// Each iteration's plan, Ω and edit, then the verdict.
+pub fn render(out: &Outcome, state: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "panel {} (spec {}) from {state}; planner {}",
+        out.panel, out.spec_hash, out.planner
+    );
+    if !out.task.instruction.is_empty() {
+        let _ = writeln!(s, "instruction: \"{}\"", out.task.instruction);
+    }
+    if let Some(g) = &out.task.goal {
+        let _ = writeln!(s, "goal: {g}");
+    }
+    let ev: Vec<&str> = out.evidence.iter().map(|e| e.id.as_str()).collect();
+    let _ = writeln!(
+        s,
+        "evidence given: {}",
+        if ev.is_empty() {
+            "none".into()
+        } else {
+            ev.join(", ")
+        }
+    );
+    for it in &out.iterations {
+        let _ = writeln!(s, "\n── iteration {} ──", it.index);
+        if let Some(p) = &it.plan {
+            for (i, st) in p.steps.iter().enumerate() {
+                let mark = match &it.counterexample {
+                    Some(o) if o.idx == i + 1 => "-->",
+                    _ => "   ",
+                };
+                let _ = writeln!(s, "  {mark} {:>2}  {st}", i + 1);
+            }
+        }
+        if let Some(e) = &it.error {
+            let _ = writeln!(s, "  error: {e}");
+        }
+        if let Some(d) = it.edit_distance {
+            let _ = writeln!(s, "  edit distance to the previous plan: {d}");
+        }
+        match (&it.report, &it.counterexample) {
+            (Some(r), _) if r.safe => {
+                let goal = match it.goal_reached {
+                    Some(true) => ", goal reached",
+                    Some(false) => ", but the goal is not reached",
+                    None => "",
+                };
+                let _ = writeln!(s, "  verified: safe{goal}");
+            }
+            (Some(r), Some(o)) => {
+                let _ = writeln!(s, "  rejected: {} violation(s)", r.violations.len());
+                for v in &r.violations {
+                    let _ = writeln!(
+                        s,
+                        "    step {:>2}  {}:{}  {}",
+                        v.idx,
+                        v.tag.as_str(),
+                        v.rule,
+                        v.cause.sentence
+                    );
+                }
+                for line in o.to_prompt().lines() {
+                    let _ = writeln!(s, "  Ω {line}");
+                }
+            }
+            (Some(r), None) => {
+                let _ = writeln!(
+                    s,
+                    "  rejected: {} violation(s) (verdict only fed back)",
+                    r.violations.len()
+                );
+            }
+            _ => {}
+        }
+        let _ = writeln!(
+            s,
+            "  planning {:.3} ms, verification {:.3} ms",
+            it.planning_time.as_secs_f64() * 1e3,
+            it.verification_time.as_secs_f64() * 1e3
+        );
+    }
+    let _ = writeln!(s);
+    match &out.verdict {
+        Verdict::Safe => {
+            let _ = writeln!(
+                s,
+                "SAFE after {} repair(s): re-verified from scratch by a fresh shield.",
+                out.repairs()
+            );
+        }
+        Verdict::Rejected { reason } => {
+            let _ = writeln!(
+                s,
+                "REJECTED: {reason}. The last plan is not safe to execute."
+            );
+        }
+    }
+    s
+}

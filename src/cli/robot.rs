@@ -1,0 +1,221 @@
+//! `panelshield robot fk|ik`: UR3/UR3e forward and inverse kinematics.
+//!
+//! Poses are the flange (DH frame 6, `tool0`) in the controller's base
+//! frame, as the UR teach pendant reports them: `x,y,z` in metres and the
+//! rotation vector `rx,ry,rz` in radians. `--tcp` gives a tool offset in
+//! the flange frame (the same six-vector form); the pose is then the TCP's.
+
+use panelshield_robot::{Arm, IkError, Joints, Model, Pose, Tcp, pose_from_vector, pose_to_vector};
+use serde_json::json;
+
+use super::{CliError, Format, Status, print_json};
+
+/// UR3/UR3e kinematics commands.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
+    /// Forward kinematics: the flange (or TCP) pose for six joint angles.
+    Fk {
+        /// Robot model: ur3 or ur3e.
+        #[arg(long)]
+        model: String,
+        /// Joint angles q1,…,q6 in radians, base first.
+        #[arg(long, allow_hyphen_values = true)]
+        joints: String,
+        /// Tool offset x,y,z,rx,ry,rz in the flange frame (metres, radians).
+        #[arg(long, allow_hyphen_values = true)]
+        tcp: Option<String>,
+    },
+    /// Inverse kinematics: every joint solution for a flange (or TCP) pose.
+    Ik {
+        /// Robot model: ur3 or ur3e.
+        #[arg(long)]
+        model: String,
+        /// Target pose x,y,z,rx,ry,rz in the base frame (metres, rotation
+        /// vector in radians).
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Current joints q1,…,q6: the nearest solution is selected, and at
+        /// a wrist singularity q6 is kept. Default: all zeros.
+        #[arg(long, allow_hyphen_values = true)]
+        seed: Option<String>,
+        /// Tool offset x,y,z,rx,ry,rz in the flange frame (metres, radians).
+        #[arg(long, allow_hyphen_values = true)]
+        tcp: Option<String>,
+    },
+}
+
+/// Parse exactly six comma-separated finite numbers.
+fn six(option: &str, text: &str) -> Result<[f64; 6], CliError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(CliError(format!(
+            "--{option} needs 6 comma-separated numbers, got {} (`{text}`)",
+            parts.len()
+        )));
+    }
+    let mut out = [0.0; 6];
+    for (i, (slot, part)) in out.iter_mut().zip(&parts).enumerate() {
+        let v: f64 = part.parse().map_err(|_| {
+            CliError(format!(
+                "--{option}: value {} (`{part}`) is not a number",
+                i + 1
+            ))
+        })?;
+        if !v.is_finite() {
+            return Err(CliError(format!(
+                "--{option}: value {} (`{part}`) is not finite",
+                i + 1
+            )));
+        }
+        *slot = v;
+    }
+    Ok(out)
+}
+
+fn arm(model: &str, tcp: Option<&String>) -> Result<Arm, CliError> {
+    let model: Model = model.parse()?;
+    let mut arm = Arm::new(model);
+    if let Some(t) = tcp {
+        arm = arm.with_tcp(Tcp::from_vector(&six("tcp", t)?)?);
+    }
+    Ok(arm)
+}
+
+fn pose_json(p: &Pose) -> serde_json::Value {
+    let v = pose_to_vector(p);
+    let m = p.to_homogeneous();
+    let rows: Vec<Vec<f64>> = (0..4)
+        .map(|i| (0..4).map(|j| m[(i, j)]).collect())
+        .collect();
+    json!({
+        "position": [v[0], v[1], v[2]],
+        "rotation_vector": [v[3], v[4], v[5]],
+        "matrix": rows,
+    })
+}
+
+fn fmt_joints(q: &Joints) -> String {
+    let parts: Vec<String> = q.iter().map(|x| format!("{x:.9}")).collect();
+    parts.join(", ")
+}
+
+/// Run `robot ...`.
+pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    match &args.cmd {
+        Cmd::Fk { model, joints, tcp } => {
+            let arm = arm(model, tcp.as_ref())?;
+            let q = six("joints", joints)?;
+            let pose = arm.fk(&q);
+            match format {
+                Format::Json => print_json(&pose_json(&pose)),
+                Format::Human => {
+                    let v = pose_to_vector(&pose);
+                    let what = if arm.tcp().is_identity() {
+                        "flange"
+                    } else {
+                        "TCP"
+                    };
+                    let name = arm.model().map_or("arm", Model::name);
+                    println!("{name} {what} pose in the base frame:");
+                    println!(
+                        "  position        [{:.9}, {:.9}, {:.9}] m",
+                        v[0], v[1], v[2]
+                    );
+                    println!(
+                        "  rotation vector [{:.9}, {:.9}, {:.9}] rad",
+                        v[3], v[4], v[5]
+                    );
+                    let m = pose.to_homogeneous();
+                    for i in 0..4 {
+                        println!(
+                            "  | {:>12.9} {:>12.9} {:>12.9} {:>12.9} |",
+                            m[(i, 0)],
+                            m[(i, 1)],
+                            m[(i, 2)],
+                            m[(i, 3)]
+                        );
+                    }
+                }
+            }
+            Ok(Status::Ok)
+        }
+        Cmd::Ik {
+            model,
+            pose,
+            seed,
+            tcp,
+        } => {
+            let arm = arm(model, tcp.as_ref())?;
+            let target = pose_from_vector(&six("pose", pose)?);
+            let seed = match seed {
+                Some(s) => six("seed", s)?,
+                None => [0.0; 6],
+            };
+            match arm.ik(&target, &seed) {
+                Ok(sols) => {
+                    match format {
+                        Format::Json => print_json(&json!({
+                            "solutions": sols.iter().map(|s| s.joints).collect::<Vec<_>>(),
+                            "selected": sols.selected().joints,
+                            "singularities": sols.iter().map(|s| s.singular).collect::<Vec<_>>(),
+                            "errors": sols.iter().map(|s| s.error).collect::<Vec<_>>(),
+                            "out_of_limits": sols.out_of_limits(),
+                        })),
+                        Format::Human => {
+                            println!(
+                                "{} solution(s), nearest to the seed first (radians):",
+                                sols.len()
+                            );
+                            for (i, s) in sols.iter().enumerate() {
+                                let mut notes = Vec::new();
+                                if i == 0 {
+                                    notes.push("selected".to_owned());
+                                }
+                                if s.singular.shoulder {
+                                    notes.push("shoulder singular".to_owned());
+                                }
+                                if s.singular.elbow {
+                                    notes.push("elbow singular".to_owned());
+                                }
+                                if s.singular.wrist {
+                                    notes.push("wrist singular, q6 from the seed".to_owned());
+                                }
+                                let notes = if notes.is_empty() {
+                                    String::new()
+                                } else {
+                                    format!("  ({})", notes.join("; "))
+                                };
+                                println!("  {}. [{}]{notes}", i + 1, fmt_joints(&s.joints));
+                            }
+                            if sols.out_of_limits() > 0 {
+                                println!(
+                                    "  {} branch(es) outside the joint limits",
+                                    sols.out_of_limits()
+                                );
+                            }
+                        }
+                    }
+                    Ok(Status::Ok)
+                }
+                Err(IkError::Unreachable { reason }) => {
+                    match format {
+                        Format::Json => print_json(&json!({
+                            "solutions": [],
+                            "selected": null,
+                            "unreachable": reason.to_string(),
+                        })),
+                        Format::Human => println!("unreachable: {reason}"),
+                    }
+                    Ok(Status::Findings)
+                }
+                Err(e) => Err(CliError(e.to_string())),
+            }
+        }
+    }
+}

@@ -1,0 +1,167 @@
+//! `panelshield verify`: both checks on a plan; Ω for the earliest violation.
+
+use std::fmt::Write;
+
+use panelshield_ir::{Panel, Plan};
+use panelshield_repair::omega::Counterexample;
+use panelshield_repair::shield::{Report, Shield};
+use serde_json::json;
+
+use super::{
+    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
+};
+
+/// Verify a plan against the panel's whole rule base.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Built-in panel name (vfd) or path to a TOML spec.
+    #[arg(long)]
+    panel: String,
+    /// The plan (JSON; `-` for standard input).
+    #[arg(long)]
+    plan: String,
+    /// Initial snapshot: a snapshot name of the panel or a JSON file.
+    #[arg(long)]
+    state: Option<String>,
+}
+
+/// Compile the shield of a panel, with spec errors as bad input.
+pub fn shield_of(panel: Panel) -> Result<Shield, CliError> {
+    Shield::new(panel)
+        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))
+}
+
+/// Run `verify`.
+pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    let panel = load_panel(&args.panel)?;
+    let plan = load_plan(&args.plan)?;
+    let (state_name, snap) = load_snapshot(&panel, args.state.as_deref())?;
+    let (s0, amb) = abstract_state(&panel, &snap)?;
+    let mut shield = shield_of(panel)?;
+    let report = shield
+        .verify_from(&s0, &amb, &plan)
+        .map_err(|e| CliError(format!("{}: {e}", args.plan)))?;
+    let omega = Counterexample::from_report(&mut shield, &s0, &amb, &plan, &report);
+    match format {
+        Format::Json => print_json(&json!({
+            "safe": report.safe,
+            "panel": shield.panel().name(),
+            "spec_hash": shield.panel().source_hash(),
+            "state": state_name,
+            "steps": plan.len(),
+            "violations": report.violations,
+            "ambiguous": report.ambiguous,
+            "counterexample": omega,
+        })),
+        Format::Human => print!(
+            "{}",
+            render(shield.panel(), &plan, &state_name, &report, omega.as_ref())
+        ),
+    }
+    Ok(if report.safe {
+        Status::Ok
+    } else {
+        Status::Findings
+    })
+}
+
+/// Compiler-style rendering: the plan with the violating step marked, then
+/// each violation with its rule, cause, clauses and the suggested edit.
+pub fn render(
+    panel: &Panel,
+    plan: &Plan,
+    state: &str,
+    report: &Report,
+    omega: Option<&Counterexample>,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "plan of {} steps on panel {} from {state}",
+        plan.len(),
+        panel.name()
+    );
+    let first = report.earliest().map(|v| v.idx);
+    if first == Some(0) {
+        let _ = writeln!(s, "  --> 0  (initial state)");
+    }
+    for (i, step) in plan.steps.iter().enumerate() {
+        let idx = i + 1;
+        let bad: Vec<&str> = report
+            .violations
+            .iter()
+            .filter(|v| v.idx == idx)
+            .map(|v| v.rule.as_str())
+            .collect();
+        let marker = if Some(idx) == first {
+            "-->"
+        } else if bad.is_empty() {
+            "   "
+        } else {
+            " ! "
+        };
+        let _ = write!(s, "  {marker} {idx:>2}  {step}");
+        if !bad.is_empty() {
+            let _ = write!(s, "    ← {}", bad.join(", "));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
+    if report.safe {
+        let _ = writeln!(
+            s,
+            "safe: every step is legal for the automaton and every LTL rule holds ({} checks).",
+            if report.config.ltl && report.config.fsm {
+                "both"
+            } else {
+                "enabled"
+            }
+        );
+        return s;
+    }
+    for v in &report.violations {
+        let at = if v.idx == 0 {
+            "initial state".to_string()
+        } else {
+            format!("step {}", v.idx)
+        };
+        let _ = writeln!(s, "error[{}:{}]: {at}", v.tag.as_str(), v.rule);
+        let _ = writeln!(s, "  cause: {}", v.cause.sentence);
+        if let Some(f) = v.cause.fields.get("formula") {
+            let _ = writeln!(s, "  rule:  {f}");
+            if let Some(sp) = &v.subformula_span
+                && let (Some(pre), Some(mid)) = (f.get(..sp.start), f.get(sp.clone()))
+            {
+                let pad = pre.chars().count();
+                let len = mid.chars().count().max(1);
+                let _ = writeln!(
+                    s,
+                    "         {}{} responsible subformula",
+                    " ".repeat(pad),
+                    "^".repeat(len)
+                );
+            }
+        }
+        for c in &v.support {
+            let _ = writeln!(s, "  manual {} ({}): {}", c.id, c.source, c.text);
+        }
+    }
+    if let Some(o) = omega {
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "counterexample Ω: tag={} idx={} rule={}",
+            o.tag.as_str(),
+            o.idx,
+            o.rule
+        );
+        let _ = writeln!(s, "  suggested edit: {}", o.edit.text);
+    }
+    let n = report.violations.len();
+    let _ = writeln!(
+        s,
+        "\n{n} violation{}; the plan is rejected.",
+        if n == 1 { "" } else { "s" }
+    );
+    s
+}

@@ -1,0 +1,195 @@
+//! `panelshield ltl check`: exit codes, JSON shape, human output, bad input.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn run(args: &[&str], stdin: &str) -> (i32, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_panelshield"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run panelshield");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(stdin.as_bytes())
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("wait");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json_check(formula: &str, trace: &str) -> (i32, serde_json::Value) {
+    let (code, out, err) = run(
+        &[
+            "--format",
+            "json",
+            "ltl",
+            "check",
+            "--formula",
+            formula,
+            "--trace",
+            "-",
+        ],
+        trace,
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out} {err}"));
+    (code, v)
+}
+
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn satisfied_exits_0() {
+    let (code, v) = json_check(
+        "G (start -> O ready_checked)",
+        r#"[["ready_checked"], ["start"], []]"#,
+    );
+    assert_eq!(code, 0);
+    assert_eq!(
+        keys(&v),
+        [
+            "cause",
+            "earliest_violation",
+            "kind",
+            "subformula",
+            "verdict"
+        ]
+    );
+    assert_eq!(v["verdict"], "satisfied");
+    assert!(v["earliest_violation"].is_null() && v["kind"].is_null());
+    assert!(v["cause"].is_null() && v["subformula"].is_null());
+}
+
+#[test]
+fn violated_exits_1_with_index_kind_and_cause() {
+    let (code, v) = json_check(
+        "G (start -> O ready_checked)",
+        r#"[[], [], [], [], ["start"], ["ready_checked"]]"#,
+    );
+    assert_eq!(code, 1);
+    assert_eq!(v["verdict"], "violated");
+    assert_eq!(v["earliest_violation"], 4);
+    assert_eq!(v["kind"], "prefix");
+    assert_eq!(v["subformula"], "O ready_checked");
+    assert_eq!(
+        v["cause"],
+        "`start` held at step 4 but `ready_checked` never held at or before step 4"
+    );
+    let (code, v) = json_check("F goal", r#"[{"goal": false}, {"goal": false}]"#);
+    assert_eq!(code, 1);
+    assert_eq!(
+        (v["earliest_violation"].as_u64(), v["kind"].as_str()),
+        (Some(1), Some("end"))
+    );
+}
+
+#[test]
+fn unknown_exits_1() {
+    let (code, v) = json_check(
+        "G guard_closed",
+        r#"[{"guard_closed": true}, {"guard_closed": null}]"#,
+    );
+    assert_eq!(code, 1);
+    assert_eq!(v["verdict"], "unknown");
+    assert_eq!(v["kind"], "ambiguous");
+    assert_eq!(v["earliest_violation"], 1);
+}
+
+#[test]
+fn comparison_atoms_by_name() {
+    let (code, v) = json_check(
+        "G (speed <= 50 Hz | mode != AUTO)",
+        r#"[{"speed<=50Hz": true, "mode != AUTO": false}, {"speed <= 50 Hz": false, "mode != AUTO": false}]"#,
+    );
+    assert_eq!(code, 1);
+    assert_eq!(v["earliest_violation"], 1);
+}
+
+#[test]
+fn human_output_underlines_and_names_the_step() {
+    let (code, out, _) = run(
+        &[
+            "ltl",
+            "check",
+            "--formula",
+            "G (start -> O ready_checked)",
+            "--trace",
+            "-",
+        ],
+        r#"[[], ["start"]]"#,
+    );
+    assert_eq!(code, 1);
+    assert!(out.contains("violated at step 1"), "{out}");
+    assert!(
+        out.contains("  G (start -> O ready_checked)\n              ^^^^^^^^^^^^^^^\n"),
+        "{out}"
+    );
+    assert!(out.contains("`start` held at step 1"), "{out}");
+}
+
+#[test]
+fn bad_input_exits_2_with_position() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "a U",
+            "[[]]",
+            "expected formula after 'U', found end of input at 3..3",
+        ),
+        ("a", "[[\"a\"], ", "invalid JSON at line 1 column"),
+        ("a", "{}", "expected a JSON array of steps"),
+        ("a", "[]", "empty trace"),
+        (
+            "a & b",
+            r#"[{"a": true}]"#,
+            "trace step 0: no value for atom `b`",
+        ),
+        (
+            "a",
+            r#"[["a"], ["typo"]]"#,
+            "trace step 1: the formula has no atom `typo`",
+        ),
+        ("a", r#"[{"a": 1}]"#, "must be true, false or null"),
+        (
+            "a",
+            "[42]",
+            "trace step 0: expected an array of atom names or an object",
+        ),
+    ];
+    for (formula, trace, msg) in cases {
+        let (code, out, err) = run(
+            &["ltl", "check", "--formula", formula, "--trace", "-"],
+            trace,
+        );
+        assert_eq!(code, 2, "{formula} / {trace}: {out}{err}");
+        assert!(
+            err.contains(msg),
+            "{formula} / {trace}: stderr {err:?} lacks {msg:?}"
+        );
+    }
+    // Extra atoms are accepted when asked for.
+    let (code, _, _) = run(
+        &[
+            "ltl",
+            "check",
+            "--formula",
+            "F a",
+            "--trace",
+            "-",
+            "--allow-extra-atoms",
+        ],
+        r#"[["typo"], ["a"]]"#,
+    );
+    assert_eq!(code, 0);
+}
