@@ -20,4 +20,6 @@
 #![deny(missing_docs)]
 
 pub mod case_study;
+pub mod dataset;
+pub mod mutation;
 pub mod panels;

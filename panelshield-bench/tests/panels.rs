@@ -705,12 +705,10 @@ fn panels_meet_the_issue_counts() {
                 c.id
             );
         }
-        assert!(
-            p.source()
-                .text()
-                .contains("# [fsm] and [layout] sections: added with the FSM and robot issues."),
-            "{name}: the reserved-sections note"
-        );
+        // Every panel has safety-automaton tables, and they compile.
+        if let Err(d) = panelshield_fsm::Automaton::from_panel(&p) {
+            panic!("{name}: the [fsm] section does not compile:\n{d}");
+        }
     }
 }
 

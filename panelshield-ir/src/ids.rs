@@ -48,3 +48,30 @@ id!(
     /// An interned name used as a step argument (position, mode, verb, check).
     SymbolId
 );
+
+/// FNV-1a, the hasher of the model's name tables: the keys are short
+/// names from a trusted spec, where SipHash's DoS resistance buys nothing
+/// and costs most of a step's resolution time.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl std::hash::Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
+
+/// A `HashMap` with the FNV-1a hasher.
+pub type FnvMap<K, V> = std::collections::HashMap<K, V, std::hash::BuildHasherDefault<Fnv>>;

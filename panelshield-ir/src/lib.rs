@@ -92,7 +92,7 @@ pub mod state;
 mod tri;
 
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
-pub use ids::{ActionId, ControlId, DerivedId, SymbolId, VarId};
+pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
 pub use model::{
     Action, AtomError, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, PlanError,
     PlanErrors, ResolvedStep, Role, SnapshotErrors, VarType, Variable,

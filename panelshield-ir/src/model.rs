@@ -1,13 +1,12 @@
 //! The compiled device model: variables, controls, actions (Trans), the
 //! abstraction Abs and the labeling Λ.
 
-use std::collections::HashMap;
 use std::fmt;
 
 use serde::Serialize;
 
 use crate::Tri;
-use crate::ids::{ActionId, ControlId, DerivedId, SymbolId, VarId};
+use crate::ids::{ActionId, ControlId, DerivedId, FnvMap, SymbolId, VarId};
 use crate::plan::{ArgRef, Plan, PrimitiveKind, Step};
 use crate::prop::{Atom, CmpOp, Literal, Prop, StepArg, StepFacts};
 use crate::run::Run;
@@ -336,20 +335,19 @@ pub struct Model {
     pub(crate) name: String,
     pub(crate) confidence_threshold: f64,
     pub(crate) clauses: Vec<Clause>,
-    pub(crate) clause_index: HashMap<String, usize>,
+    pub(crate) clause_index: FnvMap<String, usize>,
     pub(crate) vars: Vec<Variable>,
-    pub(crate) var_index: HashMap<String, VarId>,
+    pub(crate) var_index: FnvMap<String, VarId>,
     pub(crate) controls: Vec<Control>,
-    pub(crate) control_index: HashMap<String, ControlId>,
+    pub(crate) control_index: FnvMap<String, ControlId>,
     pub(crate) actions: Vec<Action>,
-    pub(crate) action_index:
-        HashMap<(PrimitiveKind, Option<ControlId>, Option<SymbolId>), ActionId>,
+    pub(crate) action_index: FnvMap<(PrimitiveKind, Option<ControlId>, Option<SymbolId>), ActionId>,
     pub(crate) symbols: Vec<String>,
-    pub(crate) symbol_index: HashMap<String, SymbolId>,
+    pub(crate) symbol_index: FnvMap<String, SymbolId>,
     pub(crate) derived: Vec<Prop>,
     pub(crate) derived_names: Vec<String>,
     pub(crate) derived_text: Vec<String>,
-    pub(crate) derived_index: HashMap<String, DerivedId>,
+    pub(crate) derived_index: FnvMap<String, DerivedId>,
 }
 
 impl Model {

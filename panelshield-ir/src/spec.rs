@@ -19,7 +19,7 @@
 //! file together, each with file, line and column.
 
 use std::borrow::Cow;
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashSet};
 use std::ops::Range;
 
 use serde::Deserialize;
@@ -27,7 +27,7 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 
 use crate::diag::{Diagnostic, Diagnostics, SourceFile};
-use crate::ids::{ActionId, ControlId, DerivedId, SymbolId, VarId};
+use crate::ids::{ActionId, ControlId, DerivedId, FnvMap, SymbolId, VarId};
 use crate::model::{
     Action, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, Role, VarType,
     Variable,
@@ -399,19 +399,19 @@ impl Loader {
             name,
             confidence_threshold: threshold,
             clauses: vec![],
-            clause_index: HashMap::new(),
+            clause_index: FnvMap::default(),
             vars: vec![],
-            var_index: HashMap::new(),
+            var_index: FnvMap::default(),
             controls: vec![],
-            control_index: HashMap::new(),
+            control_index: FnvMap::default(),
             actions: vec![],
-            action_index: HashMap::new(),
+            action_index: FnvMap::default(),
             symbols: vec![],
-            symbol_index: HashMap::new(),
+            symbol_index: FnvMap::default(),
             derived: vec![],
             derived_names: vec![],
             derived_text: vec![],
-            derived_index: HashMap::new(),
+            derived_index: FnvMap::default(),
         };
         self.load_clauses(&doc, &mut model);
         self.load_variables(&doc, &mut model);
