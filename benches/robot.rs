@@ -1,5 +1,6 @@
 //! Kinematics benchmarks: forward kinematics, all closed-form IK solutions
-//! for one pose, and the `k` crate's Jacobian IK on the same URDF.
+//! for one pose, and the `k` crate's Jacobian IK on the same URDF; and
+//! mapping a 50-step plan to checked joint waypoints.
 //!
 //! Run with `cargo bench --bench robot -- --warm-up-time 1 --measurement-time 3`.
 
@@ -84,5 +85,71 @@ fn kinematics(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics);
+/// A 50-step plan on the VFD panel (selector turns, camera checks, knob
+/// set-points, button presses, waits), from the `ready_local` snapshot,
+/// mapped to waypoints with every reachability check.
+fn mapping(c: &mut Criterion) {
+    use panelshield::ir::{Plan, Step, TriggerAction};
+    use panelshield::robot::{Layout, ReachLimits, map_run};
+    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let layout = Layout::from_panel(&panel).expect("layout");
+    let cycle = |i: usize| -> Vec<Step> {
+        let dir = if i.is_multiple_of(2) { "FWD" } else { "REV" };
+        vec![
+            Step::Selector {
+                control: "direction_selector".into(),
+                position: dir.into(),
+            },
+            Step::SafetyCheck {
+                control: "ready_lamp".into(),
+                condition: "ready".into(),
+            },
+            Step::SetPoint {
+                control: "speed_knob".into(),
+                value: 10.0 + 5.0 * i as f64,
+                unit: "Hz".into(),
+            },
+            Step::ControlTrigger {
+                control: "start_button".into(),
+                action: TriggerAction::Press,
+            },
+            Step::Wait { seconds: 5.0 },
+            Step::SafetyCheck {
+                control: "zero_speed_lamp".into(),
+                condition: "standstill".into(),
+            },
+            Step::ControlTrigger {
+                control: "stop_button".into(),
+                action: TriggerAction::Press,
+            },
+            Step::Wait { seconds: 10.0 },
+            Step::Selector {
+                control: "direction_selector".into(),
+                position: "OFF".into(),
+            },
+            Step::Observe {
+                control: "fault_lamp".into(),
+            },
+        ]
+    };
+    let plan = Plan::new((0..5).flat_map(cycle).collect());
+    assert_eq!(plan.len(), 50);
+    let snap = panel.snapshot("ready_local").expect("snapshot");
+    let (s0, _) = panel.model.abstract_snapshot(snap).expect("abstract");
+    let run = panel.model.simulate(&s0, &plan).expect("run");
+    let arm = Arm::new(Model::Ur3);
+    let limits = ReachLimits::default();
+    let m = map_run(&arm, &layout, &run, &limits);
+    assert!(m.violations.is_empty(), "{:?}", m.violations);
+    c.bench_function("robot/map_plan_50_steps", |b| {
+        b.iter(|| {
+            map_run(&arm, &layout, black_box(&run), &limits)
+                .plan
+                .waypoints
+                .len()
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, mapping);
 criterion_main!(benches);

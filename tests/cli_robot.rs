@@ -191,3 +191,298 @@ fn malformed_input_exits_2_and_names_the_value() {
         );
     }
 }
+
+// ---------------------------------------------------------------- robot plan
+
+fn tmp(name: &str, body: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("panelshield-cli-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+const VFD: &str = include_str!("../panelshield-bench/panels/vfd.toml");
+
+const START_FWD: &str = r#"{"steps": [
+    {"primitive": "selector", "control": "direction_selector", "position": "FWD"},
+    {"primitive": "safety_check", "control": "ready_lamp", "condition": "ready"},
+    {"primitive": "set_point", "control": "speed_knob", "value": 20, "unit": "Hz"},
+    {"primitive": "control_trigger", "control": "start_button", "action": "press"},
+    {"primitive": "wait", "seconds": 5}
+]}"#;
+
+#[test]
+fn plan_json_lists_the_waypoints_of_every_step() {
+    let plan = tmp("start_fwd.json", START_FWD);
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "robot",
+        "plan",
+        "--panel",
+        "vfd",
+        "--plan",
+        &plan,
+        "--state",
+        "ready_local",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["reachable"], true);
+    assert_eq!(v["model"], "ur3");
+    assert_eq!(v["violations"].as_array().unwrap().len(), 0);
+    let wps = v["plan"]["waypoints"].as_array().unwrap();
+    let of = |i: u64| -> Vec<&str> {
+        wps.iter()
+            .filter(|w| w["step_index"] == i)
+            .map(|w| w["target_name"].as_str().unwrap())
+            .collect()
+    };
+    assert_eq!(of(1), ["approach", "grip", "turn", "retreat"]);
+    assert_eq!(of(2), ["view"]);
+    assert_eq!(of(4), ["approach", "contact", "press", "retreat"]);
+    assert!(of(5).is_empty());
+    assert_eq!(v["plan"]["steps"][4]["dwell"], 5.0);
+    for w in wps {
+        assert_eq!(numbers(&w["joints"]).len(), 6);
+        assert_eq!(numbers(&w["pose"]).len(), 6);
+        assert!(["movej", "movel"].contains(&w["motion"].as_str().unwrap()));
+    }
+    // The turn is wrist 3 only: 45° for OFF → FWD.
+    let grip = numbers(&wps[1]["joints"]);
+    let turn = numbers(&wps[2]["joints"]);
+    assert_eq!(grip[..5], turn[..5]);
+    assert!((turn[5] - grip[5] - 45f64.to_radians()).abs() < 1e-9);
+
+    // Human output, and the UR3e.
+    let o = panelshield(&[
+        "robot",
+        "plan",
+        "--panel",
+        "vfd",
+        "--plan",
+        &plan,
+        "--state",
+        "ready_local",
+        "--model",
+        "ur3e",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
+    let out = text(&o.stdout);
+    assert!(out.contains("on a ur3e"), "{out}");
+    assert!(
+        out.contains("η1  selector(direction_selector, FWD)"),
+        "{out}"
+    );
+    assert!(out.contains("reachable: 5 step(s)"), "{out}");
+}
+
+#[test]
+fn plan_urscript_is_a_program() {
+    let plan = tmp("start_fwd_ur.json", START_FWD);
+    let o = panelshield(&[
+        "robot",
+        "plan",
+        "--panel",
+        "vfd",
+        "--plan",
+        &plan,
+        "--state",
+        "ready_local",
+        "--urscript",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(s.starts_with("def panelshield_plan():\n"), "{s}");
+    assert!(s.ends_with("end\npanelshield_plan()\n"), "{s}");
+    assert!(s.contains("  set_tcp(p["), "{s}");
+    assert!(
+        s.contains("  # step 4: control_trigger(start_button, press)"),
+        "{s}"
+    );
+    assert!(s.contains("  sleep(5.000)"), "{s}");
+    assert!(
+        s.lines()
+            .any(|l| l.trim_start().starts_with("movel(p[") && l.ends_with("# press"))
+    );
+    assert!(
+        s.lines()
+            .any(|l| l.trim_start().starts_with("movej([") && l.ends_with("# turn"))
+    );
+}
+
+#[test]
+fn plan_unreachable_exits_1_with_the_reach_violation() {
+    // The emergency stop moved 0.9 m along the door: beyond a UR3.
+    let moved = VFD.replacen(
+        "estop_button = { at = [0.28, 0.03, 0.035]",
+        "estop_button = { at = [0.90, 0.03, 0.035]",
+        1,
+    );
+    assert_ne!(moved, VFD);
+    let panel = tmp("vfd_far_estop.toml", &moved);
+    let plan = tmp(
+        "estop.json",
+        r#"{"steps": [
+            {"primitive": "safety_check", "control": "ready_lamp", "condition": "ready"},
+            {"primitive": "control_trigger", "control": "estop_button", "action": "press"}
+        ]}"#,
+    );
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "robot",
+        "plan",
+        "--panel",
+        &panel,
+        "--plan",
+        &plan,
+        "--state",
+        "ready_local",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    let v = json(&o);
+    assert_eq!(v["reachable"], false);
+    let viol = &v["violations"][0];
+    assert_eq!(viol["tag"], "reach");
+    assert_eq!(viol["index"], 2);
+    assert_eq!(viol["target"], "approach");
+    assert_eq!(viol["cause"]["cause"], "unreachable");
+    assert!(
+        viol["message"].as_str().unwrap().contains("cannot reach"),
+        "{viol}"
+    );
+    // --urscript prints no program for an unreachable plan.
+    let o = panelshield(&[
+        "robot",
+        "plan",
+        "--panel",
+        &panel,
+        "--plan",
+        &plan,
+        "--state",
+        "ready_local",
+        "--urscript",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = text(&o.stdout);
+    assert!(!out.contains("def panelshield_plan"), "{out}");
+    assert!(
+        out.contains("[reach] step 2 `control_trigger(estop_button, press)`"),
+        "{out}"
+    );
+
+    // An ambiguous selector position is a finding too, never a guess.
+    let turn = tmp(
+        "turn.json",
+        r#"{"steps": [{"primitive": "selector", "control": "direction_selector", "position": "OFF"}]}"#,
+    );
+    let o = panelshield(&[
+        "robot",
+        "plan",
+        "--panel",
+        "vfd",
+        "--plan",
+        &turn,
+        "--state",
+        "ambiguous_direction",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stdout).contains("position of `direction_selector` is unknown"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+#[test]
+fn plan_bad_input_exits_2() {
+    let plan = tmp("ok.json", START_FWD);
+    let bad_plan = tmp("bad.json", r#"{"steps": [{"primitive": "teleport"}]}"#);
+    let unknown_step = tmp(
+        "unknown.json",
+        r#"{"steps": [{"primitive": "selector", "control": "warp_drive", "position": "ON"}]}"#,
+    );
+    let start = VFD.find("\n[layout]").unwrap();
+    let end = VFD
+        .find("# ---------------------------------------------------------------- derived atoms")
+        .unwrap();
+    let no_layout = tmp(
+        "no_layout.toml",
+        &format!("{}\n{}", &VFD[..start], &VFD[end..]),
+    );
+    let bad_layout = tmp(
+        "bad_layout.toml",
+        &VFD.replacen("FWD = -45, OFF = 0, REV = 45", "FWD = -45, OFF = 0", 1),
+    );
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "robot", "plan", "--panel", "vfd", "--plan", &plan, "--model", "ur5",
+            ],
+            "unknown robot model",
+        ),
+        (
+            &["robot", "plan", "--panel", "vfd", "--plan", &bad_plan],
+            "teleport",
+        ),
+        (
+            &["robot", "plan", "--panel", "vfd", "--plan", &unknown_step],
+            "warp_drive",
+        ),
+        (
+            &[
+                "robot",
+                "plan",
+                "--panel",
+                "vfd",
+                "--plan",
+                "/nonexistent/plan.json",
+            ],
+            "cannot read",
+        ),
+        (
+            &[
+                "robot",
+                "plan",
+                "--panel",
+                "vfd",
+                "--plan",
+                &plan,
+                "--state",
+                "no_such_state",
+            ],
+            "no_such_state",
+        ),
+        (
+            &["robot", "plan", "--panel", &no_layout, "--plan", &plan],
+            "no `[layout]` section",
+        ),
+        (
+            &["robot", "plan", "--panel", &bad_layout, "--plan", &plan],
+            "lacks position(s) REV",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = panelshield(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stdout));
+        assert!(
+            text(&o.stderr).contains(needle),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
+    }
+}

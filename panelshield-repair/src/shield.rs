@@ -203,6 +203,7 @@ pub struct Shield {
     rules: Vec<Rule>,
     atoms: Vec<panelshield_ir::Atom>,
     fsm: Option<fsm::Automaton>,
+    robot: Option<(panelshield_robot::Arm, panelshield_robot::Layout)>,
     config: ShieldConfig,
     vals: Vec<ltl::Tri>,
 }
@@ -344,9 +345,30 @@ impl Shield {
             rules,
             atoms,
             fsm,
+            robot: None,
             config,
             vals: Vec::new(),
         })
+    }
+
+    /// Add the robot stage: every plan is also mapped to UR3 motion targets
+    /// from the spec's `[layout]`, and a target the arm cannot reach (no IK
+    /// solution, joint limits, singular configuration, ambiguous selector
+    /// position) is a violation with tag `reach`. It solves IK for every
+    /// target, so it costs far more than the two checks; the bench's
+    /// verifier timings are without it.
+    pub fn with_reach(mut self) -> Result<Shield, Diagnostics> {
+        let layout = panelshield_robot::Layout::from_panel(&self.panel)?;
+        self.robot = Some((
+            panelshield_robot::Arm::new(panelshield_robot::Model::Ur3),
+            layout,
+        ));
+        Ok(self)
+    }
+
+    /// `true` when the robot stage runs.
+    pub fn checks_reach(&self) -> bool {
+        self.robot.is_some()
     }
 
     /// The numeric constants the rule base's atoms compare with (`arg <= 50`,
@@ -537,6 +559,32 @@ impl Shield {
                 });
             }
         }
+        if let Some((arm, layout)) = &self.robot
+            && let Err(vs) = panelshield_robot::check_plan_all(arm, layout, run)
+        {
+            for v in vs.0 {
+                let kind = serde_json::to_value(&v.cause)
+                    .ok()
+                    .and_then(|j| j.get("cause").and_then(|c| c.as_str()).map(str::to_string))
+                    .unwrap_or_else(|| "unreachable".into());
+                violations.push(Violation {
+                    tag: Tag::Reach,
+                    idx: v.index,
+                    rule: format!("REACH-{}", v.target.to_uppercase()),
+                    cause: Cause {
+                        kind,
+                        sentence: v.to_string(),
+                        fields: [("target".to_string(), v.target.clone())]
+                            .into_iter()
+                            .collect(),
+                    },
+                    support: vec![],
+                    subformula: None,
+                    subformula_span: None,
+                    suggestion: None,
+                });
+            }
+        }
         violations.sort_by(|a, b| (a.idx, a.tag, &a.rule).cmp(&(b.idx, b.tag, &b.rule)));
         Report {
             safe: violations.is_empty(),
@@ -645,6 +693,11 @@ impl Shield {
             && let Err(v) = a.check(run)
         {
             best = Some(v.index);
+        }
+        if let Some((arm, layout)) = &self.robot
+            && let Err(v) = panelshield_robot::check_plan(arm, layout, run)
+        {
+            best = Some(best.map_or(v.index, |b| b.min(v.index)));
         }
         if self.config.ltl {
             self.label(run);

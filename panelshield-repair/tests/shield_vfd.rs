@@ -185,3 +185,45 @@ fn the_paper_chain_runs_end_to_end_from_state_to_state() {
         s = run.last_state().to_vec();
     }
 }
+
+#[test]
+fn the_robot_stage_reports_unreachable_targets_as_reach_violations() {
+    use panelshield_repair::shield::Tag;
+    // The same panel moved 1.5 m away: nothing on it is within a UR3's reach.
+    let far = VFD.replacen(
+        "panel = [-0.40, -0.40, 0.15,",
+        "panel = [-1.90, -0.40, 0.15,",
+        1,
+    );
+    assert_ne!(
+        far, VFD,
+        "the layout's panel pose changed; update this test"
+    );
+    let panel = Panel::from_toml("vfd-far.toml", &far).unwrap();
+    let snap = panel.snapshot("ready_local").unwrap().clone();
+    let mut sh = Shield::new(panel).unwrap().with_reach().unwrap();
+    assert!(sh.checks_reach());
+    let plan = Plan::new(vec![Step::Selector {
+        control: "direction_selector".into(),
+        position: "FWD".into(),
+    }]);
+    let rep = sh.verify(&plan, &snap).unwrap();
+    assert!(!rep.safe);
+    let v = rep
+        .violations
+        .iter()
+        .find(|v| v.tag == Tag::Reach)
+        .expect("a reach violation");
+    assert!(v.idx <= 1, "{v:?}");
+    // The fast path agrees.
+    let (s0, _) = sh.panel().model.abstract_snapshot(&snap).unwrap();
+    let run = sh.panel().model.simulate(&s0, &plan).unwrap();
+    assert_eq!(
+        sh.earliest_index(&run, false),
+        rep.earliest().map(|v| v.idx)
+    );
+    // On the real layout the same plan is reachable and safe.
+    let panel = Panel::from_toml("vfd.toml", VFD).unwrap();
+    let mut sh = Shield::new(panel).unwrap().with_reach().unwrap();
+    assert!(sh.verify(&plan, &snap).unwrap().safe);
+}

@@ -1,5 +1,7 @@
 //! UR3/UR3e kinematics for PanelShield: exact forward kinematics, complete
-//! and verified closed-form inverse kinematics, frame conventions.
+//! and verified closed-form inverse kinematics, frame conventions; the
+//! panel layout, plan steps mapped to joint waypoints, reachability as a
+//! verification stage (violations tagged `reach`), and URScript output.
 //!
 //! # What this crate guarantees
 //!
@@ -82,21 +84,209 @@
 //! [`DhParams`]) with the nominal parameters. A calibrated arm's extra
 //! offsets are not modelled: its true pose differs from these kinematics by
 //! up to millimetres, which is a property of the model, not of the solver.
+//!
+//! # The `[layout]` section
+//!
+//! A panel spec's `[layout]` section (reserved by the IR; read here by
+//! [`Layout::from_panel`] from the spec's source text) says where the panel
+//! is in the robot's workspace and how each control is operated. Lengths
+//! are metres, angles degrees, poses UR six-vectors `[x, y, z, rx, ry, rz]`
+//! (rotation vector in radians). Angles of knobs and selectors count
+//! counter-clockwise as seen facing the panel.
+//!
+//! | key | meaning |
+//! |---|---|
+//! | `panel` | required: the pose of the *panel frame* in the robot's base frame (the controller's base, DH frame 0). The panel frame has its origin on the panel's front plane (e.g. the control field's lower-left corner), x to the right and y up as seen facing the panel, z out of the panel toward the robot |
+//! | `tcp` | the tool centre point in the flange frame, as `set_tcp` takes it; it must lie on the flange axis with its z along it (x = y = rx = ry = 0), so that selector and knob turns are wrist-3 rotations. Default: the flange |
+//! | `camera` | the camera's pose in the flange frame, looking along its z. Default: the TCP |
+//! | `home` | required: six joint angles (degrees) the plan starts from and returns to; the IK branch of the whole plan follows from it |
+//! | `approach` | approach and retreat distance along a control's normal (default 0.05) |
+//! | `view_distance` | camera distance from an indicator or display (default 0.10) |
+//! | `tool_roll` | the neutral grasp: rotation of the tool about its axis (degrees, default 0) |
+//! | `[layout.controls]` | required: one entry `ID = { … }` per control |
+//!
+//! | control entry | keys |
+//! |---|---|
+//! | every control | `at = [x, y, z]` (required): the contact point in the panel frame, z its height above the panel plane (button face, handle grip point, lever push point, lamp face); `normal = [nx, ny, nz]`: unit outward surface normal in the panel frame (default `[0, 0, 1]`); `approach` overrides the section's |
+//! | button | `press` (required): press depth along the normal; `hold = true`: maintained, pressed by `press` and held until `release`; `twist`: a latching head (mushroom emergency stop) that `release` grips at the press depth and twists by this angle |
+//! | selector | `angles = { POSITION = degrees, … }` (required): exactly the control's positions, in [−180, 180], at least 1° apart |
+//! | toggle | `throw = [dx, dy]` (required): unit direction in the panel plane in which the lever moves from the first position to the second; `travel` (required): how far its push point moves |
+//! | knob | either `per_unit` (an absolute knob: the set-point *v* is at angle `zero + v·per_unit`; `zero` default 0, `tolerance` default 2°) or `turn` (a value-independent gesture of that many degrees, e.g. an incremental dial) |
+//! | indicator, display | `view = [x, y, z]`: the camera position relative to the control in its frame (z along the normal; default `[0, 0, view_distance]`); the camera looks at the control |
+//!
+//! Validation against the model reports every finding together, each with
+//! file, line and column: unknown keys and controls; every control a step
+//! can act on or read (every control with an action) has an entry; keys
+//! that do not fit the control's kind; selector angles for exactly its
+//! positions; toggles with two positions; unit vectors; lengths and angles
+//! within sane ranges (a position in centimetres is caught); controls at
+//! least [`layout::MIN_CONTROL_SPACING`] apart; `home` within the joint
+//! limits. Where a motion depends on the control's current position, the
+//! model must tell it: a selector's position is the value of the
+//! enumeration variable its actions set (values named like its
+//! positions); a toggle's (needed to flip it) that variable, or a boolean
+//! its two `mode_switch` actions set to different constants; an absolute
+//! knob's the `setpoint` variable its set-point action assigns (a
+//! `reading`, such as a measured power, does not say where the knob stands:
+//! such a knob must be laid out with `turn`).
+//!
+//! ```
+//! use panelshield_ir::{Panel, Plan};
+//! use panelshield_robot::{Arm, Layout, Model, Speeds, check_plan, to_urscript};
+//!
+//! let spec = r#"
+//! [panel]
+//! name = "demo"
+//! title = "A selector and a start button"
+//! confidence_threshold = 0.9
+//!
+//! [[variable]]
+//! name = "mode"
+//! type = "enum"
+//! values = ["OFF", "ON"]
+//! role = "mode"
+//!
+//! [[variable]]
+//! name = "running"
+//! type = "bool"
+//! role = "state"
+//!
+//! [[control]]
+//! id = "mode_selector"
+//! kind = "selector"
+//! positions = ["OFF", "ON"]
+//!
+//! [[control]]
+//! id = "start_button"
+//! kind = "button"
+//!
+//! [layout]
+//! panel = [-0.40, -0.40, 0.15, 1.2091995761561452, 1.2091995761561452, 1.2091995761561452]
+//! tcp = [0.0, 0.0, 0.10, 0.0, 0.0, 0.0]
+//! home = [53.0, -57.0, 120.0, 116.0, -143.0, 0.0]
+//! approach = 0.06
+//!
+//! [layout.controls]
+//! mode_selector = { at = [0.15, 0.10, 0.03], angles = { OFF = 45, ON = -45 } }
+//! start_button = { at = [0.10, 0.02, 0.015], press = 0.005 }
+//!
+//! [[action]]
+//! primitive = "selector"
+//! control = "mode_selector"
+//! set = { mode = "$arg" }
+//!
+//! [[action]]
+//! primitive = "control_trigger"
+//! control = "start_button"
+//! arg = "press"
+//! cases = [ { when = "mode == ON", set = { running = true } }, { set = {} } ]
+//!
+//! [snapshot.off]
+//! bits = { running = false }
+//! states = { mode = "OFF" }
+//! "#;
+//! let panel = Panel::from_toml("demo.toml", spec).unwrap();
+//! let layout = Layout::from_panel(&panel).unwrap();
+//! let (s0, _) = panel.model.abstract_snapshot(panel.snapshot("off").unwrap()).unwrap();
+//! let plan = Plan::from_json(r#"{"steps": [
+//!     {"primitive": "selector", "control": "mode_selector", "position": "ON"},
+//!     {"primitive": "control_trigger", "control": "start_button", "action": "press"}
+//! ]}"#).unwrap();
+//! let run = panel.model.simulate(&s0, &plan).unwrap();
+//! let robot_plan = check_plan(&Arm::new(Model::Ur3), &layout, &run).unwrap();
+//! let names: Vec<&str> = robot_plan.step_waypoints(1).map(|w| w.target_name.as_str()).collect();
+//! assert_eq!(names, ["approach", "grip", "turn", "retreat"]);
+//! // The turn from OFF (45°) to ON (−45°) is wrist 3 alone, by +90°.
+//! let w: Vec<_> = robot_plan.step_waypoints(1).collect();
+//! assert_eq!(w[1].joints[..5], w[2].joints[..5]);
+//! assert!((w[2].joints[5] - w[1].joints[5] - 90f64.to_radians()).abs() < 1e-9);
+//! let script = to_urscript(&robot_plan, &Speeds::default());
+//! assert!(script.starts_with("def panelshield_plan():"));
+//! ```
+//!
+//! # From plan steps to motions
+//!
+//! [`check_plan`] maps each step of a symbolic [`Run`](panelshield_ir::Run)
+//! to named TCP targets, solves each by IK from the previous joints, and
+//! returns a [`RobotPlan`] of [`Waypoint`]s (1-based `step_index`, the IR
+//! run's numbering). The tool points into the panel along the control's
+//! normal.
+//!
+//! | step | targets |
+//! |---|---|
+//! | `control_trigger press` on a button | approach (`movej`) → contact → press (by the press depth) → retreat (`movel`); a held (`hold`) button stops at press |
+//! | `control_trigger release` | held button: release → retreat; latching (`twist`): approach → grip at the latched depth → twist (wrist 3) → retreat; momentary: no motion |
+//! | `selector`, `mode_switch` on a selector | approach → grip at the current position's angle → turn (wrist 3 alone, by −Δ: the tool looks into the panel) → retreat; no motion when it is there already |
+//! | `mode_switch` on a toggle | approach → contact beside the lever on the side away from the target position → throw (to the target's end of the travel) → retreat: the same motion wherever the lever is |
+//! | `control_trigger toggle` on a toggle | the same toward the other position, which needs the current one |
+//! | `set_point` | absolute knob: grip, turn by (value − current)·`per_unit`, retreat, the grasp centred on the neutral roll; fixed: turn by `turn`; a value beyond the knob's scale is [`ReachCause::KnobRange`] |
+//! | `observe`, `safety_check` | view: the camera at the viewing offset, looking at the control (`movej`) |
+//! | `wait` | no motion: a dwell (`sleep` in URScript) |
+//!
+//! The current position of a selector, toggle or knob is read from the
+//! symbolic state before the step ([`Run::state`](panelshield_ir::Run::state)`(i − 1)`);
+//! when it is unknown the step is [`ReachCause::AmbiguousPosition`], never a
+//! guess. While a maintained button is held, a step that needs the arm
+//! elsewhere is [`ReachCause::Holding`]; a button still held at the end is
+//! [`ReachCause::NeverReleased`].
+//!
+//! # Reachability: violations tagged `reach`
+//!
+//! A step is a [`ReachViolation`] (its 1-based index, the failing target,
+//! a typed [`ReachCause`]) when a target has no IK solution (with the
+//! solver's [`UnreachableReason`]) or needs a joint beyond its limits; when
+//! the solver flags a singular configuration; when a straight-line move —
+//! sampled every [`ReachLimits::linear_step`] and
+//! [`ReachLimits::angular_step`], each sample solved from the previous one —
+//! comes closer to a singularity than the margins (|X₁|, |sin q3|,
+//! |sin q5|, |det J|), jumps in joint space, or changes IK branch within
+//! the primitive; or when a free move would sweep the tool within
+//! [`ReachLimits::free_clearance`] of the highest control face (a joint-space
+//! move between two poses near the panel can dip toward it: such a move is
+//! made a straight line instead when that line is feasible and clears).
+//! [`check_plan`] returns the first violation, [`check_plan_all`] every one
+//! (continuing from where the arm was), [`map_run`] both with custom
+//! thresholds. The check is independent of the repair crate; the shield
+//! merges it into its report under [`REACH_TAG`].
+//!
+//! What it does not model: collisions of the arm's links with the panel or
+//! the cabinet (only the tool against a plane at the controls' faces), the
+//! gripper's own geometry and I/O, contact forces, and calibrated
+//! kinematics.
+//!
+//! # URScript
+//!
+//! [`to_urscript`] writes a `def panelshield_plan(): … end` program: the
+//! TCP (`set_tcp`), `movej` to home, per step a comment and its moves —
+//! free moves and wrist turns as `movej` to the verified joint vector,
+//! straight lines as `movel(p[…])` to the TCP pose in the controller's
+//! base frame — with the speed and acceleration limits of [`Speeds`]
+//! (conservative defaults; moves that touch a control at the contact
+//! speed), `sleep` for waits, back home, and the call.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
 mod fk;
 mod ik;
+pub mod layout;
+mod mapping;
 mod model;
 mod pose;
 mod trig;
 mod urdf;
+mod urscript;
 
 pub use fk::{dh_frames, dh_transform, flange_pose, jacobian};
 pub use ik::{
     ACCEPT_TOLERANCE, Arm, BRANCH_COINCIDENT, DUPLICATE_TOLERANCE, IkError, IkSolutions,
     REACH_SLACK, REFINE_ABOVE, Singularities, SingularityMeasures, Solution, UnreachableReason,
     WRIST_SINGULAR, WRIST_TRADE_BUDGET, reference_flange_pose,
+};
+pub use layout::{ControlLayout, Geometry, KnobGeometry, Layout, PositionSource};
+pub use mapping::{
+    Branch, Mapping, Motion, REACH_TAG, ReachCause, ReachLimits, ReachViolation, ReachViolations,
+    RobotPlan, SingularKind, StepInfo, TOGGLE_CLEARANCE, Waypoint, check_plan, check_plan_all,
+    map_run,
 };
 pub use model::{
     DH_ALPHA, DhParams, JOINT_NAMES, JointLimits, Joints, Model, ModelError, UnknownModel,
@@ -107,6 +297,7 @@ pub use pose::{
     pose_to_vector, rotation_from_rotvec, rotvec_from_rotation, tool0_to_ros_flange, validate_pose,
 };
 pub use urdf::{JointKind, UrdfChain, UrdfError, UrdfJoint, rotation_from_rpy};
+pub use urscript::{SpeedError, Speeds, to_urscript};
 
 /// The linear-algebra crate the poses are expressed in (re-exported so that
 /// users need not pin the same version).

@@ -1,14 +1,20 @@
-//! `panelshield robot fk|ik`: UR3/UR3e forward and inverse kinematics.
+//! `panelshield robot fk|ik|plan`: UR3/UR3e forward and inverse kinematics,
+//! and a verified plan mapped to joint waypoints or a URScript program.
 //!
 //! Poses are the flange (DH frame 6, `tool0`) in the controller's base
 //! frame, as the UR teach pendant reports them: `x,y,z` in metres and the
 //! rotation vector `rx,ry,rz` in radians. `--tcp` gives a tool offset in
 //! the flange frame (the same six-vector form); the pose is then the TCP's.
 
-use panelshield_robot::{Arm, IkError, Joints, Model, Pose, Tcp, pose_from_vector, pose_to_vector};
+use panelshield_robot::{
+    Arm, IkError, Joints, Layout, Model, Pose, ReachLimits, RobotPlan, Speeds, Tcp, map_run,
+    pose_from_vector, pose_to_vector, to_urscript,
+};
 use serde_json::json;
 
-use super::{CliError, Format, Status, print_json};
+use super::{
+    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
+};
 
 /// UR3/UR3e kinematics commands.
 #[derive(Debug, clap::Args)]
@@ -47,6 +53,31 @@ enum Cmd {
         /// Tool offset x,y,z,rx,ry,rz in the flange frame (metres, radians).
         #[arg(long, allow_hyphen_values = true)]
         tcp: Option<String>,
+    },
+    /// Map a plan to joint waypoints on the panel's `[layout]`: every step
+    /// must be reachable (exit 1 with the `reach` violations otherwise).
+    /// Prints the waypoints (`--format json` for JSON), or with
+    /// `--urscript` a URScript program for the UR controller.
+    Plan {
+        /// Built-in panel name (vfd) or path to a TOML spec with a
+        /// `[layout]` section.
+        #[arg(long)]
+        panel: String,
+        /// The plan (JSON; `-` for standard input).
+        #[arg(long)]
+        plan: String,
+        /// Initial snapshot: a snapshot name of the panel or a JSON file
+        /// (default: the panel's first snapshot). Selector and knob turns
+        /// start from the positions the symbolic run gives.
+        #[arg(long)]
+        state: Option<String>,
+        /// Robot model: ur3 or ur3e.
+        #[arg(long, default_value = "ur3")]
+        model: String,
+        /// Print a URScript program (`def panelshield_plan(): … end`)
+        /// instead of the waypoints.
+        #[arg(long)]
+        urscript: bool,
     },
 }
 
@@ -108,6 +139,13 @@ fn fmt_joints(q: &Joints) -> String {
 /// Run `robot ...`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     match &args.cmd {
+        Cmd::Plan {
+            panel,
+            plan,
+            state,
+            model,
+            urscript,
+        } => robot_plan(panel, plan, state.as_deref(), model, *urscript, format),
         Cmd::Fk { model, joints, tcp } => {
             let arm = arm(model, tcp.as_ref())?;
             let q = six("joints", joints)?;
@@ -218,4 +256,127 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             }
         }
     }
+}
+
+/// `robot plan`.
+fn robot_plan(
+    panel_arg: &str,
+    plan_arg: &str,
+    state: Option<&str>,
+    model: &str,
+    urscript: bool,
+    format: Format,
+) -> Result<Status, CliError> {
+    let model: Model = model.parse()?;
+    let panel = load_panel(panel_arg)?;
+    let layout = Layout::from_panel(&panel).map_err(|d| CliError(d.to_string()))?;
+    let plan = load_plan(plan_arg)?;
+    let (state_name, snap) = load_snapshot(&panel, state)?;
+    let (s0, ambiguous) = abstract_state(&panel, &snap)?;
+    let run = panel
+        .model
+        .simulate(&s0, &plan)
+        .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
+    let mapping = map_run(&Arm::new(model), &layout, &run, &ReachLimits::default());
+    let reachable = mapping.violations.is_empty();
+    if urscript && reachable {
+        print!("{}", to_urscript(&mapping.plan, &Speeds::default()));
+        return Ok(Status::Ok);
+    }
+    match format {
+        Format::Json => {
+            let violations: Vec<serde_json::Value> = mapping
+                .violations
+                .iter()
+                .map(|v| {
+                    json!({
+                        "tag": v.tag(),
+                        "index": v.index,
+                        "step": v.step,
+                        "target": v.target,
+                        "along": v.along,
+                        "cause": v.cause,
+                        "message": v.to_string(),
+                    })
+                })
+                .collect();
+            print_json(&json!({
+                "panel": panel.name(),
+                "model": model.name(),
+                "state": state_name,
+                "ambiguous": ambiguous,
+                "reachable": reachable,
+                "violations": violations,
+                "plan": mapping.plan,
+            }));
+        }
+        Format::Human => {
+            println!(
+                "panel {} on a {} — initial state from {state_name}",
+                panel.name(),
+                model.name()
+            );
+            for a in &ambiguous {
+                println!("  ! {a}");
+            }
+            if reachable {
+                print!("{}", plan_text(&mapping.plan));
+                println!(
+                    "reachable: {} step(s), {} waypoint(s)",
+                    mapping.plan.steps.len(),
+                    mapping.plan.waypoints.len()
+                );
+            } else {
+                for v in &mapping.violations {
+                    println!("{v}");
+                }
+                println!(
+                    "unreachable: {} violation(s) tagged `reach`",
+                    mapping.violations.len()
+                );
+            }
+        }
+    }
+    Ok(if reachable {
+        Status::Ok
+    } else {
+        Status::Findings
+    })
+}
+
+/// The waypoints as text, by step.
+fn plan_text(plan: &RobotPlan) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let deg = |q: &Joints| -> String {
+        q.iter()
+            .map(|x| format!("{:8.2}", x.to_degrees()))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(out, "home       joints (deg) [{}]", deg(&plan.home));
+    for s in &plan.steps {
+        let _ = writeln!(out, "η{}  {}", s.index, s.step);
+        if let Some(t) = s.dwell {
+            let _ = writeln!(out, "    wait {t} s, no motion");
+        }
+        if let Some(n) = &s.note {
+            let _ = writeln!(out, "    no motion: {n}");
+        }
+        for w in plan.step_waypoints(s.index) {
+            let p = w.pose;
+            let _ = writeln!(
+                out,
+                "    {:<8} {} joints (deg) [{}]  TCP [{:.4}, {:.4}, {:.4}] m{}",
+                w.target_name,
+                w.motion.name(),
+                deg(&w.joints),
+                p[0],
+                p[1],
+                p[2],
+                if w.contact { "  (contact)" } else { "" }
+            );
+        }
+    }
+    out
 }

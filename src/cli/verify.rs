@@ -26,9 +26,24 @@ pub struct Args {
 }
 
 /// Compile the shield of a panel, with spec errors as bad input.
+///
+/// When the spec has a `[layout]` section the robot stage runs too: a plan
+/// the UR3 cannot execute is not safe either.
 pub fn shield_of(panel: Panel) -> Result<Shield, CliError> {
-    Shield::new(panel)
-        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))
+    let has_layout = panel
+        .source()
+        .text()
+        .lines()
+        .any(|l| l.trim_start().starts_with("[layout"));
+    let shield = Shield::new(panel)
+        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?;
+    if has_layout {
+        shield
+            .with_reach()
+            .map_err(|d| CliError(format!("the panel's layout does not load:\n{d}")))
+    } else {
+        Ok(shield)
+    }
 }
 
 /// Run `verify`.

@@ -1,0 +1,234 @@
+//! URScript output: a program a UR controller runs.
+
+use std::fmt::Write;
+
+use serde::{Deserialize, Serialize};
+
+use crate::mapping::{Motion, RobotPlan, Waypoint};
+
+/// Speed and acceleration limits of the generated program.
+///
+/// Joint moves use rad/s and rad/s², straight lines m/s and m/s² (as
+/// `movej`/`movel` take them). The defaults are conservative: free joint
+/// moves at about a third of UR's default, straight lines at 0.1 m/s, and
+/// every move that touches a control at 0.02 m/s (turns at 0.5 rad/s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Speeds {
+    /// Free joint-space moves (approach, view, home): speed, rad/s.
+    pub joint_speed: f64,
+    /// Free joint-space moves: acceleration, rad/s².
+    pub joint_accel: f64,
+    /// Straight lines off the panel (retreat): speed, m/s.
+    pub linear_speed: f64,
+    /// Straight lines off the panel: acceleration, m/s².
+    pub linear_accel: f64,
+    /// Straight lines onto or along a control (contact, press, throw,
+    /// release): speed, m/s.
+    pub contact_speed: f64,
+    /// Contact moves: acceleration, m/s².
+    pub contact_accel: f64,
+    /// Wrist-3 turns of a gripped selector or knob: speed, rad/s.
+    pub turn_speed: f64,
+    /// Turns: acceleration, rad/s².
+    pub turn_accel: f64,
+    /// Pause at each camera view before the reading is taken, seconds.
+    pub view_dwell: f64,
+}
+
+impl Default for Speeds {
+    fn default() -> Self {
+        Speeds {
+            joint_speed: 0.35,
+            joint_accel: 0.7,
+            linear_speed: 0.10,
+            linear_accel: 0.5,
+            contact_speed: 0.02,
+            contact_accel: 0.2,
+            turn_speed: 0.5,
+            turn_accel: 1.0,
+            view_dwell: 0.5,
+        }
+    }
+}
+
+/// A speed limit that is not a positive number within the controller's
+/// range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("speed setting `{name}` = {value} is outside (0, {max}]")]
+pub struct SpeedError {
+    /// Which setting.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The largest accepted.
+    pub max: f64,
+}
+
+impl Speeds {
+    /// The settings with their upper bounds: UR3 joint speeds up to π rad/s
+    /// (the base joints' limit), tool speeds up to 1 m/s (the UR3's
+    /// specified maximum TCP speed), accelerations up to 15 rad/s² or
+    /// 5 m/s², a view dwell up to 60 s.
+    fn table(&self) -> [(&'static str, f64, f64); 9] {
+        [
+            ("joint_speed", self.joint_speed, std::f64::consts::PI),
+            ("joint_accel", self.joint_accel, 15.0),
+            ("linear_speed", self.linear_speed, 1.0),
+            ("linear_accel", self.linear_accel, 5.0),
+            ("contact_speed", self.contact_speed, 1.0),
+            ("contact_accel", self.contact_accel, 5.0),
+            ("turn_speed", self.turn_speed, std::f64::consts::PI),
+            ("turn_accel", self.turn_accel, 15.0),
+            ("view_dwell", self.view_dwell, 60.0),
+        ]
+    }
+
+    /// Check every setting.
+    pub fn validate(&self) -> Result<(), SpeedError> {
+        for (name, value, max) in self.table() {
+            if !(value.is_finite() && value > 0.0 && value <= max) {
+                return Err(SpeedError { name, value, max });
+            }
+        }
+        Ok(())
+    }
+
+    /// The settings with every invalid one replaced by its default.
+    pub fn sanitized(&self) -> Speeds {
+        let d = Speeds::default();
+        let pick = |v: f64, max: f64, def: f64| {
+            if v.is_finite() && v > 0.0 && v <= max {
+                v
+            } else {
+                def
+            }
+        };
+        let t = self.table();
+        let dt = d.table();
+        Speeds {
+            joint_speed: pick(t[0].1, t[0].2, dt[0].1),
+            joint_accel: pick(t[1].1, t[1].2, dt[1].1),
+            linear_speed: pick(t[2].1, t[2].2, dt[2].1),
+            linear_accel: pick(t[3].1, t[3].2, dt[3].1),
+            contact_speed: pick(t[4].1, t[4].2, dt[4].1),
+            contact_accel: pick(t[5].1, t[5].2, dt[5].1),
+            turn_speed: pick(t[6].1, t[6].2, dt[6].1),
+            turn_accel: pick(t[7].1, t[7].2, dt[7].1),
+            view_dwell: pick(t[8].1, t[8].2, dt[8].1),
+        }
+    }
+}
+
+fn list(xs: &[f64]) -> String {
+    xs.iter()
+        .map(|x| format!("{:.6}", if *x == 0.0 { 0.0 } else { *x }))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Escape text for a URScript comment (one line).
+fn comment(s: &str) -> String {
+    s.replace(['\n', '\r'], " ")
+}
+
+/// The plan as a URScript program: `def panelshield_plan(): … end`
+/// followed by the call.
+///
+/// The program sets the TCP, moves to the home configuration, and for each
+/// step emits its waypoints: free moves and wrist turns as `movej` to the
+/// exact joint vector (so the IK branch is the one verified), straight
+/// lines as `movel` to the TCP pose `p[x, y, z, rx, ry, rz]` in the
+/// controller's base frame; a `wait` step is a `sleep`. It ends back at
+/// home. Speeds are `speeds` with invalid settings replaced by the defaults
+/// ([`Speeds::sanitized`]). Where a turn needs the gripper closed, a
+/// comment marks the place: tool I/O is site-specific.
+pub fn to_urscript(plan: &RobotPlan, speeds: &Speeds) -> String {
+    let sp = speeds.sanitized();
+    let mut out = String::new();
+    let model = plan.model.map_or("custom arm", |m| m.name());
+    let _ = writeln!(out, "def panelshield_plan():");
+    let _ = writeln!(
+        out,
+        "  # PanelShield plan for panel `{}` on a {model}: {} step(s), {} waypoint(s).",
+        comment(&plan.panel),
+        plan.steps.len(),
+        plan.waypoints.len()
+    );
+    let _ = writeln!(
+        out,
+        "  # Poses: TCP in the controller's base frame (m, rotation vector in rad); joints in rad."
+    );
+    let _ = writeln!(out, "  set_tcp(p[{}])", list(&plan.tcp));
+    let _ = writeln!(out, "  # home");
+    let _ = writeln!(
+        out,
+        "  movej([{}], a={:.3}, v={:.3})",
+        list(&plan.home),
+        sp.joint_accel,
+        sp.joint_speed
+    );
+    for s in &plan.steps {
+        let _ = writeln!(out, "  # step {}: {}", s.index, comment(&s.step));
+        if let Some(note) = &s.note {
+            let _ = writeln!(out, "  # no motion: {}", comment(note));
+        }
+        if let Some(t) = s.dwell {
+            let _ = writeln!(out, "  sleep({t:.3})");
+        }
+        for w in plan.step_waypoints(s.index) {
+            move_line(&mut out, w, &sp);
+        }
+    }
+    let _ = writeln!(out, "  # back home");
+    let _ = writeln!(
+        out,
+        "  movej([{}], a={:.3}, v={:.3})",
+        list(&plan.home),
+        sp.joint_accel,
+        sp.joint_speed
+    );
+    let _ = writeln!(out, "end");
+    let _ = writeln!(out, "panelshield_plan()");
+    out
+}
+
+fn move_line(out: &mut String, w: &Waypoint, sp: &Speeds) {
+    let line = match w.motion {
+        Motion::MoveJ => {
+            let (a, v) = if w.contact {
+                (sp.turn_accel, sp.turn_speed)
+            } else {
+                (sp.joint_accel, sp.joint_speed)
+            };
+            format!("movej([{}], a={a:.3}, v={v:.3})", list(&w.joints))
+        }
+        Motion::MoveL => {
+            let (a, v) = if w.contact {
+                (sp.contact_accel, sp.contact_speed)
+            } else {
+                (sp.linear_accel, sp.linear_speed)
+            };
+            format!("movel(p[{}], a={a:.3}, v={v:.3})", list(&w.pose))
+        }
+    };
+    let _ = writeln!(out, "  {line}  # {}", w.target_name);
+    match w.target_name.as_str() {
+        "view" => {
+            let _ = writeln!(
+                out,
+                "  sleep({:.3})  # the camera reads the control",
+                sp.view_dwell
+            );
+        }
+        "grip" => {
+            let _ = writeln!(
+                out,
+                "  # close the gripper on the control here (tool I/O is site-specific)"
+            );
+        }
+        "turn" | "twist" => {
+            let _ = writeln!(out, "  # open the gripper here before the retreat");
+        }
+        _ => {}
+    }
+}
