@@ -555,6 +555,7 @@ pub enum Prop {
 impl Atom {
     /// Λ: the atom's truth in `state`, produced by `step` (`None` at s0).
     /// `derived` is the model's table of derived atoms.
+    #[inline]
     pub fn eval(&self, state: &[Value], step: Option<&StepFacts>, derived: &[Prop]) -> Tri {
         let neg = |t: Tri, n: bool| if n { t.not() } else { t };
         match *self {
@@ -629,7 +630,11 @@ impl Prop {
             Prop::And(ps) => {
                 let mut acc = Tri::True;
                 for p in ps {
-                    acc = acc.and(p.eval(state, step, derived));
+                    let v = match p {
+                        Prop::Atom(a) => a.eval(state, step, derived),
+                        _ => p.eval(state, step, derived),
+                    };
+                    acc = acc.and(v);
                     if acc == Tri::False {
                         break;
                     }
@@ -639,7 +644,11 @@ impl Prop {
             Prop::Or(ps) => {
                 let mut acc = Tri::False;
                 for p in ps {
-                    acc = acc.or(p.eval(state, step, derived));
+                    let v = match p {
+                        Prop::Atom(a) => a.eval(state, step, derived),
+                        _ => p.eval(state, step, derived),
+                    };
+                    acc = acc.or(v);
                     if acc == Tri::True {
                         break;
                     }
