@@ -6,9 +6,17 @@
 //!   a diagnostic (a test enforces it), so `--panel vfd` works anywhere.
 //! - A panel given by path is validated exactly like a built-in one; errors
 //!   name the file, line and column.
+//! - Every reference plan of the 300-instruction benchmark
+//!   ([`dataset::BUILTIN`]) passes the full shield and reaches its goal, and
+//!   every mutant of the mutation suite carries ground truth computed by an
+//!   independent oracle (the LTL reference semantics), never by the shield
+//!   under test (tests enforce both).
+//! - Every report names the planner that produced it; numbers of the
+//!   seeded simulated planner are labelled simulated everywhere.
 //!
-//! This crate will also hold the 300-instruction benchmark, baselines,
-//! metrics and reports (issue 7); today it holds the panel registry.
+//! Modules: [`panels`] (the VFD, PMS and HCU specs), [`case_study`],
+//! [`dataset`], [`mutation`], [`harness`] (methods, baselines, ablations,
+//! metrics, reports) and [`lint`] (rule-base health).
 //!
 //! # Example
 //!
@@ -21,5 +29,7 @@
 
 pub mod case_study;
 pub mod dataset;
+pub mod harness;
+pub mod lint;
 pub mod mutation;
 pub mod panels;

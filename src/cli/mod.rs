@@ -12,8 +12,10 @@ use clap::{Parser, Subcommand, ValueEnum};
 // Subcommand modules. Each exposes an `Args` struct (clap::Args) and
 // `fn run(args: &Args, format: Format) -> Result<Status, CliError>`.
 // -- subcommand modules --
+pub mod bench;
 pub mod demo;
 pub mod fsm;
+pub mod lint;
 pub mod ltl;
 pub mod repair;
 pub mod robot;
@@ -159,6 +161,10 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     // -- subcommand variants --
+    /// Run the paper's methods and ablations over the benchmark; tables and reports.
+    Bench(bench::Args),
+    /// Check a panel's rule base: contradictions, redundancy, vacuity, unreachable modes.
+    Lint(lint::Args),
     /// LTLf tools: check a formula against a trace.
     Ltl(ltl::Args),
     /// Safety automaton: check a plan, draw the mode graph.
@@ -192,6 +198,8 @@ pub fn main() -> ExitCode {
     };
     let result: Result<Status, CliError> = match &cli.command {
         // -- subcommand dispatch --
+        Command::Bench(a) => bench::run(a, cli.format),
+        Command::Lint(a) => lint::run(a, cli.format),
         Command::Ltl(a) => ltl::run(a, cli.format),
         Command::Fsm(a) => fsm::run(a, cli.format),
         Command::Robot(a) => robot::run(a, cli.format),
