@@ -276,13 +276,14 @@ fn entries_cite_and_locate(panel: &Panel, fsm: &Automaton, text: &str) {
             format!("id = \"{}\"", e.id())
         );
     }
-    // The section is the last thing in the file, after the layout note.
-    let note = text
-        .lines()
-        .position(|l| l == "# [layout] section: added with the robot issue.")
-        .expect("the layout note");
-    assert!(note < fsm_line);
-    assert!(!text.contains("# [fsm] and [layout] sections"));
+    // The section is the last thing in the file: no other top-level table
+    // follows it.
+    assert!(
+        text.lines()
+            .skip(fsm_line)
+            .all(|l| !l.starts_with('[') || l.starts_with("[fsm") || l.starts_with("[[fsm")),
+        "a non-[fsm] table follows the [fsm] section"
+    );
 }
 
 fn kinds(fsm: &Automaton) -> BTreeMap<&'static str, usize> {
