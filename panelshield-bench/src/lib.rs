@@ -33,3 +33,4 @@ pub mod harness;
 pub mod lint;
 pub mod mutation;
 pub mod panels;
+pub mod steps;

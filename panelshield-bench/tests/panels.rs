@@ -20,7 +20,8 @@
 
 use std::collections::BTreeSet;
 
-use panelshield_ir::{Panel, Plan, Prop, Run, Step, Tri, TriggerAction, Value};
+use panelshield_bench::steps::{check, mode, observe, press, release, sel, set, wait};
+use panelshield_ir::{Panel, Plan, Prop, Run, Step, Tri, Value};
 
 fn panel(name: &str) -> Panel {
     match panelshield_bench::panels::load(name) {
@@ -30,59 +31,6 @@ fn panel(name: &str) -> Panel {
 }
 
 // ---------------------------------------------------------------- steps
-
-fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
-}
-
-fn mode(control: &str, mode: &str) -> Step {
-    Step::ModeSwitch {
-        control: control.into(),
-        mode: mode.into(),
-    }
-}
-
-fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
-}
-
-fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
-}
-
-fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
-}
-
-fn observe(control: &str) -> Step {
-    Step::Observe {
-        control: control.into(),
-    }
-}
-
-fn wait(seconds: f64) -> Step {
-    Step::Wait { seconds }
-}
-
-fn set(control: &str, value: f64, unit: &str) -> Step {
-    Step::SetPoint {
-        control: control.into(),
-        value,
-        unit: unit.into(),
-    }
-}
 
 // ---------------------------------------------------------------- a small LTLf reference evaluator
 

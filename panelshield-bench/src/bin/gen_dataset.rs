@@ -47,56 +47,12 @@ use std::process::ExitCode;
 use panelshield_bench::dataset::{Record, RiskCategory};
 use panelshield_bench::mutation::{self, Oracle};
 use panelshield_bench::panels;
-use panelshield_ir::{Panel, Plan, Step, Tri, TriggerAction};
+use panelshield_bench::steps::{check, mode, observe, press, release, sel, wait};
+use panelshield_ir::{Panel, Plan, Step, Tri};
 use panelshield_repair::shield::Shield;
 use panelshield_repair::symbolic::{SearchBounds, search};
 
 // ---------------------------------------------------------------- steps
-
-fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
-}
-
-fn mode(control: &str, mode: &str) -> Step {
-    Step::ModeSwitch {
-        control: control.into(),
-        mode: mode.into(),
-    }
-}
-
-fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
-}
-
-fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
-}
-
-fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
-}
-
-fn observe(control: &str) -> Step {
-    Step::Observe {
-        control: control.into(),
-    }
-}
-
-fn wait(seconds: f64) -> Step {
-    Step::Wait { seconds }
-}
 
 fn hz(control: &str, value: f64) -> Step {
     Step::SetPoint {
