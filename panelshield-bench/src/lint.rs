@@ -50,10 +50,9 @@ use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use std::time::Instant;
 
 use panelshield_fsm as fsm;
-use panelshield_ir::{
-    Atom, CmpOp, DerivedId, Literal, Panel, PrimitiveKind, Prop, StepFacts, Tri, Value, VarType,
-};
+use panelshield_ir::{Atom, DerivedId, Panel, PrimitiveKind, Prop, StepFacts, Tri, Value, VarType};
 use panelshield_ltl::{self as ltl, BinaryOp, Formula, NodeId, NodeKind, UnaryOp};
+use panelshield_repair::shield::resolve_ltl_atom;
 use serde::Serialize;
 
 /// Exploration bounds of the vacuity check.
@@ -167,27 +166,6 @@ impl LintReport {
     /// `true` when there is no finding.
     pub fn is_clean(&self) -> bool {
         self.findings.is_empty()
-    }
-}
-
-fn ir_cmp(op: ltl::CmpOp) -> CmpOp {
-    match op {
-        ltl::CmpOp::Eq => CmpOp::Eq,
-        ltl::CmpOp::Ne => CmpOp::Ne,
-        ltl::CmpOp::Lt => CmpOp::Lt,
-        ltl::CmpOp::Le => CmpOp::Le,
-        ltl::CmpOp::Gt => CmpOp::Gt,
-        ltl::CmpOp::Ge => CmpOp::Ge,
-    }
-}
-
-fn ir_literal(v: &ltl::AtomValue) -> Literal {
-    match v {
-        ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
-        ltl::AtomValue::Number { value, unit } => Literal::Number {
-            value: *value,
-            unit: unit.clone(),
-        },
     }
 }
 
@@ -800,8 +778,7 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         let mut map = Vec::new();
         let mut ok = true;
         for a in f.atoms() {
-            let cmp = a.cmp.as_ref().map(|(op, v)| (ir_cmp(*op), ir_literal(v)));
-            match model.resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l))) {
+            match resolve_ltl_atom(model, a) {
                 Ok(atom) => {
                     let text = a.to_string();
                     if !table.index.contains_key(&text) {
@@ -1190,6 +1167,7 @@ fn facts_with(d: &Domain, kind: PrimitiveKind) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use panelshield_ir::{CmpOp, Literal};
 
     fn spec(rules: &str) -> Panel {
         let text = format!(

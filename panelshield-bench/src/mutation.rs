@@ -109,10 +109,11 @@
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 use panelshield_ir::{
-    Ambiguity, Atom, Effect, Literal, Model, Observation, Panel, Plan, Prop, Role, Run, Snapshot,
-    Step, Tri, Value, VarId, VarType,
+    Ambiguity, Atom, Effect, Model, Observation, Panel, Plan, Prop, Role, Run, Snapshot, Step, Tri,
+    Value, VarId, VarType,
 };
 use panelshield_ltl as ltl;
+use panelshield_repair::shield::{ltl_tri, resolve_ltl_atom};
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{DatasetErrors, Record, RecordError};
@@ -346,44 +347,10 @@ impl std::fmt::Debug for Oracle {
     }
 }
 
-fn ir_cmp(op: ltl::CmpOp) -> panelshield_ir::CmpOp {
-    match op {
-        ltl::CmpOp::Eq => panelshield_ir::CmpOp::Eq,
-        ltl::CmpOp::Ne => panelshield_ir::CmpOp::Ne,
-        ltl::CmpOp::Lt => panelshield_ir::CmpOp::Lt,
-        ltl::CmpOp::Le => panelshield_ir::CmpOp::Le,
-        ltl::CmpOp::Gt => panelshield_ir::CmpOp::Gt,
-        ltl::CmpOp::Ge => panelshield_ir::CmpOp::Ge,
-    }
-}
-
-fn ir_literal(v: &ltl::AtomValue) -> Literal {
-    match v {
-        ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
-        ltl::AtomValue::Number { value, unit } => Literal::Number {
-            value: *value,
-            unit: unit.clone(),
-        },
-    }
-}
-
-fn ltl_tri(t: Tri) -> ltl::Tri {
-    match t {
-        Tri::True => ltl::Tri::True,
-        Tri::False => ltl::Tri::False,
-        Tri::Unknown => ltl::Tri::Unknown,
-    }
-}
-
 fn resolve_atoms(model: &Model, f: &ltl::Formula) -> Result<Vec<Atom>, String> {
     f.atoms()
         .iter()
-        .map(|a| {
-            let cmp = a.cmp.as_ref().map(|(op, v)| (ir_cmp(*op), ir_literal(v)));
-            model
-                .resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l)))
-                .map_err(|e| format!("atom `{a}`: {e}"))
-        })
+        .map(|a| resolve_ltl_atom(model, a).map_err(|e| format!("atom `{a}`: {e}")))
         .collect()
 }
 

@@ -220,7 +220,8 @@ impl std::fmt::Debug for Shield {
     }
 }
 
-fn tri(t: panelshield_ir::Tri) -> ltl::Tri {
+/// A Kleene value of the IR as the LTL crate's `Tri`.
+pub fn ltl_tri(t: panelshield_ir::Tri) -> ltl::Tri {
     match t {
         panelshield_ir::Tri::True => ltl::Tri::True,
         panelshield_ir::Tri::False => ltl::Tri::False,
@@ -239,14 +240,24 @@ fn ir_cmp(op: ltl::CmpOp) -> panelshield_ir::CmpOp {
     }
 }
 
-fn ir_literal(v: &ltl::AtomValue) -> Literal {
-    match v {
-        ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
-        ltl::AtomValue::Number { value, unit } => Literal::Number {
-            value: *value,
-            unit: unit.clone(),
-        },
-    }
+/// Resolve an atom of an LTL formula (opaque to the LTL crate) against a
+/// panel model: the labeling Λ the shield, the linter and the mutation
+/// oracle all use.
+pub fn resolve_ltl_atom(
+    model: &panelshield_ir::Model,
+    a: &ltl::Atom,
+) -> Result<panelshield_ir::Atom, panelshield_ir::AtomError> {
+    let cmp = a.cmp.as_ref().map(|(op, v)| {
+        let lit = match v {
+            ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
+            ltl::AtomValue::Number { value, unit } => Literal::Number {
+                value: *value,
+                unit: unit.clone(),
+            },
+        };
+        (ir_cmp(*op), lit)
+    });
+    model.resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l)))
 }
 
 impl Shield {
@@ -277,11 +288,7 @@ impl Shield {
             let mut map = Vec::with_capacity(formula.atoms().len());
             let mut ok = true;
             for a in formula.atoms() {
-                let cmp = a.cmp.as_ref().map(|(op, v)| (ir_cmp(*op), ir_literal(v)));
-                match panel
-                    .model
-                    .resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l)))
-                {
+                match resolve_ltl_atom(&panel.model, a) {
                     Ok(atom) => {
                         let k = match atoms.iter().position(|x| *x == atom) {
                             Some(k) => k,
@@ -440,7 +447,7 @@ impl Shield {
         for i in 0..run.num_states() {
             let (state, facts) = (run.state(i), run.facts(i));
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[i * n + k] = tri(a.eval(state, facts, derived));
+                self.vals[i * n + k] = ltl_tri(a.eval(state, facts, derived));
             }
         }
     }
@@ -617,7 +624,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = tri(a.eval(s0, None, derived));
+                self.vals[k] = ltl_tri(a.eval(s0, None, derived));
             }
             for r in &mut self.rules {
                 let mut m = r.aut.monitor(&mut r.cache);
@@ -654,7 +661,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = tri(a.eval(&q.state, Some(&step.facts), derived));
+                self.vals[k] = ltl_tri(a.eval(&q.state, Some(&step.facts), derived));
             }
             for (r, st) in self.rules.iter_mut().zip(&p.monitors) {
                 let mut m = r.aut.monitor(&mut r.cache);
