@@ -5,57 +5,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use panelshield::bench::steps::sel;
 use panelshield::fsm::Automaton;
-use panelshield::ir::{Plan, Step, TriggerAction};
-
-fn sel(c: &str, p: &str) -> Step {
-    Step::Selector {
-        control: c.into(),
-        position: p.into(),
-    }
-}
-fn press(c: &str) -> Step {
-    Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Press,
-    }
-}
-fn check(c: &str, what: &str) -> Step {
-    Step::SafetyCheck {
-        control: c.into(),
-        condition: what.into(),
-    }
-}
-
-/// A legal 50-step plan from `ready_local`: run forward, stop, reverse, …
-/// Every step is checked in full (no early exit).
-fn fifty_steps() -> Plan {
-    let cycle = |dir: &str| {
-        vec![
-            Step::SetPoint {
-                control: "speed_knob".into(),
-                value: 10.0,
-                unit: "Hz".into(),
-            },
-            sel("direction_selector", dir),
-            check("ready_lamp", "ready"),
-            press("start_button"),
-            check("run_lamp", "running"),
-            press("stop_button"),
-            Step::Wait { seconds: 15.0 },
-            check("zero_speed_lamp", "standstill"),
-            sel("direction_selector", "OFF"),
-            Step::Observe {
-                control: "speed_display".into(),
-            },
-        ]
-    };
-    let mut steps = Vec::new();
-    for i in 0..5 {
-        steps.extend(cycle(if i % 2 == 0 { "FWD" } else { "REV" }));
-    }
-    Plan::new(steps)
-}
+use panelshield::ir::Plan;
 
 fn bench(c: &mut Criterion) {
     let panel = panelshield::bench::panels::load("vfd").expect("vfd");
@@ -64,7 +16,7 @@ fn bench(c: &mut Criterion) {
         .model
         .abstract_snapshot(panel.snapshot("ready_local").unwrap())
         .unwrap();
-    let plan = fifty_steps();
+    let plan = panelshield::bench::case_study::fifty_step_plan();
     assert_eq!(plan.len(), 50);
     let run = panel.model.simulate(&s0, &plan).unwrap();
     assert_eq!(fsm.check(&run), Ok(()), "the bench plan is legal");

@@ -58,3 +58,29 @@ pub fn initial_plan() -> Plan {
     );
     plan
 }
+
+/// A safe 50-step VFD plan from snapshot `ready_local` — run forward, stop,
+/// wait for standstill, reverse, … — every step checked in full. The
+/// verifier benches measure on it.
+pub fn fifty_step_plan() -> Plan {
+    use crate::steps::{check, observe, press, sel, set, wait};
+    let cycle = |dir: &str| {
+        vec![
+            set("speed_knob", 10.0, "Hz"),
+            sel("direction_selector", dir),
+            check("ready_lamp", "ready"),
+            press("start_button"),
+            check("run_lamp", "running"),
+            press("stop_button"),
+            wait(15.0),
+            check("zero_speed_lamp", "standstill"),
+            sel("direction_selector", "OFF"),
+            observe("speed_display"),
+        ]
+    };
+    Plan::new(
+        (0..5)
+            .flat_map(|i| cycle(if i % 2 == 0 { "FWD" } else { "REV" }))
+            .collect(),
+    )
+}
