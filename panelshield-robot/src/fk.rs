@@ -15,10 +15,23 @@ use crate::trig::sin_cos6;
 /// (the tests compare them).
 #[inline]
 pub fn flange_pose(dh: &DhParams, q: &Joints) -> Pose {
+    let (s, c) = sin_cos6(&fk_angles(q));
+    pose_from_sin_cos(dh, &s, &c)
+}
+
+/// The angles whose sines and cosines the closed form needs: q1, q2,
+/// q2 + q3, q2 + q3 + q4, q5, q6.
+#[inline(always)]
+pub(crate) fn fk_angles(q: &Joints) -> [f64; 6] {
     let q23 = q[1] + q[2];
-    let (s, c) = sin_cos6(&[q[0], q[1], q23, q23 + q[3], q[4], q[5]]);
-    let [s1, s2, s23, s234, s5, s6] = s;
-    let [c1, c2, c23, c234, c5, c6] = c;
+    [q[0], q[1], q23, q23 + q[3], q[4], q[5]]
+}
+
+/// The closed form after the trigonometry (`s`, `c` of [`fk_angles`]).
+#[inline(always)]
+pub(crate) fn pose_from_sin_cos(dh: &DhParams, s: &[f64; 6], c: &[f64; 6]) -> Pose {
+    let [s1, s2, s23, s234, s5, s6] = *s;
+    let [c1, c2, c23, c234, c5, c6] = *c;
     // Columns of R₁⁶ and p₁⁶ in frame 1 (after joint 1's DH transform).
     let c5c6 = c5 * c6;
     let c5s6 = c5 * s6;

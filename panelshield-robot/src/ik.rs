@@ -1,7 +1,7 @@
 //! The configured arm: forward kinematics, closed-form inverse kinematics
 //! with verification, singularity measures.
 
-use std::f64::consts::{PI, SQRT_2, TAU};
+use std::f64::consts::{FRAC_1_SQRT_2, PI, TAU};
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -11,7 +11,9 @@ use crate::model::{DhParams, JointLimits, Joints, Model, ModelError};
 use crate::pose::{
     InvalidPose, Pose, PoseError, Tcp, pose_from_parts, rotvec_from_rotation, validate_pose,
 };
-use crate::trig::{atan2, atan2_batch, ceil_small, floor_small, round_small, sin_cos};
+use crate::trig::{
+    atan2, atan2_batch, ceil_small, floor_small, round_small, sin_cos, sin_cos_batch,
+};
 
 /// Every returned IK solution reproduces the target within this distance
 /// (metres) and this angle (radians); candidates that do not are dropped.
@@ -338,6 +340,17 @@ impl Arm {
         fk::jacobian(&self.dh, q, &tip)
     }
 
+    /// [`Arm::distance`] squared (the same order, no square root).
+    #[inline]
+    fn distance_squared(&self, a: &Joints, b: &Joints) -> f64 {
+        let mut sum = 0.0;
+        for j in 0..6 {
+            let d = self.weights[j] * (a[j] - b[j]);
+            sum += d * d;
+        }
+        sum
+    }
+
     /// How far `q` is from each singularity.
     pub fn singularity_measures(&self, q: &Joints) -> SingularityMeasures {
         let dh = &self.dh;
@@ -429,15 +442,20 @@ impl Arm {
         let reach_min = (a2 - a3).abs();
         let inv_elbow_den = 1.0 / (2.0 * a2 * a3);
 
-        // Arctangent arguments: slots 3b..3b+3 hold q1, q5 (positive
-        // branch) and q6 (first wrist branch) of shoulder branch b; slots
-        // 6 + 4w.. hold q234, q3 (positive branch), γ and β (positive
-        // branch) of wrist record w = 2b + wrist branch. Unused slots stay
-        // at atan2(0, 1).
+        // Arctangent arguments: slots 4b..4b+4 hold q1, q5 (positive
+        // branch), q6 and q2 + q3 + q4 (both of the first wrist branch) of
+        // shoulder branch b; slots 8 + 3w.. hold q3 (positive branch), γ and
+        // β (positive branch) of wrist record w = 2b + wrist branch. The
+        // second wrist branch's q6 and q234 are the first's plus π. Unused
+        // slots stay at atan2(0, 1).
         let mut ys = [0.0; ATAN_SLOTS];
         let mut xs = [1.0; ATAN_SLOTS];
         let mut shoulders: [Option<ShoulderBranch>; 2] = [None; 2];
         let mut wrists: [Option<WristBranch>; 4] = [None; 4];
+        // Squared reach bounds with the slack, for the square-root-free
+        // reach tests.
+        let reach_max_slack2 = (reach_max + REACH_SLACK) * (reach_max + REACH_SLACK);
+        let reach_min_slack2 = (reach_min - REACH_SLACK).max(0.0).powi(2);
 
         for (b, x1) in [x1_abs, -x1_abs].into_iter().enumerate() {
             if b == 1 && x1_abs == 0.0 {
@@ -451,69 +469,73 @@ impl Arm {
             }
             let inv1 = 1.0 / h1;
             let (c1, s1) = (cn * inv1, sn * inv1);
-            (ys[3 * b], xs[3 * b]) = (sn, cn);
+            (ys[4 * b], xs[4 * b]) = (sn, cn);
 
             // Joint 5 from the tool axis in frame 1: a₁ = (−c234·s5,
             // −s234·s5, c5).
             let c5 = s1 * ax - c1 * ay;
             let a1x = c1 * ax + s1 * ay;
             let s5_abs = (a1x * a1x + az * az).sqrt();
-            (ys[3 * b + 1], xs[3 * b + 1]) = (s5_abs, c5);
+            (ys[4 * b + 1], xs[4 * b + 1]) = (s5_abs, c5);
             let wrist = s5_abs < WRIST_SINGULAR;
             // Joint 6 from the third rows of n and o in frame 1: (s5·c6,
-            // −s5·s6).
+            // −s5·s6). Its scale s5 needs no normalising: only the direction
+            // of (wx, wy) below is used.
             let nzp = s1 * nx - c1 * ny;
             let ozp = s1 * ox - c1 * oy;
             let (n1x, o1x) = (c1 * nx + s1 * ny, c1 * ox + s1 * oy);
-            let (s6_first, c6_first, q6_fixed) = if wrist {
+            let (s6, c6, q6_fixed) = if wrist {
                 let q6 = wrap(seed[5]);
                 let (s, c) = sin_cos(q6);
                 (s, c, Some(q6))
             } else {
-                let inv6 = 1.0 / (nzp * nzp + ozp * ozp).sqrt();
-                (ys[3 * b + 2], xs[3 * b + 2]) = (-ozp, nzp);
-                (-ozp * inv6, nzp * inv6, None)
+                (ys[4 * b + 2], xs[4 * b + 2]) = (-ozp, nzp);
+                (-ozp, nzp, None)
             };
             shoulders[b] = Some(ShoulderBranch { q6_fixed, wrist });
+            // q2 + q3 + q4 from n·s6 + o·c6 = (−s234, c234, 0) in frame 1
+            // (first wrist branch; the second negates s6, c6 and so s234,
+            // c234).
+            let wx = n1x * s6 + o1x * c6;
+            let wy = nz * s6 + oz * c6;
+            let inv234 = 1.0 / (wx * wx + wy * wy).sqrt();
+            let (s234_first, c234_first) = (-wx * inv234, wy * inv234);
+            (ys[4 * b + 3], xs[4 * b + 3]) = (-wx, wy);
+            // The planar two-link problem for joints 2 and 3.
+            let xw = c1 * px + s1 * py;
+            let zw = pz - d1;
 
             // The second wrist branch (−q5, q6 + π, q4 + π) coincides with the
             // first at a wrist singularity.
             for wb in 0..if wrist { 1 } else { 2 } {
                 let w = 2 * b + wb;
-                let slot = WRIST_SLOTS + 4 * w;
-                let (s6, c6) = if wb == 0 {
-                    (s6_first, c6_first)
+                let slot = WRIST_SLOTS + 3 * w;
+                let (mut s234, mut c234) = if wb == 0 {
+                    (s234_first, c234_first)
                 } else {
-                    (-s6_first, -c6_first)
+                    (-s234_first, -c234_first)
                 };
-                // q2 + q3 + q4 from n·s6 + o·c6 = (−s234, c234, 0) in frame 1.
-                let wx = n1x * s6 + o1x * c6;
-                let wy = nz * s6 + oz * c6;
-                let inv234 = 1.0 / (wx * wx + wy * wy).sqrt();
-                let (mut s234, mut c234) = (-wx * inv234, wy * inv234);
-                (ys[slot], xs[slot]) = (-wx, wy);
-                // The planar two-link problem for joints 2 and 3.
-                let xw = c1 * px + s1 * py;
-                let zw = pz - d1;
                 let mut x = xw - d5 * s234;
                 let mut y = zw + d5 * c234;
-                let mut rho = (x * x + y * y).sqrt();
+                let mut rho2 = x * x + y * y;
                 let mut q234_fixed = None;
                 let mut q6_shift = 0.0;
                 // (Above |s5| = 1e-6 the budget allows moves below 4e-6 rad,
                 // which cannot matter; the test keeps the common path short.)
-                if s5_abs <= 1e-6 && !(reach_min..=reach_max).contains(&rho) {
+                if s5_abs <= 1e-6
+                    && !(reach_min * reach_min..=reach_max * reach_max).contains(&rho2)
+                {
                     // Near the wrist singularity q234 and q6 trade off almost
                     // freely, but q234 moves the wrist point: if the seed's
                     // (or a noise-dominated) q6 puts the elbow out of reach,
                     // move q234 to the nearest value that reaches, within the
                     // rotation budget. The verification checks the result.
-                    let bound = if rho > reach_max {
+                    let bound = if rho2 > reach_max * reach_max {
                         reach_max
                     } else {
                         reach_min
                     };
-                    let q234 = atan2(-wx, wy);
+                    let q234 = atan2(s234, c234);
                     if let Some(q234_new) = reachable_q234(xw, zw, d5, bound, q234)
                         && s5_abs * wrap(q234_new - q234).abs() <= WRIST_TRADE_BUDGET
                     {
@@ -522,37 +544,41 @@ impl Arm {
                         (s234, c234) = sin_cos(q234_new);
                         x = xw - d5 * s234;
                         y = zw + d5 * c234;
-                        rho = (x * x + y * y).sqrt();
+                        rho2 = x * x + y * y;
                     }
                 }
-                let mut one_minus = (reach_max - rho) * (reach_max + rho) * inv_elbow_den;
-                let mut one_plus = (rho - reach_min) * (rho + reach_min) * inv_elbow_den;
+                // 1 − c3 and 1 + c3 from ρ² = a2² + a3² + 2·a2·a3·c3, each
+                // as a difference of squares (no square root on this path).
+                let mut one_minus = (reach_max * reach_max - rho2) * inv_elbow_den;
+                let mut one_plus = (rho2 - reach_min * reach_min) * inv_elbow_den;
                 if one_minus < 0.0 {
-                    if rho > reach_max + REACH_SLACK {
+                    if rho2 > reach_max_slack2 {
+                        let rho = rho2.sqrt();
                         out.miss_reach(rho - reach_max, rho, reach_min, reach_max);
                         continue;
                     }
                     one_minus = 0.0;
                 }
                 if one_plus < 0.0 {
-                    if rho < reach_min - REACH_SLACK {
+                    if rho2 < reach_min_slack2 {
+                        let rho = rho2.sqrt();
                         out.miss_reach(reach_min - rho, rho, reach_min, reach_max);
                         continue;
                     }
                     one_plus = 0.0;
                 }
-                let s3_raw = (one_minus * one_plus).sqrt();
-                let c3_raw = 0.5 * (one_plus - one_minus);
-                let inv3 = 1.0 / (s3_raw * s3_raw + c3_raw * c3_raw).sqrt();
-                let (mut s3_abs, mut c3) = (s3_raw * inv3, c3_raw * inv3);
+                // (s3, c3) up to a rounding-level scale, which the
+                // arctangents ignore.
+                let mut s3_abs = (one_minus * one_plus).sqrt();
+                let mut c3 = 0.5 * (one_plus - one_minus);
                 let elbow = s3_abs <= BRANCH_COINCIDENT;
                 if elbow {
                     s3_abs = 0.0;
                     c3 = c3.signum();
                 }
-                (ys[slot + 1], xs[slot + 1]) = (s3_abs, c3);
-                (ys[slot + 2], xs[slot + 2]) = (y, x);
-                (ys[slot + 3], xs[slot + 3]) = (a3 * s3_abs, a2 + a3 * c3);
+                (ys[slot], xs[slot]) = (s3_abs, c3);
+                (ys[slot + 1], xs[slot + 1]) = (y, x);
+                (ys[slot + 2], xs[slot + 2]) = (a3 * s3_abs, a2 + a3 * c3);
                 wrists[w] = Some(WristBranch {
                     q234_fixed,
                     q6_shift,
@@ -570,42 +596,44 @@ impl Arm {
 
         for (b, sh) in shoulders.iter().enumerate() {
             let Some(sh) = sh else { continue };
-            let q1 = angles[3 * b];
-            let q5_pos = angles[3 * b + 1];
-            let q6_first = sh.q6_fixed.unwrap_or(angles[3 * b + 2]);
+            let q1 = angles[4 * b];
+            let q5_pos = angles[4 * b + 1];
+            let q6_first = sh.q6_fixed.unwrap_or(angles[4 * b + 2]);
+            let q234_first = angles[4 * b + 3];
             for wb in 0..if sh.wrist { 1 } else { 2 } {
                 let w = 2 * b + wb;
                 let Some(rec) = wrists[w] else { continue };
-                let slot = WRIST_SLOTS + 4 * w;
-                let (q5, mut q6) = if wb == 0 {
-                    (q5_pos, q6_first)
+                let slot = WRIST_SLOTS + 3 * w;
+                let (q5, mut q6, q234) = if wb == 0 {
+                    (q5_pos, q6_first, q234_first)
                 } else {
-                    (-q5_pos, wrap(q6_first + PI))
+                    (-q5_pos, wrap(q6_first + PI), wrap(q234_first + PI))
                 };
                 if rec.q6_shift != 0.0 {
                     q6 = wrap(q6 + rec.q6_shift);
                 }
-                let q234 = rec.q234_fixed.unwrap_or(angles[slot]);
-                let (q3_pos, gamma, beta_pos) =
-                    (angles[slot + 1], angles[slot + 2], angles[slot + 3]);
-                for (q3, beta) in [(q3_pos, beta_pos), (-q3_pos, -beta_pos)]
+                let q234 = rec.q234_fixed.unwrap_or(q234);
+                let (q3_pos, gamma, beta_pos) = (angles[slot], angles[slot + 1], angles[slot + 2]);
+                let mut arms = [[0.0; 3]; 2];
+                for (k, (q3, beta)) in [(q3_pos, beta_pos), (-q3_pos, -beta_pos)]
                     .into_iter()
-                    .take(if rec.elbow_pair { 2 } else { 1 })
+                    .enumerate()
                 {
                     let q2 = wrap(gamma - beta);
-                    let q4 = wrap(q234 - q2 - q3);
-                    out.push([q1, q2, q3, q4, q5, q6], rec.singular);
+                    arms[k] = [q2, q3, wrap(q234 - q2 - q3)];
                 }
+                let elbows = if rec.elbow_pair { 2 } else { 1 };
+                out.push_group([q1, q5, q6], &arms[..elbows], rec.singular);
             }
         }
         out.finish()
     }
 }
 
-/// Arctangent slots of the two shoulder branches (three each).
-const WRIST_SLOTS: usize = 6;
-/// All arctangent slots: the shoulder branches' and four per wrist record.
-const ATAN_SLOTS: usize = WRIST_SLOTS + 4 * 4;
+/// Arctangent slots of the two shoulder branches (four each).
+const WRIST_SLOTS: usize = 8;
+/// All arctangent slots: the shoulder branches' and three per wrist record.
+const ATAN_SLOTS: usize = WRIST_SLOTS + 3 * 4;
 
 /// Per shoulder branch: q6 when fixed by the seed (wrist singular).
 #[derive(Clone, Copy, Debug)]
@@ -629,6 +657,7 @@ struct WristBranch {
 /// The q2 + q3 + q4 nearest to `current` for which the planar two-link
 /// target `(xw − d5·sin q, zw + d5·cos q)` is at distance `bound` from the
 /// shoulder, if any: ρ² = xw² + zw² + d5² − 2·d5·R₀·sin(q − φ₀).
+#[cold]
 fn reachable_q234(xw: f64, zw: f64, d5: f64, bound: f64, current: f64) -> Option<f64> {
     let r0 = xw.hypot(zw);
     if r0 == 0.0 || d5 == 0.0 {
@@ -717,7 +746,7 @@ const SNAP_TO_SEED: f64 = 1e-14;
 #[inline]
 fn residual(a: &Pose, b: &Pose) -> PoseError {
     let position = (a.translation.vector - b.translation.vector).norm();
-    let rotation = (a.rotation.matrix() - b.rotation.matrix()).norm() / SQRT_2;
+    let rotation = (a.rotation.matrix() - b.rotation.matrix()).norm() * FRAC_1_SQRT_2;
     PoseError { position, rotation }
 }
 
@@ -731,11 +760,17 @@ fn worst(e: &PoseError) -> f64 {
     }
 }
 
+/// A joint value placed within its limits, with its sine and cosine.
+type Placed = (f64, f64, f64);
+
 /// Gathers verified solutions and the reasons candidates failed.
 struct Collector<'a> {
     arm: &'a Arm,
     goal: &'a Pose,
     seed: &'a Joints,
+    /// The last shoulder branch's q1: its bits before placement, and the
+    /// placed value with its sine and cosine.
+    q1_memo: Option<(u64, Option<Placed>)>,
     items: [Solution; 8],
     dist: [f64; 8],
     len: usize,
@@ -750,6 +785,7 @@ impl<'a> Collector<'a> {
             arm,
             goal,
             seed,
+            q1_memo: None,
             items: [Solution::default(); 8],
             dist: [0.0; 8],
             len: 0,
@@ -759,22 +795,81 @@ impl<'a> Collector<'a> {
         }
     }
 
+    #[cold]
     fn miss_reach(&mut self, gap: f64, rho: f64, min: f64, max: f64) {
         if self.closest_reach.is_none_or(|(g, ..)| gap < g) {
             self.closest_reach = Some((gap, rho, min, max));
         }
     }
 
-    /// Place a candidate (joints in [−π, π]) within the limits nearest the
-    /// seed, polish it if needed, verify it by forward kinematics of the
-    /// placed values, and keep it unless it duplicates one already kept.
-    fn push(&mut self, wrapped: Joints, singular: Singularities) {
-        let limits = &self.arm.limits;
-        let Some(mut q) = self.place(&wrapped) else {
-            self.out_of_limits += 1;
+    /// Verify the candidates of one wrist record: q1, q5, q6 (`wrist`,
+    /// in [−π, π]) are shared, the elbow branches give q2, q3, q4 (`arms`).
+    ///
+    /// Each joint is placed within the limits nearest the seed (the shared
+    /// ones once, q1 once per shoulder branch), and each candidate's forward
+    /// kinematics is computed from the placed values, bit for bit what
+    /// [`Arm::fk`] returns for them: the shared joints' sines and cosines are
+    /// the same kernel's values for the same arguments.
+    fn push_group(&mut self, wrist: [f64; 3], arms: &[[f64; 3]], singular: Singularities) {
+        let q1 = match self.q1_memo {
+            Some((key, value)) if key == wrist[0].to_bits() => value,
+            _ => {
+                let value = self.shared(0, wrist[0]);
+                self.q1_memo = Some((wrist[0].to_bits(), value));
+                value
+            }
+        };
+        let (arm, seed) = (self.arm, self.seed);
+        let l = &arm.limits;
+        let place = |j: usize, v: f64| representative(v, l.lower[j], l.upper[j], seed[j]);
+        let (Some(q1), Some(q5), Some(q6)) = (q1, place(4, wrist[1]), place(5, wrist[2])) else {
+            self.out_of_limits += arms.len();
             return;
         };
-        let mut err = residual(&self.arm.fk(&q), self.goal);
+        // Both elbow branches' q2, q3, q4 placed, and every sine and cosine
+        // the two forward kinematics still need in one batch.
+        let mut placed = [None; 2];
+        let mut angles = [q5, q6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for (k, a) in arms.iter().enumerate() {
+            if let (Some(q2), Some(q3), Some(q4)) = (place(1, a[0]), place(2, a[1]), place(3, a[2]))
+            {
+                let q = [q1.0, q2, q3, q4, q5, q6];
+                let fa = fk::fk_angles(&q);
+                angles[2 + 3 * k..5 + 3 * k].copy_from_slice(&fa[1..4]);
+                placed[k] = Some(q);
+            }
+        }
+        let (s, c) = sin_cos_batch(&angles);
+        for (k, q) in placed.iter().enumerate().take(arms.len()) {
+            let Some(q) = *q else {
+                self.out_of_limits += 1;
+                continue;
+            };
+            let i = 2 + 3 * k;
+            let flange = fk::pose_from_sin_cos(
+                &arm.dh,
+                &[q1.1, s[i], s[i + 1], s[i + 2], s[0], s[1]],
+                &[q1.2, c[i], c[i + 1], c[i + 2], c[0], c[1]],
+            );
+            let err = residual(&arm.tcp.apply(&flange), self.goal);
+            self.accept(q, singular, err);
+        }
+    }
+
+    /// Joint `j` placed within its limits nearest the seed, with its sine
+    /// and cosine.
+    #[inline]
+    fn shared(&self, j: usize, wrapped: f64) -> Option<Placed> {
+        let l = &self.arm.limits;
+        let v = representative(wrapped, l.lower[j], l.upper[j], self.seed[j])?;
+        let (s, c) = sin_cos(v);
+        Some((v, s, c))
+    }
+
+    /// Polish a placed candidate if needed, check its residual, and keep it
+    /// unless it duplicates one already kept.
+    fn accept(&mut self, mut q: Joints, singular: Singularities, mut err: PoseError) {
+        let limits = &self.arm.limits;
         // At a flagged singularity the Jacobian is singular and a Newton step
         // would only trade one residual for another; those candidates carry
         // their own error bounds (see the constants) and go straight to the
@@ -799,7 +894,7 @@ impl<'a> Collector<'a> {
         if duplicate || self.len == 8 {
             return;
         }
-        let d = self.arm.distance(&q, self.seed);
+        let d = self.arm.distance_squared(&q, self.seed);
         // Insertion keeps the list sorted, nearest to the seed first.
         let mut i = self.len;
         while i > 0 && self.dist[i - 1] > d {
@@ -816,18 +911,11 @@ impl<'a> Collector<'a> {
         self.len += 1;
     }
 
-    fn place(&self, wrapped: &Joints) -> Option<Joints> {
-        let l = &self.arm.limits;
-        let mut q = [0.0; 6];
-        for j in 0..6 {
-            q[j] = representative(wrapped[j], l.lower[j], l.upper[j], self.seed[j])?;
-        }
-        Some(q)
-    }
-
     /// Up to two Newton steps on the pose residual; only improvements are
     /// kept (the worst residual decreases, neither grows beyond
     /// [`REFINE_ABOVE`]), and the result must stay within the limits.
+    #[cold]
+    #[inline(never)]
     fn newton(&self, mut q: Joints, mut err: PoseError) -> Option<(Joints, PoseError)> {
         let arm = self.arm;
         let mut improved = false;
@@ -910,6 +998,44 @@ pub fn reference_flange_pose(dh: &DhParams, q: &Joints) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The verification inside the solver is the forward kinematics of the
+    /// returned joints, bit for bit (it shares sines and cosines between
+    /// candidates, which must not change a single value).
+    #[test]
+    fn reported_error_is_the_fk_of_the_returned_joints() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let tcp = Tcp::from_vector(&[0.01, -0.02, 0.15, 0.1, 0.2, -0.3]).expect("valid TCP");
+        let mut checked = 0;
+        for model in Model::ALL {
+            for arm in [Arm::new(model), Arm::new(model).with_tcp(tcp)] {
+                for _ in 0..2_000 {
+                    let q: Joints = std::array::from_fn(|j| {
+                        let span = if j == 2 { PI } else { TAU };
+                        (next() * 2.0 - 1.0) * span
+                    });
+                    let seed: Joints = std::array::from_fn(|j| q[j] + (next() - 0.5));
+                    let target = arm.fk(&q);
+                    let Ok(solutions) = arm.ik(&target, &seed) else {
+                        continue;
+                    };
+                    for s in &solutions {
+                        let e = residual(&arm.fk(&s.joints), &target);
+                        assert_eq!(e.position.to_bits(), s.error.position.to_bits());
+                        assert_eq!(e.rotation.to_bits(), s.error.rotation.to_bits());
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 20_000, "only {checked} solutions checked");
+    }
 
     #[test]
     fn wrap_and_representative() {

@@ -275,8 +275,20 @@ pub fn validate_pose(p: &Pose) -> Result<(), InvalidPose> {
     if !(m.iter().all(|x| x.is_finite()) && p.translation.vector.iter().all(|x| x.is_finite())) {
         return Err(InvalidPose::NonFinite);
     }
-    let orthonormality = (m.transpose() * m - Matrix3::identity()).amax();
-    let determinant = m.determinant();
+    // RᵀR is symmetric: its six distinct entries are the columns' dot
+    // products.
+    let (a, b, c) = (m.column(0), m.column(1), m.column(2));
+    let orthonormality = [
+        a.dot(&a) - 1.0,
+        b.dot(&b) - 1.0,
+        c.dot(&c) - 1.0,
+        a.dot(&b),
+        a.dot(&c),
+        b.dot(&c),
+    ]
+    .iter()
+    .fold(0.0f64, |acc, x| acc.max(x.abs()));
+    let determinant = a.dot(&b.cross(&c));
     if !(orthonormality <= ORTHONORMALITY_TOLERANCE && determinant > 0.0) {
         return Err(InvalidPose::NotARotation {
             orthonormality,

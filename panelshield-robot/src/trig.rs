@@ -1,7 +1,7 @@
 //! Fast sine/cosine and arctangent kernels for the kinematics hot paths.
 //!
 //! The forward kinematics needs six sine/cosine pairs and the inverse
-//! kinematics about twenty arctangents plus eight verifying forward
+//! kinematics twenty arctangents plus up to eight verifying forward
 //! kinematics per pose; the platform's `libm` spends about 10 ns on each
 //! call, which alone would exceed the inverse kinematics' time budget. These
 //! kernels are branch-light and accurate to a few units in the last place
@@ -9,11 +9,12 @@
 //! arguments); the kinematics' accuracy target, 1e-10, is five orders of
 //! magnitude coarser.
 //!
-//! Arguments outside the fast path's range (|x| ≥ 2²⁰·π/2 for `sin_cos`,
-//! zeros and non-finite values for `atan2`) are handed to `std`, so the
-//! functions are total and agree with `std` on special values.
+//! Arguments outside the fast path's range (|x| ≥ 2²⁰·π/8 for `sin_cos`,
+//! non-finite values for both) are handed to `std`, so the functions are
+//! total and agree with `std` on special values — signed zeros included for
+//! `atan2`, where they pick the branch; `sin_cos` returns +0 for ±0.
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, FRAC_PI_4, FRAC_PI_8, PI};
 
 /// π/2 split in three parts for Cody–Waite argument reduction: `HI` keeps
 /// the top 33 significant bits, so `n·HI` is exact for |n| < 2²⁰; `MID` is
@@ -22,29 +23,48 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 const PIO2_HI: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 20) - 1));
 const PIO2_MID: f64 = FRAC_PI_2 - PIO2_HI;
 const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+/// The same split of π/8 (a quarter of each part: exact).
+const PIO8_HI: f64 = PIO2_HI * 0.25;
+const PIO8_MID: f64 = PIO2_MID * 0.25;
+const PIO8_LO: f64 = PIO2_LO * 0.25;
 /// π − `PI` rounded.
 const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
-/// The largest |n| of the fast reduction path.
-const MAX_QUADRANT: f64 = 1_048_575.0;
+/// The largest |n| (multiples of π/8) of the fast reduction path.
+const MAX_EIGHTH: f64 = 1_048_575.0;
 
-// Taylor coefficients (−1)ᵏ/(2k+1)! and (−1)ᵏ/(2k)!; on |r| ≤ π/4 the
-// truncation error is below 1e-19.
+/// sin(jπ/8) for j = 0…15, correctly rounded (computed to 60 digits; the
+/// test `sine_table` checks them against `std` and each other); cos(jπ/8)
+/// is entry (j + 4) mod 16.
+const SIN_EIGHTHS: [f64; 16] = [
+    0.0,
+    0.382_683_432_365_089_8,
+    FRAC_1_SQRT_2,
+    0.923_879_532_511_286_7,
+    1.0,
+    0.923_879_532_511_286_7,
+    FRAC_1_SQRT_2,
+    0.382_683_432_365_089_8,
+    0.0,
+    -0.382_683_432_365_089_8,
+    -FRAC_1_SQRT_2,
+    -0.923_879_532_511_286_7,
+    -1.0,
+    -0.923_879_532_511_286_7,
+    -FRAC_1_SQRT_2,
+    -0.382_683_432_365_089_8,
+];
+
+// Taylor coefficients (−1)ᵏ/(2k+1)! and (−1)ᵏ/(2k)!; on |h| ≤ π/16 the
+// truncation errors are below 1.1e-19 (sin) and 7e-18 (cos).
 const S3: f64 = -1.0 / 6.0;
 const S5: f64 = 1.0 / 120.0;
 const S7: f64 = -1.0 / 5040.0;
 const S9: f64 = 1.0 / 362_880.0;
 const S11: f64 = -1.0 / 39_916_800.0;
-const S13: f64 = 1.0 / 6_227_020_800.0;
-const S15: f64 = -1.0 / 1_307_674_368_000.0;
-const S17: f64 = 1.0 / 355_687_428_096_000.0;
 const C4: f64 = 1.0 / 24.0;
 const C6: f64 = -1.0 / 720.0;
 const C8: f64 = 1.0 / 40_320.0;
 const C10: f64 = -1.0 / 3_628_800.0;
-const C12: f64 = 1.0 / 479_001_600.0;
-const C14: f64 = -1.0 / 87_178_291_200.0;
-const C16: f64 = 1.0 / 20_922_789_888_000.0;
-const C18: f64 = -1.0 / 6_402_373_705_728_000.0;
 
 /// `floor(x)` for |x| < 2⁶², without a `libm` call (the baseline x86-64
 /// target has no rounding instruction, so `f64::floor` is a function call).
@@ -74,47 +94,48 @@ pub fn round_small(x: f64) -> f64 {
 /// low mantissa bits.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
-/// The reduced argument and the quadrant bits of `x` (|x| within range).
+/// The reduced argument h = x − n·π/8 ∈ [−π/16, π/16] and n mod 16 (|x|
+/// within range).
 #[inline(always)]
-fn reduce(x: f64) -> (f64, u64) {
-    let t = x * (2.0 / PI) + ROUNDER;
+fn reduce(x: f64) -> (f64, usize) {
+    let t = x * (8.0 / PI) + ROUNDER;
     let n = t - ROUNDER;
-    let r = ((x - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
-    // The mantissa holds 2⁵¹ + n, which is n modulo 4 in its low bits.
-    (r, t.to_bits())
+    let h = ((x - n * PIO8_HI) - n * PIO8_MID) - n * PIO8_LO;
+    // The mantissa holds 2⁵¹ + n, which is n modulo 16 in its low bits.
+    (h, (t.to_bits() & 15) as usize)
 }
 
-/// sin and cos of a reduced argument, then the quadrant fix-up: odd
-/// quadrants swap sin and cos; sin changes sign in quadrants 2 and 3, cos in
-/// 1 and 2.
+/// sin and cos of h by short Taylor polynomials (Estrin's scheme), rotated
+/// by jπ/8 from the table: no quadrant fix-up, and no cancellation near the
+/// zeros of sin and cos (there the table entry is 0 and ±1, and the result
+/// is ±sin h or ±cos h itself).
 #[inline(always)]
-fn kernel(r: f64, q: u64) -> (f64, f64) {
-    let z = r * r;
+fn kernel(h: f64, j: usize) -> (f64, f64) {
+    let z = h * h;
     let z2 = z * z;
-    let z4 = z2 * z2;
-    let ps = (S3 + S5 * z) + z2 * (S7 + S9 * z) + z4 * ((S11 + S13 * z) + z2 * (S15 + S17 * z));
-    let pc = (C4 + C6 * z) + z2 * (C8 + C10 * z) + z4 * ((C12 + C14 * z) + z2 * (C16 + C18 * z));
-    let sin_r = r + r * z * ps;
-    let cos_r = (1.0 - 0.5 * z) + z2 * pc;
-    let (a, b) = if q & 1 == 0 {
-        (sin_r, cos_r)
-    } else {
-        (cos_r, sin_r)
-    };
-    let s = f64::from_bits(a.to_bits() ^ ((q & 2) << 62));
-    let c = f64::from_bits(b.to_bits() ^ ((q.wrapping_add(1) & 2) << 62));
-    (s, c)
+    let ps = (S3 + S5 * z) + z2 * ((S7 + S9 * z) + z2 * S11);
+    // cos h = 1 − z/2 + z²·pc.
+    let pc = (C4 + C6 * z) + z2 * (C8 + C10 * z);
+    let sin_h = h + h * z * ps;
+    // cos h − 1, kept small so that the table value is added last.
+    let cos_h_m1 = z * (-0.5 + z * pc);
+    let (sj, cj) = (SIN_EIGHTHS[j], SIN_EIGHTHS[(j + 4) & 15]);
+    (
+        sj + (cj * sin_h + sj * cos_h_m1),
+        cj + (cj * cos_h_m1 - sj * sin_h),
+    )
 }
 
 /// Arguments up to this magnitude take the fast path (|n| < 2²⁰, so that
-/// `n·PIO2_HI` and `n·PIO2_MID` are exact).
-const FAST_LIMIT: f64 = (MAX_QUADRANT - 1.0) * FRAC_PI_2;
+/// `n·PIO8_HI` and `n·PIO8_MID` are exact).
+const FAST_LIMIT: f64 = (MAX_EIGHTH - 1.0) * FRAC_PI_8;
 
 /// `(sin x, cos x)`.
 ///
-/// Cody–Waite reduction to r ∈ [−π/4, π/4], then the Taylor polynomials of
-/// sin and cos evaluated by Estrin's scheme (short dependency chains), and a
-/// branch-free quadrant fix-up.
+/// Cody–Waite reduction to h ∈ [−π/16, π/16] around the nearest multiple
+/// jπ/8, short Taylor polynomials of sin h and cos h (Estrin's scheme, short
+/// dependency chains), and the rotation by the tabulated sin and cos of
+/// jπ/8.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // NaN fails the comparison and goes to std too.
@@ -151,8 +172,9 @@ pub fn sin_cos6(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
 }
 
 /// atan(k/8) for k = 0…8, correctly rounded (checked against `std` by the
-/// test `atan_table_matches_std`).
-const ATAN_EIGHTHS: [f64; 9] = [
+/// test `atan_table_matches_std`), padded to 16 entries so that a 4-bit
+/// index needs no bounds check (the padding is never read: k ≤ 8).
+const ATAN_EIGHTHS: [f64; 16] = [
     0.0,
     0.124_354_994_546_761_44,
     0.244_978_663_126_864_14,
@@ -162,24 +184,24 @@ const ATAN_EIGHTHS: [f64; 9] = [
     0.643_501_108_793_284_4,
     0.718_829_999_621_624_5,
     FRAC_PI_4,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
 ];
 
 /// `atan2(y, x)`, the angle of the vector `(x, y)` in [−π, π].
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
-    if special(y, x) {
-        y.atan2(x)
+    if x.is_finite() && y.is_finite() {
+        atan2_finite(y, x)
     } else {
-        atan2_core(y, x)
+        // Infinities and NaN keep std's conventions.
+        y.atan2(x)
     }
-}
-
-/// Zero abscissae, infinities and NaN keep std's conventions (signed zeros,
-/// exact ±π/2).
-#[inline(always)]
-fn special(y: f64, x: f64) -> bool {
-    // NaN fails both comparisons.
-    !(x.abs() < f64::INFINITY && y.abs() < f64::INFINITY) || x == 0.0
 }
 
 /// `atan2` of several vectors at once: one straight loop of independent
@@ -187,34 +209,54 @@ fn special(y: f64, x: f64) -> bool {
 #[inline(always)]
 pub fn atan2_batch<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
     let mut out = [0.0; N];
-    if (0..N).any(|i| special(y[i], x[i])) {
+    // One sum tells whether every argument is finite (a NaN or an infinity
+    // makes it non-finite; finite values this large cannot overflow it in
+    // the kinematics, and if they did the scalar path is merely taken).
+    let mut sum = 0.0;
+    for i in 0..N {
+        sum += x[i].abs() + y[i].abs();
+    }
+    if sum.is_finite() {
         for i in 0..N {
-            out[i] = atan2(y[i], x[i]);
+            out[i] = atan2_finite(y[i], x[i]);
         }
     } else {
         for i in 0..N {
-            out[i] = atan2_core(y[i], x[i]);
+            out[i] = atan2(y[i], x[i]);
         }
     }
     out
 }
 
-/// atan2 for finite `y` and finite non-zero `x`.
+/// atan2 for finite `y` and `x`, zeros included, with std's signed-zero
+/// answers (x = ±0 takes the steep branch and gives ±π/2, or ±0/±π when y
+/// is zero too).
 #[inline(always)]
-fn atan2_core(y: f64, x: f64) -> f64 {
+fn atan2_finite(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let steep = ay > ax;
     let n = if steep { ax } else { ay };
     let d = if steep { ay } else { ax };
+    // d = 0 only when both are zero: then t = 0 and the quadrant fix-up
+    // below turns it into ±0 or ±π by the signs, as std does.
+    let t = if d > 0.0 { n / d } else { 0.0 };
+    atan2_tail(t, steep, x, y)
+}
+
+/// atan(t) for t = n/d ∈ [0, 1], then the octant and quadrant fix-ups.
+#[inline(always)]
+fn atan2_tail(t: f64, steep: bool, x: f64, y: f64) -> f64 {
     // t = n/d ∈ [0, 1]: atan(t) = atan(c) + atan(u), u = (t − c)/(1 + t·c),
     // with c = k/8 the eighth nearest to t, so that |u| ≤ 1/16 and seven
     // odd Taylor terms leave a truncation error below 1e-19. The two
     // divisions are serial within one call, but the batched callers have
     // many independent calls in flight.
-    let t = n / d;
-    // t ≥ 0, so the truncating cast rounds 8t to the nearest integer.
-    let k = ((t * 8.0 + 0.5) as usize).min(8);
-    let c = k as f64 * 0.125;
+    // 8t rounded to an integer k ∈ 0..=8 (ties to even) by the ROUNDER
+    // trick: k is in the low mantissa bits, and the mask keeps the table
+    // index in bounds without a check.
+    let rounded = t * 8.0 + ROUNDER;
+    let k = (rounded.to_bits() & 15) as usize;
+    let c = (rounded - ROUNDER) * 0.125;
     let u = (t - c) / (1.0 + t * c);
     let z = u * u;
     let z2 = z * z;
@@ -228,7 +270,13 @@ fn atan2_core(y: f64, x: f64) -> f64 {
     } else {
         a
     };
-    let a = if x < 0.0 { (PI - a) + PI_LO } else { a };
+    // x = −0 belongs to the left half-plane only when y is zero too (not
+    // steep): atan2(±0, −0) = ±π, but atan2(y, −0) = ±π/2.
+    let a = if x < 0.0 || (x.is_sign_negative() && !steep) {
+        (PI - a) + PI_LO
+    } else {
+        a
+    };
     // a ≥ 0 here: give it the sign of y (−0.0 included, as std does).
     f64::from_bits(a.to_bits() | (y.to_bits() & (1u64 << 63)))
 }
@@ -283,8 +331,34 @@ mod tests {
     }
 
     #[test]
+    fn sine_table() {
+        assert_eq!(PIO8_HI + PIO8_MID, FRAC_PI_8);
+        for (j, &v) in SIN_EIGHTHS.iter().enumerate() {
+            let x = j as f64 * FRAC_PI_8;
+            if j % 4 == 0 {
+                // Exact zeros and ones at the multiples of π/2.
+                assert_eq!(v, [0.0, 1.0, 0.0, -1.0][j / 4], "sin({j}π/8)");
+            } else {
+                // jπ/8 is not a double: std's sine of the rounded argument
+                // differs from the true sine by up to |cos|·ulp(x)/2.
+                assert!((v - x.sin()).abs() <= x * f64::EPSILON, "sin({j}π/8) = {v}");
+            }
+            // Every entry is ± one of three values, as symmetry demands.
+            assert_eq!(v.abs(), SIN_EIGHTHS[[0, 1, 2, 3, 4, 3, 2, 1][j % 8]].abs());
+        }
+        assert_eq!(
+            SIN_EIGHTHS[1] * SIN_EIGHTHS[1] + SIN_EIGHTHS[3] * SIN_EIGHTHS[3],
+            1.0
+        );
+        assert!(((2.0 - std::f64::consts::SQRT_2).sqrt() / 2.0 - SIN_EIGHTHS[1]).abs() <= 6e-17);
+        // (Zeros come out as +0 whatever the argument's sign; std keeps the
+        // sign of −0. Nothing here depends on it.)
+        assert_eq!(sin_cos(-0.0), (0.0, 1.0));
+    }
+
+    #[test]
     fn atan_table_matches_std() {
-        for (k, &v) in ATAN_EIGHTHS.iter().enumerate() {
+        for (k, &v) in ATAN_EIGHTHS.iter().enumerate().take(9) {
             assert_eq!(v, (k as f64 / 8.0).atan(), "atan({k}/8)");
         }
     }
@@ -299,7 +373,7 @@ mod tests {
             // Angles over ±8π, plus points crowded at multiples of π/4.
             let x = match i % 4 {
                 0 => (rng.next() - 0.5) * 16.0 * PI,
-                1 => ((rng.next() * 32.0).round() - 16.0) * FRAC_PI_4 + (rng.next() - 0.5) * 1e-6,
+                1 => ((rng.next() * 64.0).round() - 32.0) * FRAC_PI_8 + (rng.next() - 0.5) * 1e-6,
                 2 => (rng.next() - 0.5) * 1e-3,
                 _ => (rng.next() - 0.5) * 2e5,
             };
@@ -348,6 +422,19 @@ mod tests {
             for i in 0..6 {
                 assert_eq!((s[i], c[i]), sin_cos(q[i]));
             }
+        }
+        // Zeros stay on the fast path and keep std's signed-zero answers.
+        let ys = [1.0, 0.0, -0.0, 0.0, -0.0, -1.0, 0.0, -0.0, 2.0];
+        let xs = [0.0, -1.0, -0.0, 0.0, 0.0, -0.0, 3.0, -5.0, -0.0];
+        let a = atan2_batch(&ys, &xs);
+        for i in 0..ys.len() {
+            assert_eq!(
+                a[i].to_bits(),
+                ys[i].atan2(xs[i]).to_bits(),
+                "atan2({}, {})",
+                ys[i],
+                xs[i]
+            );
         }
         // Special values route the whole batch through the scalar path.
         let a = atan2_batch(&[1.0, 0.0, f64::NAN], &[0.0, -1.0, 1.0]);
