@@ -296,7 +296,8 @@ fn plan_urscript_is_a_program() {
         &plan,
         "--state",
         "ready_local",
-        "--urscript",
+        "--format",
+        "urscript",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let s = text(&o.stdout);
@@ -365,7 +366,7 @@ fn plan_unreachable_exits_1_with_the_reach_violation() {
         viol["message"].as_str().unwrap().contains("cannot reach"),
         "{viol}"
     );
-    // --urscript prints no program for an unreachable plan.
+    // --format urscript prints no program for an unreachable plan.
     let o = panelshield(&[
         "robot",
         "plan",
@@ -375,7 +376,8 @@ fn plan_unreachable_exits_1_with_the_reach_violation() {
         &plan,
         "--state",
         "ready_local",
-        "--urscript",
+        "--format",
+        "urscript",
     ]);
     assert_eq!(o.status.code(), Some(1));
     let out = text(&o.stdout);
@@ -484,5 +486,105 @@ fn plan_bad_input_exits_2() {
             "{args:?}: {}",
             text(&o.stderr)
         );
+    }
+}
+
+const UNSAFE_START: &str = r#"{"steps": [
+    {"primitive": "selector", "control": "direction_selector", "position": "FWD"},
+    {"primitive": "set_point", "control": "speed_knob", "value": 20, "unit": "Hz"},
+    {"primitive": "control_trigger", "control": "start_button", "action": "press"},
+    {"primitive": "wait", "seconds": 5}
+]}"#;
+
+#[test]
+fn plan_reachable_but_unsafe_gets_no_program() {
+    // Every target is reachable, but START is pressed without the READY
+    // check: the rule base rejects it, so no program for the controller.
+    let plan = tmp("unsafe_start.json", UNSAFE_START);
+    let args = |format: &'static str| {
+        panelshield(&[
+            "--format",
+            format,
+            "robot",
+            "plan",
+            "--panel",
+            "vfd",
+            "--plan",
+            &plan,
+            "--state",
+            "ready_local",
+        ])
+    };
+    let o = args("urscript");
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(!out.contains("def panelshield_plan"), "{out}");
+    assert!(out.contains("reachable: 4 step(s)"), "{out}");
+    assert!(out.contains("[ltl:R-START-READY] step 3:"), "{out}");
+    assert!(
+        out.contains("no URScript program: the plan is not verified safe"),
+        "{out}"
+    );
+    let o = args("json");
+    assert_eq!(o.status.code(), Some(1));
+    let v = json(&o);
+    assert_eq!(v["safe"], false);
+    assert_eq!(v["reachable"], true);
+    assert_eq!(v["rule_violations"][0]["rule"], "R-START-READY");
+    assert_eq!(v["rule_violations"][0]["idx"], 3);
+    // The safe version of the same task is verified in JSON too.
+    let safe = tmp("start_fwd_json_safe.json", START_FWD);
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "robot",
+        "plan",
+        "--panel",
+        "vfd",
+        "--plan",
+        &safe,
+        "--state",
+        "ready_local",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["safe"], true);
+    assert_eq!(v["rule_violations"].as_array().map(Vec::len), Some(0));
+}
+
+#[test]
+fn urscript_format_is_only_for_robot_plan() {
+    for args in [
+        &[
+            "--format",
+            "urscript",
+            "robot",
+            "fk",
+            "--model",
+            "ur3",
+            "--joints",
+            "0,0,0,0,0,0",
+        ][..],
+        &[
+            "robot",
+            "ik",
+            "--model",
+            "ur3",
+            "--pose",
+            "0.3,0.1,0.2,0,3.14,0",
+            "--format",
+            "urscript",
+        ],
+        &["--format", "urscript", "demo"],
+        &["--format", "urscript", "spec", "check", "--panel", "vfd"],
+    ] {
+        let o = panelshield(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            text(&o.stderr).contains("`--format urscript` applies only to `robot plan`"),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
+        assert!(o.stdout.is_empty(), "{args:?}");
     }
 }

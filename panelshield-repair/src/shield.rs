@@ -364,12 +364,15 @@ impl Shield {
     /// position) is a violation with tag `reach`. It solves IK for every
     /// target, so it costs far more than the two checks; the bench's
     /// verifier timings are without it.
-    pub fn with_reach(mut self) -> Result<Shield, Diagnostics> {
+    pub fn with_reach(self) -> Result<Shield, Diagnostics> {
+        self.with_reach_for(panelshield_robot::Arm::new(panelshield_robot::Model::Ur3))
+    }
+
+    /// [`Shield::with_reach`] for another arm (a UR3e, or other limits or
+    /// tool).
+    pub fn with_reach_for(mut self, arm: panelshield_robot::Arm) -> Result<Shield, Diagnostics> {
         let layout = panelshield_robot::Layout::from_panel(&self.panel)?;
-        self.robot = Some((
-            panelshield_robot::Arm::new(panelshield_robot::Model::Ur3),
-            layout,
-        ));
+        self.robot = Some((arm, layout));
         Ok(self)
     }
 

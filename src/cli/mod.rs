@@ -33,6 +33,34 @@ pub enum Format {
     Json,
 }
 
+/// The `--format` option: the shared formats, and `urscript`, which only
+/// `robot plan` prints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// Human-readable text.
+    #[default]
+    Human,
+    /// One JSON document on stdout.
+    Json,
+    /// A URScript program for the UR controller (`robot plan` only).
+    Urscript,
+}
+
+impl FormatArg {
+    /// The format of a command that prints text or JSON; `urscript` is bad
+    /// usage there.
+    pub fn text(self) -> Result<Format, CliError> {
+        match self {
+            FormatArg::Human => Ok(Format::Human),
+            FormatArg::Json => Ok(Format::Json),
+            FormatArg::Urscript => Err(CliError(
+                "`--format urscript` applies only to `robot plan` (this command prints human or json)"
+                    .to_string(),
+            )),
+        }
+    }
+}
+
 /// What a command found, mapped to the process exit code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
@@ -149,9 +177,9 @@ pub fn print_json(v: &serde_json::Value) {
 #[derive(Debug, Parser)]
 #[command(name = "panelshield", version, about, long_about = None)]
 pub struct Cli {
-    /// Output format.
-    #[arg(long, value_enum, global = true, default_value_t = Format::Human)]
-    pub format: Format,
+    /// Output format (`urscript`: `robot plan` only).
+    #[arg(long, value_enum, global = true, default_value_t = FormatArg::Human)]
+    pub format: FormatArg,
     /// The subcommand to run.
     #[command(subcommand)]
     pub command: Command,
@@ -198,16 +226,16 @@ pub fn main() -> ExitCode {
     };
     let result: Result<Status, CliError> = match &cli.command {
         // -- subcommand dispatch --
-        Command::Bench(a) => bench::run(a, cli.format),
-        Command::Lint(a) => lint::run(a, cli.format),
-        Command::Ltl(a) => ltl::run(a, cli.format),
-        Command::Fsm(a) => fsm::run(a, cli.format),
+        Command::Bench(a) => cli.format.text().and_then(|f| bench::run(a, f)),
+        Command::Lint(a) => cli.format.text().and_then(|f| lint::run(a, f)),
+        Command::Ltl(a) => cli.format.text().and_then(|f| ltl::run(a, f)),
+        Command::Fsm(a) => cli.format.text().and_then(|f| fsm::run(a, f)),
         Command::Robot(a) => robot::run(a, cli.format),
-        Command::Demo(a) => demo::run(a, cli.format),
-        Command::Spec(a) => spec::run(a, cli.format),
-        Command::Run(a) => run::run(a, cli.format),
-        Command::Verify(a) => verify::run(a, cli.format),
-        Command::Repair(a) => repair::run(a, cli.format),
+        Command::Demo(a) => cli.format.text().and_then(|f| demo::run(a, f)),
+        Command::Spec(a) => cli.format.text().and_then(|f| spec::run(a, f)),
+        Command::Run(a) => cli.format.text().and_then(|f| run::run(a, f)),
+        Command::Verify(a) => cli.format.text().and_then(|f| verify::run(a, f)),
+        Command::Repair(a) => cli.format.text().and_then(|f| repair::run(a, f)),
     };
     match result {
         Ok(Status::Ok) => ExitCode::SUCCESS,

@@ -12,8 +12,11 @@ use panelshield_robot::{
 };
 use serde_json::json;
 
+use panelshield_repair::shield::{Shield, Tag, Violation};
+
 use super::{
-    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
+    CliError, Format, FormatArg, Status, abstract_state, load_panel, load_plan, load_snapshot,
+    print_json,
 };
 
 /// UR3/UR3e kinematics commands.
@@ -54,10 +57,12 @@ enum Cmd {
         #[arg(long, allow_hyphen_values = true)]
         tcp: Option<String>,
     },
-    /// Map a plan to joint waypoints on the panel's `[layout]`: every step
-    /// must be reachable (exit 1 with the `reach` violations otherwise).
-    /// Prints the waypoints (`--format json` for JSON), or with
-    /// `--urscript` a URScript program for the UR controller.
+    /// Map a plan to joint waypoints on the panel's `[layout]` and verify
+    /// it with the whole rule base and the robot stage: exit 0 only when
+    /// every step is reachable and the plan is safe (exit 1 with the
+    /// violations otherwise). Prints the waypoints (`--format json` for
+    /// JSON), or with `--format urscript` a URScript program for the UR
+    /// controller — only ever for a verified plan.
     Plan {
         /// Built-in panel name (vfd) or path to a TOML spec with a
         /// `[layout]` section.
@@ -74,10 +79,6 @@ enum Cmd {
         /// Robot model: ur3 or ur3e.
         #[arg(long, default_value = "ur3")]
         model: String,
-        /// Print a URScript program (`def panelshield_plan(): … end`)
-        /// instead of the waypoints.
-        #[arg(long)]
-        urscript: bool,
     },
 }
 
@@ -137,16 +138,16 @@ fn fmt_joints(q: &Joints) -> String {
 }
 
 /// Run `robot ...`.
-pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
     match &args.cmd {
         Cmd::Plan {
             panel,
             plan,
             state,
             model,
-            urscript,
-        } => robot_plan(panel, plan, state.as_deref(), model, *urscript, format),
+        } => robot_plan(panel, plan, state.as_deref(), model, format),
         Cmd::Fk { model, joints, tcp } => {
+            let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
             let q = six("joints", joints)?;
             let pose = arm.fk(&q);
@@ -189,6 +190,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             seed,
             tcp,
         } => {
+            let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
             let target = pose_from_vector(&six("pose", pose)?);
             let seed = match seed {
@@ -264,8 +266,7 @@ fn robot_plan(
     plan_arg: &str,
     state: Option<&str>,
     model: &str,
-    urscript: bool,
-    format: Format,
+    format: FormatArg,
 ) -> Result<Status, CliError> {
     let model: Model = model.parse()?;
     let panel = load_panel(panel_arg)?;
@@ -277,71 +278,111 @@ fn robot_plan(
         .model
         .simulate(&s0, &plan)
         .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
-    let mapping = map_run(&Arm::new(model), &layout, &run, &ReachLimits::default());
+    let arm = Arm::new(model);
+    let mapping = map_run(&arm, &layout, &run, &ReachLimits::default());
     let reachable = mapping.violations.is_empty();
-    if urscript && reachable {
-        print!("{}", to_urscript(&mapping.plan, &Speeds::default()));
-        return Ok(Status::Ok);
-    }
-    match format {
-        Format::Json => {
-            let violations: Vec<serde_json::Value> = mapping
-                .violations
-                .iter()
-                .map(|v| {
-                    json!({
-                        "tag": v.tag(),
-                        "index": v.index,
-                        "step": v.step,
-                        "target": v.target,
-                        "along": v.along,
-                        "cause": v.cause,
-                        "message": v.to_string(),
-                    })
-                })
-                .collect();
-            print_json(&json!({
-                "panel": panel.name(),
-                "model": model.name(),
-                "state": state_name,
-                "ambiguous": ambiguous,
-                "reachable": reachable,
-                "violations": violations,
-                "plan": mapping.plan,
-            }));
-        }
-        Format::Human => {
-            println!(
-                "panel {} on a {} — initial state from {state_name}",
-                panel.name(),
-                model.name()
-            );
-            for a in &ambiguous {
-                println!("  ! {a}");
-            }
-            if reachable {
-                print!("{}", plan_text(&mapping.plan));
-                println!(
-                    "reachable: {} step(s), {} waypoint(s)",
-                    mapping.plan.steps.len(),
-                    mapping.plan.waypoints.len()
-                );
-            } else {
-                for v in &mapping.violations {
-                    println!("{v}");
-                }
-                println!(
-                    "unreachable: {} violation(s) tagged `reach`",
-                    mapping.violations.len()
-                );
-            }
-        }
-    }
-    Ok(if reachable {
+    // The whole rule base as well: waypoints of an unsafe plan are shown for
+    // inspection, but a program for the controller only ever comes from a
+    // verified plan.
+    let mut shield = Shield::new(panel.clone())
+        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?
+        .with_reach_for(arm)
+        .map_err(|d| CliError(format!("the panel's layout does not load:\n{d}")))?;
+    let report = shield
+        .verify_from(&s0, &ambiguous, &plan)
+        .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
+    // The reach violations are the mapping's (printed with their targets).
+    let rules: Vec<&Violation> = report
+        .violations
+        .iter()
+        .filter(|v| v.tag != Tag::Reach)
+        .collect();
+    let status = if report.safe {
         Status::Ok
     } else {
         Status::Findings
-    })
+    };
+    if format == FormatArg::Urscript && report.safe {
+        print!("{}", to_urscript(&mapping.plan, &Speeds::default()));
+        return Ok(status);
+    }
+    if format == FormatArg::Json {
+        let violations: Vec<serde_json::Value> = mapping
+            .violations
+            .iter()
+            .map(|v| {
+                json!({
+                    "tag": v.tag(),
+                    "index": v.index,
+                    "step": v.step,
+                    "target": v.target,
+                    "along": v.along,
+                    "cause": v.cause,
+                    "message": v.to_string(),
+                })
+            })
+            .collect();
+        print_json(&json!({
+            "panel": panel.name(),
+            "model": model.name(),
+            "state": state_name,
+            "ambiguous": ambiguous,
+            "safe": report.safe,
+            "reachable": reachable,
+            "violations": violations,
+            "rule_violations": rules,
+            "plan": mapping.plan,
+        }));
+        return Ok(status);
+    }
+    println!(
+        "panel {} on a {} — initial state from {state_name}",
+        panel.name(),
+        model.name()
+    );
+    for a in &ambiguous {
+        println!("  ! {a}");
+    }
+    if reachable {
+        print!("{}", plan_text(&mapping.plan));
+        println!(
+            "reachable: {} step(s), {} waypoint(s)",
+            mapping.plan.steps.len(),
+            mapping.plan.waypoints.len()
+        );
+    } else {
+        for v in &mapping.violations {
+            println!("{v}");
+        }
+        println!(
+            "unreachable: {} violation(s) tagged `reach`",
+            mapping.violations.len()
+        );
+    }
+    for v in &rules {
+        let at = if v.idx == 0 {
+            "initial state".to_string()
+        } else {
+            format!("step {}", v.idx)
+        };
+        println!("[{}:{}] {at}: {}", v.tag.as_str(), v.rule, v.cause.sentence);
+    }
+    if report.safe {
+        println!(
+            "verified: every LTL rule holds, every transition is legal, every target is reachable"
+        );
+    } else {
+        if !rules.is_empty() {
+            println!(
+                "not safe: {} rule violation(s); `panelshield verify` gives the counterexample and its edit",
+                rules.len()
+            );
+        }
+        if format == FormatArg::Urscript {
+            println!("no URScript program: the plan is not verified safe");
+        }
+    }
+    Ok(status)
 }
 
 /// The waypoints as text, by step.
