@@ -5,9 +5,7 @@ use panelshield_fsm::{Automaton, DotView, Suggestion, Violation};
 use panelshield_ir::{Panel, Run};
 use serde_json::json;
 
-use super::{
-    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
-};
+use super::{CliError, Format, Loaded, PlanInput, Status, load_panel, print_json};
 
 /// Safety automaton: check a plan, draw the mode graph.
 #[derive(Debug, clap::Args)]
@@ -27,15 +25,8 @@ enum Sub {
 
 #[derive(Debug, clap::Args)]
 struct CheckArgs {
-    /// Built-in panel name (vfd) or path to a TOML spec.
-    #[arg(long)]
-    panel: String,
-    /// The plan (JSON; `-` for standard input).
-    #[arg(long)]
-    plan: String,
-    /// Initial snapshot: a snapshot name of the panel or a JSON file.
-    #[arg(long)]
-    state: Option<String>,
+    #[command(flatten)]
+    input: PlanInput,
 }
 
 #[derive(Debug, clap::Args)]
@@ -79,15 +70,18 @@ fn dot(a: &DotArgs) -> Result<Status, CliError> {
 }
 
 fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
-    let panel = load_panel(&a.panel)?;
+    let Loaded {
+        panel,
+        plan,
+        state_name,
+        s0,
+        ambiguous,
+    } = a.input.load()?;
     let fsm = automaton(&panel)?;
-    let plan = load_plan(&a.plan)?;
-    let (state_name, snap) = load_snapshot(&panel, a.state.as_deref())?;
-    let (s0, ambiguous) = abstract_state(&panel, &snap)?;
     let run = panel
         .model
         .simulate(&s0, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", a.plan)))?;
+        .map_err(|e| CliError(format!("{}: {e}", a.input.plan)))?;
     let violations = fsm.violations(&run);
     match format {
         Format::Json => {

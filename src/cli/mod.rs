@@ -153,6 +153,55 @@ pub fn load_snapshot(
     }
 }
 
+/// `--panel P --plan FILE [--state S]`: a plan on a panel from an initial
+/// snapshot, the input of `run`, `verify`, `fsm check` and `robot plan`.
+#[derive(Debug, clap::Args)]
+pub struct PlanInput {
+    /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
+    #[arg(long)]
+    pub panel: String,
+    /// The plan (JSON; `-` for standard input).
+    #[arg(long)]
+    pub plan: String,
+    /// Initial snapshot: a snapshot name of the panel or a JSON file
+    /// (default: the panel's first snapshot).
+    #[arg(long)]
+    pub state: Option<String>,
+}
+
+/// A [`PlanInput`], loaded: the panel, the plan, where the initial
+/// snapshot came from, and its abstraction.
+pub struct Loaded {
+    /// The panel.
+    pub panel: panelshield_ir::Panel,
+    /// The plan.
+    pub plan: panelshield_ir::Plan,
+    /// The snapshot's name (or file), as printed by every command.
+    pub state_name: String,
+    /// The initial symbolic state, Abs of the snapshot.
+    pub s0: Vec<panelshield_ir::Value>,
+    /// The snapshot's ambiguous observations.
+    pub ambiguous: Vec<panelshield_ir::Ambiguity>,
+}
+
+impl PlanInput {
+    /// Load the panel, the plan and the snapshot, and abstract the snapshot;
+    /// every malformed or unknown input is bad input naming the argument.
+    pub fn load(&self) -> Result<Loaded, CliError> {
+        let panel = load_panel(&self.panel)?;
+        let plan = load_plan(&self.plan)?;
+        let (state_name, snap) = load_snapshot(&panel, self.state.as_deref())?;
+        let (s0, ambiguous) = abstract_state(&panel, &snap)?;
+        Ok(Loaded {
+            panel,
+            plan,
+            state_name,
+            s0,
+            ambiguous,
+        })
+    }
+}
+
 /// Abs of a snapshot, with malformed snapshots as bad input.
 pub fn abstract_state(
     panel: &panelshield_ir::Panel,

@@ -14,10 +14,7 @@ use serde_json::json;
 
 use panelshield_repair::shield::{Shield, Tag, Violation};
 
-use super::{
-    CliError, Format, FormatArg, Status, abstract_state, load_panel, load_plan, load_snapshot,
-    print_json,
-};
+use super::{CliError, Format, FormatArg, Loaded, PlanInput, Status, print_json};
 
 /// UR3/UR3e kinematics commands.
 #[derive(Debug, clap::Args)]
@@ -64,18 +61,11 @@ enum Cmd {
     /// JSON), or with `--format urscript` a URScript program for the UR
     /// controller — only ever for a verified plan.
     Plan {
-        /// Built-in panel name (vfd) or path to a TOML spec with a
-        /// `[layout]` section.
-        #[arg(long)]
-        panel: String,
-        /// The plan (JSON; `-` for standard input).
-        #[arg(long)]
-        plan: String,
-        /// Initial snapshot: a snapshot name of the panel or a JSON file
-        /// (default: the panel's first snapshot). Selector and knob turns
-        /// start from the positions the symbolic run gives.
-        #[arg(long)]
-        state: Option<String>,
+        /// The panel (with a `[layout]` section), the plan, the initial
+        /// snapshot; selector and knob turns start from the positions the
+        /// symbolic run gives.
+        #[command(flatten)]
+        input: PlanInput,
         /// Robot model: ur3 or ur3e.
         #[arg(long, default_value = "ur3")]
         model: String,
@@ -140,12 +130,7 @@ fn fmt_joints(q: &Joints) -> String {
 /// Run `robot ...`.
 pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
     match &args.cmd {
-        Cmd::Plan {
-            panel,
-            plan,
-            state,
-            model,
-        } => robot_plan(panel, plan, state.as_deref(), model, format),
+        Cmd::Plan { input, model } => robot_plan(input, model, format),
         Cmd::Fk { model, joints, tcp } => {
             let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
@@ -261,19 +246,17 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
 }
 
 /// `robot plan`.
-fn robot_plan(
-    panel_arg: &str,
-    plan_arg: &str,
-    state: Option<&str>,
-    model: &str,
-    format: FormatArg,
-) -> Result<Status, CliError> {
+fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Status, CliError> {
     let model: Model = model.parse()?;
-    let panel = load_panel(panel_arg)?;
+    let Loaded {
+        panel,
+        plan,
+        state_name,
+        s0,
+        ambiguous,
+    } = input.load()?;
+    let plan_arg = &input.plan;
     let layout = Layout::from_panel(&panel).map_err(|d| CliError(d.to_string()))?;
-    let plan = load_plan(plan_arg)?;
-    let (state_name, snap) = load_snapshot(&panel, state)?;
-    let (s0, ambiguous) = abstract_state(&panel, &snap)?;
     let run = panel
         .model
         .simulate(&s0, &plan)

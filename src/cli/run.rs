@@ -3,34 +3,28 @@
 use panelshield_ir::{Panel, Run, Value};
 use serde_json::json;
 
-use super::{
-    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
-};
+use super::{CliError, Format, Loaded, PlanInput, Status, print_json};
 
 /// Print the run of a plan.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in panel name (vfd) or path to a TOML spec.
-    #[arg(long)]
-    panel: String,
-    /// The plan (JSON; `-` for standard input).
-    #[arg(long)]
-    plan: String,
-    /// Initial snapshot: a snapshot name of the panel or a JSON file.
-    #[arg(long)]
-    state: Option<String>,
+    #[command(flatten)]
+    input: PlanInput,
 }
 
 /// Run `run`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
-    let panel = load_panel(&args.panel)?;
-    let plan = load_plan(&args.plan)?;
-    let (state_name, snap) = load_snapshot(&panel, args.state.as_deref())?;
-    let (s0, ambiguous) = abstract_state(&panel, &snap)?;
+    let Loaded {
+        panel,
+        plan,
+        state_name,
+        s0,
+        ambiguous,
+    } = args.input.load()?;
     let run = panel
         .model
         .simulate(&s0, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", args.plan)))?;
+        .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
     match format {
         Format::Json => print_json(&run_json(&panel, &run, &state_name, &ambiguous)),
         Format::Human => print!("{}", run_text(&panel, &run, &state_name, &ambiguous)),

@@ -7,22 +7,13 @@ use panelshield_repair::omega::Counterexample;
 use panelshield_repair::shield::{Report, Shield};
 use serde_json::json;
 
-use super::{
-    CliError, Format, Status, abstract_state, load_panel, load_plan, load_snapshot, print_json,
-};
+use super::{CliError, Format, Loaded, PlanInput, Status, print_json};
 
 /// Verify a plan against the panel's whole rule base.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in panel name (vfd) or path to a TOML spec.
-    #[arg(long)]
-    panel: String,
-    /// The plan (JSON; `-` for standard input).
-    #[arg(long)]
-    plan: String,
-    /// Initial snapshot: a snapshot name of the panel or a JSON file.
-    #[arg(long)]
-    state: Option<String>,
+    #[command(flatten)]
+    input: PlanInput,
 }
 
 /// Compile the shield of a panel, with spec errors as bad input.
@@ -48,14 +39,17 @@ pub fn shield_of(panel: Panel) -> Result<Shield, CliError> {
 
 /// Run `verify`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
-    let panel = load_panel(&args.panel)?;
-    let plan = load_plan(&args.plan)?;
-    let (state_name, snap) = load_snapshot(&panel, args.state.as_deref())?;
-    let (s0, amb) = abstract_state(&panel, &snap)?;
+    let Loaded {
+        panel,
+        plan,
+        state_name,
+        s0,
+        ambiguous: amb,
+    } = args.input.load()?;
     let mut shield = shield_of(panel)?;
     let report = shield
         .verify_from(&s0, &amb, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", args.plan)))?;
+        .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
     let omega = Counterexample::from_report(&mut shield, &s0, &amb, &plan, &report);
     match format {
         Format::Json => print_json(&json!({
