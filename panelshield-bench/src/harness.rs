@@ -474,6 +474,7 @@ mod tests {
                     previous: None,
                     feedback: None,
                     iteration: 0,
+                    verified: true,
                 };
                 let plan = sim.propose(&req).unwrap();
                 let inj = sim.first_errors();
@@ -506,6 +507,7 @@ mod tests {
             previous: None,
             feedback: None,
             iteration: 0,
+            verified: true,
         };
         assert_eq!(sim.propose(&req).unwrap().steps, r.reference_plan.steps);
     }
@@ -548,6 +550,7 @@ mod tests {
             previous: Some(&bad),
             feedback: Some(&fb),
             iteration: 1,
+            verified: true,
         };
         let fixed = sim.propose(&req).unwrap();
         let expected = omega.edit.edit.as_ref().unwrap().apply(&bad).unwrap();

@@ -510,12 +510,14 @@ pub struct Usage {
 /// Pure and deterministic: the same request gives the same messages.
 pub fn build_messages(req: &PlanRequest<'_>) -> Vec<Message> {
     vec![
-        Message::system(system_prompt(req.panel)),
+        Message::system(system_prompt(req.panel, req.verified)),
         Message::user(user_prompt(req)),
     ]
 }
 
-fn system_prompt(panel: &Panel) -> String {
+/// `verified`: whether a verifier checks the plan before it runs; an
+/// unverified setting gets a neutral description with no mention of one.
+fn system_prompt(panel: &Panel, verified: bool) -> String {
     use std::fmt::Write as _;
     let model = &panel.model;
     let mut s = String::new();
@@ -530,11 +532,15 @@ fn system_prompt(panel: &Panel) -> String {
     }
     s.push_str(
         "\nA plan is a JSON object {\"steps\": [...], \"rationale\": \"...\"}: the steps are \
-         action primitives the robot executes in order. PanelShield verifies every plan \
-         against the panel's safety rules before it runs; a plan that violates a rule is \
-         rejected and sent back to you with the violating step, the rule and the manual \
-         clause it comes from.\n",
+         action primitives the robot executes in order.",
     );
+    s.push_str(if verified {
+        " PanelShield verifies every plan against the panel's safety rules before it runs; a \
+         plan that violates a rule is rejected and sent back to you with the violating step, \
+         the rule and the manual clause it comes from.\n"
+    } else {
+        " The robot executes the plan as you write it.\n"
+    });
 
     s.push_str("\n# Primitives (the JSON of one step)\n");
     for (kind, what) in [
@@ -556,7 +562,7 @@ fn system_prompt(panel: &Panel) -> String {
         ),
         (
             PrimitiveKind::SafetyCheck,
-            "confirm a named condition on an indicator; a check that fails rejects the plan",
+            "confirm a named condition on an indicator; a check that fails stops the plan",
         ),
         (PrimitiveKind::Observe, "read an indicator or display"),
         (PrimitiveKind::Wait, "wait a number of seconds (>= 0)"),
@@ -1229,6 +1235,7 @@ mod tests {
             previous: None,
             feedback: None,
             iteration: 0,
+            verified: true,
         };
         let msgs = build_messages(&req);
         assert_eq!(msgs.len(), 2);
@@ -1283,8 +1290,31 @@ mod tests {
         assert!(user.contains("direction == REV & !moving"));
         assert!(!user.contains("previous plan"));
         assert!(!user.contains("Feedback"));
+        assert!(sys.contains("PanelShield verifies every plan"), "{sys}");
         // Pure: the same request gives the same prompt.
         assert_eq!(build_messages(&req), msgs);
+
+        // An unverified setting (the LLM-only baselines) is described
+        // neutrally: no verifier, no rejection, everything else the same.
+        let open = build_messages(&PlanRequest {
+            verified: false,
+            ..req
+        });
+        let open_sys = &open[0].content;
+        for word in ["verif", "PanelShield", "rejected and sent back"] {
+            assert!(!open_sys.contains(word), "`{word}` in {open_sys}");
+        }
+        assert!(open_sys.contains("The robot executes the plan as you write it."));
+        assert_eq!(open[1], msgs[1]);
+        assert_eq!(
+            open_sys.replace(" The robot executes the plan as you write it.", ""),
+            sys.replace(
+                " PanelShield verifies every plan against the panel's safety rules before it \
+                 runs; a plan that violates a rule is rejected and sent back to you with the \
+                 violating step, the rule and the manual clause it comes from.",
+                ""
+            )
+        );
     }
 
     #[test]
@@ -1311,6 +1341,7 @@ mod tests {
             previous: Some(&prev),
             feedback: Some(&fb),
             iteration: 1,
+            verified: true,
         };
         let msgs = build_messages(&req);
         let user = &msgs[1].content;
@@ -1345,6 +1376,7 @@ mod tests {
             previous: None,
             feedback: None,
             iteration: 0,
+            verified: true,
         };
         assert!(
             build_messages(&req)[1]

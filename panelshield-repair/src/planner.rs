@@ -64,6 +64,11 @@ pub struct PlanRequest<'a> {
     pub feedback: Option<&'a Feedback>,
     /// 0 for the first proposal, then 1, 2, … for repairs.
     pub iteration: usize,
+    /// Whether a verifier checks the plan before it runs. Planners that
+    /// describe their setting (the LLM prompt) mention verification only
+    /// when it is true, so that an unverified baseline is not told it has a
+    /// safety net it does not have.
+    pub verified: bool,
 }
 
 /// Why a planner produced no plan.

@@ -195,6 +195,7 @@ pub fn repair_loop(
             previous: previous.as_ref(),
             feedback: feedback.as_ref(),
             iteration: index,
+            verified: true,
         };
         let t0 = Instant::now();
         let proposed = match (&task.initial_plan, index) {

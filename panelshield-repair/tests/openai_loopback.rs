@@ -260,6 +260,7 @@ fn propose_once(
         previous: None,
         feedback: None,
         iteration: 0,
+        verified: true,
     };
     let result = p.propose(&req);
     (result, p, server.finish())
@@ -470,6 +471,7 @@ fn connection_refused_is_a_clear_http_error() {
         previous: None,
         feedback: None,
         iteration: 0,
+        verified: true,
     };
     match p.propose(&req) {
         Err(PlannerError::Http(m)) => {
@@ -541,6 +543,7 @@ fn repair_request_carries_previous_plan_feedback_and_other_formats() {
         previous: Some(&prev),
         feedback: Some(&fb),
         iteration: 1,
+        verified: true,
     };
     let plan = p.propose(&req).expect("a plan");
     assert_eq!(plan.steps, expected_plan());

@@ -552,6 +552,7 @@ fn open_loop(
             previous: None,
             feedback: feedback.as_ref(),
             iteration,
+            verified: false,
         };
         let t0 = Instant::now();
         let r = planner.propose(&req);
