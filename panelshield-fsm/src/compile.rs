@@ -30,7 +30,7 @@ const LIST: usize = 6;
 
 pub(crate) fn compile(panel: &Panel) -> Result<Automaton, Diagnostics> {
     let mut d = Diags::new(panel.source());
-    let Some(raw) = spec::read(&mut d) else {
+    let Some(raw) = spec::read(&mut d, panel) else {
         return Err(Diagnostics(d.list));
     };
     let mut c = Compiler::new(d, panel);

@@ -7,11 +7,11 @@
 
 use std::ops::Range;
 
-use panelshield_ir::{Diagnostic, SourceFile};
+use panelshield_ir::{Diagnostic, Panel, SourceFile};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use toml::Spanned;
-use toml::de::{DeTable, DeValue, ValueDeserializer};
+use toml::de::{DeValue, ValueDeserializer};
 
 /// Collects located diagnostics of one file.
 pub(crate) struct Diags<'s> {
@@ -239,42 +239,29 @@ fn array<T: for<'de> Deserialize<'de>>(
     }
 }
 
-/// Read the `[fsm]` section of `src`. `None` when there is none or it is
+/// Read the `[fsm]` section of `panel`. `None` when there is none or it is
 /// not a table (with a diagnostic).
-pub(crate) fn read(d: &mut Diags<'_>) -> Option<RawFsm> {
-    let text = d.src.text().to_string();
-    let doc = match DeTable::parse(&text) {
-        Ok(doc) => doc.into_inner(),
-        Err(e) => {
+pub(crate) fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<RawFsm> {
+    let fsm = match panel.reserved_section("fsm") {
+        Ok(Some(fsm)) => fsm,
+        Ok(None) => {
             d.err(
-                e.span().unwrap_or(0..0),
-                format!("TOML syntax: {}", e.message().trim_end()),
+                0..0,
+                "the panel spec has no `[fsm]` section: the safety automaton needs its tables",
             );
             return None;
         }
+        Err(e) => {
+            d.list.push(e.into_diagnostic());
+            return None;
+        }
     };
-    let Some(fsm) = doc.get("fsm") else {
-        d.err(
-            0..0,
-            "the panel spec has no `[fsm]` section: the safety automaton needs its tables",
-        );
-        return None;
-    };
-    let DeValue::Table(t) = fsm.get_ref() else {
-        d.err(fsm.span(), "`fsm` must be a table (`[fsm]`)");
-        return None;
-    };
+    // The span is the header `[fsm]` itself, for section-level diagnostics.
     let mut raw = RawFsm {
         span: fsm.span(),
         ..RawFsm::default()
     };
-    // The header `[fsm]` itself: locate it for section-level diagnostics.
-    if let Some(pos) = text.find("\n[fsm]") {
-        raw.span = pos + 1..pos + 6;
-    } else if text.starts_with("[fsm]") {
-        raw.span = 0..5;
-    }
-    for (k, v) in t.iter() {
+    for (k, v) in fsm.table().iter() {
         match k.get_ref().as_ref() {
             "initial" => raw.initial = de::<Spanned<String>>(d, v, "`fsm.initial`"),
             "action" => raw.actions = array(d, v, "action"),

@@ -104,6 +104,6 @@ pub use prop::{
     Atom, CmpOp, Literal, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts, parse_prop,
 };
 pub use run::Run;
-pub use spec::{Panel, RuleSpec, Task, compile_prop};
+pub use spec::{Panel, ReservedSection, RuleSpec, SectionError, Task, compile_prop};
 pub use state::{Ambiguity, AmbiguityReason, Observation, Snapshot, Value};
 pub use tri::Tri;

@@ -13,7 +13,7 @@
 //! | `[[rule]]` | LTL rules: `id`, `formula`, `clauses`, `explain` |
 //! | `[[task]]` | task templates: `id`, `phrases`, `goal`, `description` |
 //! | `[snapshot.NAME]` | named initial snapshots (the snapshot JSON shape) |
-//! | `[fsm]`, `[layout]` | reserved for the FSM and robot crates, which parse them from [`Panel::source`] |
+//! | `[fsm]`, `[layout]` | reserved for the FSM and robot crates, which read them through [`Panel::reserved_section`] |
 //!
 //! Loading validates everything once and reports every finding of the
 //! file together, each with file, line and column.
@@ -127,6 +127,135 @@ impl Panel {
     pub fn from_toml(file: &str, text: &str) -> Result<Panel, Diagnostics> {
         Loader::new(SourceFile::new(file, text)).load()
     }
+
+    /// The top-level table `name` of the spec file, parsed with its spans:
+    /// how the crates that own a reserved section (`[fsm]`, `[layout]`)
+    /// read it. This crate does not interpret the section; it only finds it.
+    ///
+    /// - `Ok(Some(section))`: the table, each key and value with its byte
+    ///   span in [`Panel::source`], and the span of the section itself
+    ///   ([`ReservedSection::span`]) for diagnostics about the section as a
+    ///   whole.
+    /// - `Ok(None)`: the spec has no section `name`. Whether that is an
+    ///   error, and what to say, is the caller's business.
+    /// - `Err`: `name` is there but is not a table (`fsm = 1`), or the file
+    ///   is not TOML (which cannot happen for a panel that loaded); the
+    ///   error carries a located diagnostic of the spec file.
+    ///
+    /// The spec is parsed again on every call (nothing is cached), so call
+    /// it once per reading of a section.
+    ///
+    /// ```
+    /// # use panelshield_ir::Panel;
+    /// let spec = r#"
+    /// [panel]
+    /// name = "p"
+    /// title = "P"
+    /// confidence_threshold = 0.9
+    ///
+    /// [layout]
+    /// home = [0, 0, 0, 0, 0, 0]
+    /// "#;
+    /// let panel = Panel::from_toml("p.toml", spec).unwrap();
+    /// let layout = panel.reserved_section("layout").unwrap().unwrap();
+    /// assert_eq!(&spec[layout.span()], "[layout]");
+    /// assert!(layout.table().get("home").is_some());
+    /// assert!(panel.reserved_section("fsm").unwrap().is_none());
+    /// ```
+    pub fn reserved_section(
+        &self,
+        name: &str,
+    ) -> Result<Option<ReservedSection<'_>>, SectionError> {
+        let mut doc = parse_document(&self.source)
+            .map_err(SectionError::Syntax)?
+            .into_inner();
+        let Some(value) = doc.remove(name) else {
+            return Ok(None);
+        };
+        let span = value.span();
+        match value.into_inner() {
+            DeValue::Table(table) => Ok(Some(ReservedSection {
+                source: &self.source,
+                span,
+                table,
+            })),
+            _ => Err(SectionError::NotATable(
+                self.source
+                    .diag(span, format!("`{name}` must be a table (`[{name}]`)")),
+            )),
+        }
+    }
+}
+
+/// A top-level table of a panel spec, located in the file: what
+/// [`Panel::reserved_section`] returns.
+#[derive(Clone, Debug)]
+pub struct ReservedSection<'p> {
+    source: &'p SourceFile,
+    span: Range<usize>,
+    table: DeTable<'p>,
+}
+
+impl<'p> ReservedSection<'p> {
+    /// The section's entries: every key and value carries its byte span in
+    /// [`ReservedSection::source`]; deserialize a value (with its spans)
+    /// through [`toml::de::ValueDeserializer`].
+    pub fn table(&self) -> &DeTable<'p> {
+        &self.table
+    }
+
+    /// Where the section is: its header (`[fsm]`) when the file has one,
+    /// otherwise the first mention of its name (a dotted key `fsm.initial`
+    /// or a sub-table header `[[fsm.mode]]`). Diagnostics about the section
+    /// as a whole (a missing key) point here.
+    pub fn span(&self) -> Range<usize> {
+        self.span.clone()
+    }
+
+    /// The spec file the spans refer to (the panel's [`Panel::source`]).
+    pub fn source(&self) -> &'p SourceFile {
+        self.source
+    }
+}
+
+/// Why [`Panel::reserved_section`] could not return a section. Each variant
+/// carries the located diagnostic to report.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SectionError {
+    /// The name is there but its value is not a table (`fsm = 1`).
+    #[error("{0}")]
+    NotATable(Diagnostic),
+    /// The spec file is not valid TOML. A loaded panel's source always
+    /// parses, so this does not happen in practice.
+    #[error("{0}")]
+    Syntax(Diagnostic),
+}
+
+impl SectionError {
+    /// The located diagnostic.
+    pub fn diagnostic(&self) -> &Diagnostic {
+        match self {
+            SectionError::NotATable(d) | SectionError::Syntax(d) => d,
+        }
+    }
+
+    /// The located diagnostic, by value.
+    pub fn into_diagnostic(self) -> Diagnostic {
+        match self {
+            SectionError::NotATable(d) | SectionError::Syntax(d) => d,
+        }
+    }
+}
+
+/// Parse a whole spec file, keeping spans; a syntax error becomes a
+/// located diagnostic.
+fn parse_document(src: &SourceFile) -> Result<Spanned<DeTable<'_>>, Diagnostic> {
+    DeTable::parse(src.text()).map_err(|e| {
+        src.diag(
+            e.span().unwrap_or(0..0),
+            format!("TOML syntax: {}", e.message().trim_end()),
+        )
+    })
 }
 
 /// Compile a parsed proposition against a model.
@@ -347,16 +476,14 @@ impl Loader {
     }
 
     fn load(mut self) -> Result<Panel, Diagnostics> {
-        let text = self.src.text().to_string();
-        let doc = match DeTable::parse(&text) {
-            Ok(d) => d,
-            Err(e) => {
-                let span = e.span().unwrap_or(0..0);
-                self.err(span, format!("TOML syntax: {}", e.message().trim_end()));
+        let src = self.src.clone();
+        let doc = match parse_document(&src) {
+            Ok(d) => d.into_inner(),
+            Err(d) => {
+                self.diags.push(d);
                 return Err(Diagnostics(self.diags));
             }
         };
-        let doc = doc.into_inner();
         for (k, v) in doc.iter() {
             if !SECTIONS.contains(&k.get_ref().as_ref()) {
                 self.err(
@@ -1197,5 +1324,99 @@ fn lit_value(ty: &VarType, lit: &Lit) -> Result<Value, String> {
             Err(format!("expected a string, one of {}", values.join(", ")))
         }
         (VarType::Number { .. }, _) => Err("expected a number".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "[panel]\nname = \"p\"\ntitle = \"P\"\nconfidence_threshold = 0.9\n";
+
+    /// A panel spec with `top` (top-level keys) before `[panel]` and `rest`
+    /// after it.
+    fn spec(top: &str, rest: &str) -> Panel {
+        let text = format!("{top}{HEAD}{rest}");
+        Panel::from_toml("p.toml", &text).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn panel(rest: &str) -> Panel {
+        spec("", rest)
+    }
+
+    #[test]
+    fn reserved_section_present() {
+        let p = panel("\n[fsm]\ninitial = \"x\"\n\n[[fsm.mode]]\nid = \"m\"\n");
+        let text = p.source().text();
+        let s = p.reserved_section("fsm").unwrap().unwrap();
+        assert_eq!(&text[s.span()], "[fsm]");
+        assert_eq!(p.source().line_col(s.span().start), (6, 1));
+        assert!(std::ptr::eq(s.source(), p.source()));
+        let keys: Vec<&str> = s
+            .table()
+            .iter()
+            .map(|(k, _)| k.get_ref().as_ref())
+            .collect();
+        assert_eq!(keys, ["initial", "mode"]);
+        let (k, v) = s.table().iter().next().unwrap();
+        assert_eq!(&text[k.span()], "initial");
+        assert_eq!(&text[v.span()], "\"x\"");
+        let initial = Spanned::<String>::deserialize(ValueDeserializer::from(v.clone())).unwrap();
+        assert_eq!(initial.get_ref(), "x");
+        assert_eq!(p.source().line_col(initial.span().start), (7, 11));
+        // The other reserved section is independent.
+        assert!(p.reserved_section("layout").unwrap().is_none());
+    }
+
+    #[test]
+    fn reserved_section_without_header_is_located_at_its_first_mention() {
+        let p = spec("fsm.initial = \"x\"\n", "");
+        let s = p.reserved_section("fsm").unwrap().unwrap();
+        assert_eq!(p.source().line_col(s.span().start), (1, 1));
+        assert_eq!(&p.source().text()[s.span()], "fsm");
+        assert!(s.table().get("initial").is_some());
+
+        let p = panel("\n[[layout.controls]]\nx = 1\n");
+        let s = p.reserved_section("layout").unwrap().unwrap();
+        assert_eq!(p.source().line_col(s.span().start), (6, 3));
+        assert!(matches!(
+            s.table().get("controls").map(|v| v.get_ref()),
+            Some(DeValue::Array(_))
+        ));
+    }
+
+    #[test]
+    fn reserved_section_absent() {
+        let p = panel("");
+        assert!(p.reserved_section("fsm").unwrap().is_none());
+        assert!(p.reserved_section("layout").unwrap().is_none());
+    }
+
+    #[test]
+    fn reserved_section_that_is_not_a_table() {
+        let p = spec("fsm = 1\nlayout = [1, 2]\n", "");
+        let e = p.reserved_section("fsm").unwrap_err();
+        assert!(matches!(e, SectionError::NotATable(_)), "{e:?}");
+        assert_eq!(e.to_string(), "p.toml:1:7: `fsm` must be a table (`[fsm]`)");
+        assert_eq!(e.diagnostic().span, 6..7);
+        let d = p.reserved_section("layout").unwrap_err().into_diagnostic();
+        assert_eq!((d.line, d.column), (2, 10));
+        assert_eq!(d.message, "`layout` must be a table (`[layout]`)");
+
+        // An array of tables is not a table either.
+        let p = panel("[[fsm]]\nx = 1\n");
+        let d = p.reserved_section("fsm").unwrap_err().into_diagnostic();
+        assert_eq!((d.line, d.column), (5, 1));
+    }
+
+    #[test]
+    fn reserved_section_of_unparsable_source_is_a_diagnostic() {
+        let mut p = panel("");
+        p.source = SourceFile::new("p.toml", "a = 1\n[fsm\n");
+        let e = p.reserved_section("fsm").unwrap_err();
+        assert!(matches!(e, SectionError::Syntax(_)), "{e:?}");
+        let d = e.into_diagnostic();
+        assert_eq!(d.line, 2);
+        assert!(d.message.starts_with("TOML syntax: "), "{}", d.message);
     }
 }

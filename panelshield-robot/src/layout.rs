@@ -2,9 +2,9 @@
 //! controls are in the robot's workspace, and how each control is operated.
 //!
 //! The format is documented on the crate ([`crate`], "The `[layout]`
-//! section"). [`Layout::from_panel`] reads the section from
-//! [`Panel::source`], validates it against the panel's model and reports
-//! every finding together, each located by file, line and column.
+//! section"). [`Layout::from_panel`] reads the section through
+//! [`Panel::reserved_section`], validates it against the panel's model and
+//! reports every finding together, each located by file, line and column.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -16,7 +16,7 @@ use panelshield_ir::{
 };
 use serde::Deserialize;
 use toml::Spanned;
-use toml::de::{DeTable, DeValue, ValueDeserializer};
+use toml::de::{DeValue, ValueDeserializer};
 
 use crate::model::{Joints, Model as RobotModel};
 use crate::pose::{Pose, Tcp, pose_from_parts, pose_from_vector};
@@ -242,7 +242,7 @@ impl Layout {
             src,
             list: Vec::new(),
         };
-        let layout = read(&mut d, &panel.model);
+        let layout = read(&mut d, panel);
         match layout {
             Some(l) if d.list.is_empty() => Ok(l),
             _ => {
@@ -461,30 +461,25 @@ fn check_len(d: &mut Diags<'_>, v: &Spanned<Vec<f64>>, n: usize, what: &str) -> 
     Some(xs.clone())
 }
 
-fn read(d: &mut Diags<'_>, model: &Model) -> Option<Layout> {
-    let text = d.src.text().to_string();
-    let doc = match DeTable::parse(&text) {
-        Ok(doc) => doc.into_inner(),
-        Err(e) => {
+fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<Layout> {
+    let model = &panel.model;
+    let text = panel.source().text();
+    let layout = match panel.reserved_section("layout") {
+        Ok(Some(layout)) => layout,
+        Ok(None) => {
             d.err(
-                e.span().unwrap_or(0..0),
-                format!("TOML syntax: {}", e.message().trim_end()),
+                0..0,
+                "the panel spec has no `[layout]` section: the robot needs the panel's pose and where each control is",
             );
             return None;
         }
+        Err(e) => {
+            d.list.push(e.into_diagnostic());
+            return None;
+        }
     };
-    let Some(layout) = doc.get("layout") else {
-        d.err(
-            0..0,
-            "the panel spec has no `[layout]` section: the robot needs the panel's pose and where each control is",
-        );
-        return None;
-    };
-    let DeValue::Table(t) = layout.get_ref() else {
-        d.err(layout.span(), "`layout` must be a table (`[layout]`)");
-        return None;
-    };
-    let header = locate(&text, "[layout]").unwrap_or(layout.span());
+    let t = layout.table();
+    let header = layout.span();
     let mut panel_pose = None;
     let mut tcp = Some(([0.0; 6], Tcp::identity()));
     let mut camera: Option<Option<Pose>> = Some(None);
@@ -613,7 +608,7 @@ fn read(d: &mut Diags<'_>, model: &Model) -> Option<Layout> {
     let view_default = view_distance.unwrap_or(DEFAULT_VIEW_DISTANCE);
     let mut controls = Vec::new();
     let mut entry_span: Vec<Option<Range<usize>>> = vec![None; model.controls().len()];
-    let controls_span = locate(&text, "[layout.controls]").unwrap_or(header.clone());
+    let controls_span = locate(text, "[layout.controls]").unwrap_or(header.clone());
     match controls_value {
         None => d.err(
             header.clone(),
@@ -636,7 +631,7 @@ fn read(d: &mut Diags<'_>, model: &Model) -> Option<Layout> {
                     let what = format!("`layout.controls.{name}`");
                     let before = d.list.len();
                     let Some(raw) = de::<RawControl>(d, e, &what) else {
-                        hint_angles(&text, &mut d.list[before..]);
+                        hint_angles(text, &mut d.list[before..]);
                         continue;
                     };
                     if let Some(c) = control(
