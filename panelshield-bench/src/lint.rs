@@ -1045,11 +1045,7 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
     }
 
     // Unreachable modes.
-    let has_fsm = panel
-        .source()
-        .text()
-        .lines()
-        .any(|l| l.trim_start().starts_with("[fsm"));
+    let has_fsm = !matches!(panel.reserved_section("fsm"), Ok(None));
     if has_fsm {
         match fsm::Automaton::from_panel(panel) {
             Ok(a) => {

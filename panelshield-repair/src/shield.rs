@@ -328,10 +328,9 @@ impl Shield {
                 )),
             }
         }
-        let has_fsm = src
-            .text()
-            .lines()
-            .any(|l| l.trim_start().starts_with("[fsm"));
+        // Present unless absent: a malformed `fsm` entry is compiled and
+        // reported, never skipped.
+        let has_fsm = !matches!(panel.reserved_section("fsm"), Ok(None));
         let fsm = if has_fsm {
             match fsm::Automaton::from_panel(&panel) {
                 Ok(a) => Some(a),
@@ -374,6 +373,11 @@ impl Shield {
         let layout = panelshield_robot::Layout::from_panel(&self.panel)?;
         self.robot = Some((arm, layout));
         Ok(self)
+    }
+
+    /// `true` when the panel has a safety automaton (`[fsm]`) and it runs.
+    pub fn checks_fsm(&self) -> bool {
+        self.fsm.is_some()
     }
 
     /// `true` when the robot stage runs.

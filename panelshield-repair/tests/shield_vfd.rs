@@ -227,3 +227,34 @@ fn the_robot_stage_reports_unreachable_targets_as_reach_violations() {
     let mut sh = Shield::new(panel).unwrap().with_reach().unwrap();
     assert!(sh.verify(&plan, &snap).unwrap().safe);
 }
+
+/// The automaton is found however TOML lets the section be written (the
+/// parser decides, not a text search), and a panel without one checks LTL
+/// only.
+#[test]
+fn the_fsm_section_is_found_in_any_toml_spelling() {
+    assert!(shield().checks_fsm());
+    let spaced = VFD.replacen("\n[fsm]\n", "\n[ fsm ]  # the safety automaton\n", 1);
+    assert_ne!(spaced, VFD);
+    let panel = Panel::from_toml("vfd_spaced.toml", &spaced).expect("loads");
+    let spaced = Shield::new(panel).unwrap_or_else(|d| panic!("{d}"));
+    assert!(spaced.checks_fsm());
+    // The same plan gets the same verdict and violations either way.
+    let (mut a, mut b) = (shield(), spaced);
+    let plan = case_study();
+    let s0 = a
+        .panel()
+        .snapshot("cold_start")
+        .cloned()
+        .expect("cold_start");
+    let (s0, amb) = a.panel().model.abstract_snapshot(&s0).expect("abs");
+    let ra = a.verify_from(&s0, &amb, &plan).expect("verify");
+    let rb = b.verify_from(&s0, &amb, &plan).expect("verify");
+    assert_eq!(ra.violations, rb.violations);
+    assert!(ra.violations.iter().any(|v| v.tag == Tag::Fsm), "{ra:?}");
+
+    let cut = &VFD[..VFD.find("\n[fsm]\n").expect("[fsm] header")];
+    let without = Panel::from_toml("vfd_no_fsm.toml", cut).expect("loads without [fsm]");
+    let without = Shield::new(without).unwrap_or_else(|d| panic!("{d}"));
+    assert!(!without.checks_fsm());
+}

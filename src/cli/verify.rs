@@ -21,11 +21,8 @@ pub struct Args {
 /// When the spec has a `[layout]` section the robot stage runs too: a plan
 /// the UR3 cannot execute is not safe either.
 pub fn shield_of(panel: Panel) -> Result<Shield, CliError> {
-    let has_layout = panel
-        .source()
-        .text()
-        .lines()
-        .any(|l| l.trim_start().starts_with("[layout"));
+    // Present unless absent: a malformed `layout` entry is reported.
+    let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel)
         .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?;
     if has_layout {
