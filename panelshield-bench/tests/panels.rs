@@ -1,16 +1,17 @@
 //! The PMS and HCU panel specs.
 //!
 //! - They load with the counts issue 7 asks for, and every clause is cited.
-//! - Every rule formula stays inside the LTL grammar as far as a small
-//!   tokenizer/parser here can tell, and every atom it names resolves against
-//!   the model (`Model::resolve_atom`), so no rule mentions a name that does
-//!   not exist.
+//! - Every rule formula parses with `panelshield-ltl` (the parser the shield
+//!   uses; an unparenthesized `a -> b -> c` is also rejected, since the LTL
+//!   grammar and the IR's propositions associate it differently), and every
+//!   atom it names resolves against the model
+//!   (`panelshield_repair::shield::resolve_ltl_atom`, i.e.
+//!   `Model::resolve_atom`), so no rule mentions a name that does not exist.
 //! - Every task template has a reference plan from a named snapshot: the plan
 //!   resolves step by step, its run reaches the goal with no ambiguous value
-//!   on the way, and every LTL rule evaluates to true on the run. The LTL
-//!   crate is not available to this test, so the rules are evaluated by a
-//!   deliberately small reference evaluator below (three-valued LTLf with
-//!   past operators, positions 0..=T, the semantics flloat uses). Each plan
+//!   on the way, and every LTL rule evaluates to true on the run under the
+//!   LTL crate's reference semantics (`panelshield_ltl::holds`, three-valued
+//!   LTLf with past operators, positions 0..=T; not the monitor). Each plan
 //!   lists the rules it *exercises* (a rule whose trigger holds somewhere on
 //!   the run, i.e. not vacuously satisfied); the test checks that list, so
 //!   the documentation cannot drift from the plans.
@@ -32,588 +33,212 @@ fn panel(name: &str) -> Panel {
 
 // ---------------------------------------------------------------- steps
 
-// ---------------------------------------------------------------- a small LTLf reference evaluator
+// ---------------------------------------------------------------- rule formulas (panelshield-ltl)
 
-mod ltl {
-    //! Tokenizer, parser and three-valued evaluator for the rule formulas.
-    //!
-    //! Grammar and precedence follow the PanelShield LTL syntax (flloat
-    //! style): `<->` < `->` (left-associative) < `|` < `&` < `U W S`
-    //! (right-associative) < `R M T` (right-associative) < unary operators
-    //! (`! X WX N Y Z WY F G O H`, the last four with optional `[a,b]`
-    //! bounds). Because `->` associates differently here than in the IR's
-    //! propositions, an unparenthesized chain `a -> b -> c` is rejected.
+/// The LTL crate's reference semantics on the runs of a panel model.
+///
+/// Formulas are parsed by [`ltl::parse`] (the grammar the shield uses), their
+/// atoms resolved with [`resolve_ltl_atom`] (the shield's labelling Λ), and
+/// evaluated with [`ltl::holds`] / [`ltl::evaluate`], the reference semantics
+/// — not the monitor, which is what the shield runs and so no oracle for it.
+/// A run of `T` steps is the LTLf trace of its `T + 1` states, positions
+/// `0..=T`, so `last` holds at state `T`.
+mod rules {
+    use std::ops::Range;
 
-    use panelshield_ir::{CmpOp, Literal, Model, Prop, Run, Tri};
+    use panelshield_ir::{Model, Prop, Run, Tri};
+    use panelshield_ltl::{self as ltl, BinaryOp, NodeId, NodeKind, UnaryOp};
+    use panelshield_repair::shield::{ltl_tri, resolve_ltl_atom};
 
-    /// Reserved words of the formula language.
-    pub const KEYWORDS: &[&str] = &[
-        "true", "false", "last", "end", "X", "WX", "N", "F", "G", "U", "R", "W", "M", "Y", "Z",
-        "WY", "O", "H", "S", "T",
-    ];
-
-    fn is_keyword(w: &str) -> bool {
-        KEYWORDS.contains(&w)
-    }
-
-    #[derive(Clone, Debug, PartialEq)]
-    enum Tok {
-        Word(String),
-        Num(f64),
-        Cmp(CmpOp),
-        LParen,
-        RParen,
-        LBracket,
-        RBracket,
-        Comma,
-        Not,
-        And,
-        Or,
-        Implies,
-        Iff,
-        Percent,
-        Minus,
-        End,
-    }
-
-    fn lex(src: &str) -> Result<Vec<Tok>, String> {
-        let b = src.as_bytes();
-        let mut out = Vec::new();
-        let mut i = 0;
-        while i < b.len() {
-            let rest = &src[i..];
-            let (t, len) = match b[i] {
-                c if c.is_ascii_whitespace() => {
-                    i += 1;
-                    continue;
-                }
-                c if c.is_ascii_alphabetic() || c == b'_' => {
-                    let n = rest
-                        .bytes()
-                        .take_while(|c| c.is_ascii_alphanumeric() || *c == b'_')
-                        .count();
-                    (Tok::Word(rest[..n].to_string()), n)
-                }
-                c if c.is_ascii_digit() => {
-                    let mut n = rest.bytes().take_while(u8::is_ascii_digit).count();
-                    if rest[n..].starts_with('.')
-                        && rest[n + 1..]
-                            .bytes()
-                            .next()
-                            .is_some_and(|c| c.is_ascii_digit())
-                    {
-                        n += 1 + rest[n + 1..].bytes().take_while(u8::is_ascii_digit).count();
-                    }
-                    let v: f64 = rest[..n].parse().map_err(|e| format!("{e}"))?;
-                    (Tok::Num(v), n)
-                }
-                _ if rest.starts_with("<->") => (Tok::Iff, 3),
-                _ if rest.starts_with("->") => (Tok::Implies, 2),
-                _ if rest.starts_with("==") => (Tok::Cmp(CmpOp::Eq), 2),
-                _ if rest.starts_with("!=") => (Tok::Cmp(CmpOp::Ne), 2),
-                _ if rest.starts_with("<=") => (Tok::Cmp(CmpOp::Le), 2),
-                _ if rest.starts_with(">=") => (Tok::Cmp(CmpOp::Ge), 2),
-                _ if rest.starts_with("&&") => (Tok::And, 2),
-                _ if rest.starts_with("||") => (Tok::Or, 2),
-                b'<' => (Tok::Cmp(CmpOp::Lt), 1),
-                b'>' => (Tok::Cmp(CmpOp::Gt), 1),
-                b'&' => (Tok::And, 1),
-                b'|' => (Tok::Or, 1),
-                b'!' | b'~' => (Tok::Not, 1),
-                b'(' => (Tok::LParen, 1),
-                b')' => (Tok::RParen, 1),
-                b'[' => (Tok::LBracket, 1),
-                b']' => (Tok::RBracket, 1),
-                b',' => (Tok::Comma, 1),
-                b'%' => (Tok::Percent, 1),
-                b'-' => (Tok::Minus, 1),
-                _ => {
-                    let ch = rest.chars().next().unwrap_or('?');
-                    return Err(format!("unexpected character {ch:?} at byte {i}"));
-                }
-            };
-            out.push(t);
-            i += len;
-        }
-        out.push(Tok::End);
-        Ok(out)
-    }
-
-    type Bounds = Option<(usize, usize)>;
-
-    /// A parsed formula; atoms index [`Formula::atoms`].
-    #[derive(Clone, Debug)]
-    pub enum Ltl {
-        Const(bool),
-        Last,
-        Atom(usize),
-        Not(Box<Ltl>),
-        And(Box<Ltl>, Box<Ltl>),
-        Or(Box<Ltl>, Box<Ltl>),
-        Implies(Box<Ltl>, Box<Ltl>),
-        Iff(Box<Ltl>, Box<Ltl>),
-        Next(Box<Ltl>),
-        WeakNext(Box<Ltl>),
-        Yesterday(Box<Ltl>),
-        WeakYesterday(Box<Ltl>),
-        Eventually(Bounds, Box<Ltl>),
-        Always(Bounds, Box<Ltl>),
-        Once(Bounds, Box<Ltl>),
-        Historically(Bounds, Box<Ltl>),
-        Until(Bounds, Box<Ltl>, Box<Ltl>),
-        WeakUntil(Box<Ltl>, Box<Ltl>),
-        Release(Box<Ltl>, Box<Ltl>),
-        StrongRelease(Box<Ltl>, Box<Ltl>),
-        Since(Box<Ltl>, Box<Ltl>),
-        Trigger(Box<Ltl>, Box<Ltl>),
-    }
-
-    /// An atom as written in a formula.
-    #[derive(Clone, Debug)]
-    pub struct RawAtom {
-        pub name: String,
-        pub cmp: Option<(CmpOp, Literal)>,
-    }
-
-    /// A parsed formula and its atoms.
-    #[derive(Clone, Debug)]
-    pub struct Formula {
-        pub root: Ltl,
-        pub atoms: Vec<RawAtom>,
-    }
-
-    struct Parser {
-        toks: Vec<Tok>,
-        pos: usize,
-        atoms: Vec<RawAtom>,
-    }
-
-    fn bx(f: Ltl) -> Box<Ltl> {
-        Box::new(f)
-    }
-
-    impl Parser {
-        fn peek(&self) -> &Tok {
-            &self.toks[self.pos]
-        }
-        fn bump(&mut self) -> Tok {
-            let t = self.toks[self.pos].clone();
-            if self.pos + 1 < self.toks.len() {
-                self.pos += 1;
-            }
-            t
-        }
-        fn word(&self) -> Option<&str> {
-            match self.peek() {
-                Tok::Word(w) => Some(w),
-                _ => None,
-            }
-        }
-        fn formula(&mut self) -> Result<Ltl, String> {
-            let l = self.imp()?;
-            if *self.peek() == Tok::Iff {
-                self.bump();
-                let r = self.imp()?;
-                if *self.peek() == Tok::Iff {
-                    return Err("`<->` does not chain; add parentheses".into());
-                }
-                return Ok(Ltl::Iff(bx(l), bx(r)));
-            }
-            Ok(l)
-        }
-        fn imp(&mut self) -> Result<Ltl, String> {
-            let mut l = self.or()?;
-            let mut n = 0;
-            while *self.peek() == Tok::Implies {
-                self.bump();
-                n += 1;
-                if n > 1 {
-                    return Err("unparenthesized `a -> b -> c`: the LTL grammar reads it left-associatively; add parentheses".into());
-                }
-                let r = self.or()?;
-                l = Ltl::Implies(bx(l), bx(r));
-            }
-            Ok(l)
-        }
-        fn or(&mut self) -> Result<Ltl, String> {
-            let mut l = self.and()?;
-            while *self.peek() == Tok::Or {
-                self.bump();
-                let r = self.and()?;
-                l = Ltl::Or(bx(l), bx(r));
-            }
-            Ok(l)
-        }
-        fn and(&mut self) -> Result<Ltl, String> {
-            let mut l = self.until()?;
-            while *self.peek() == Tok::And {
-                self.bump();
-                let r = self.until()?;
-                l = Ltl::And(bx(l), bx(r));
-            }
-            Ok(l)
-        }
-        fn until(&mut self) -> Result<Ltl, String> {
-            let l = self.release()?;
-            match self.word() {
-                Some("U") => {
-                    self.bump();
-                    let b = self.bounds()?;
-                    let r = self.until()?;
-                    Ok(Ltl::Until(b, bx(l), bx(r)))
-                }
-                Some("W") => {
-                    self.bump();
-                    let r = self.until()?;
-                    Ok(Ltl::WeakUntil(bx(l), bx(r)))
-                }
-                Some("S") => {
-                    self.bump();
-                    let r = self.until()?;
-                    Ok(Ltl::Since(bx(l), bx(r)))
-                }
-                _ => Ok(l),
-            }
-        }
-        fn release(&mut self) -> Result<Ltl, String> {
-            let l = self.unary()?;
-            let op = match self.word() {
-                Some(w @ ("R" | "M" | "T")) => w.to_string(),
-                _ => return Ok(l),
-            };
-            self.bump();
-            let r = self.release()?;
-            Ok(match op.as_str() {
-                "R" => Ltl::Release(bx(l), bx(r)),
-                "M" => Ltl::StrongRelease(bx(l), bx(r)),
-                _ => Ltl::Trigger(bx(l), bx(r)),
-            })
-        }
-        fn bounds(&mut self) -> Result<Bounds, String> {
-            if *self.peek() != Tok::LBracket {
-                return Ok(None);
-            }
-            self.bump();
-            let lo = self.whole()?;
-            if self.bump() != Tok::Comma {
-                return Err("expected `,` in bounds".into());
-            }
-            let hi = self.whole()?;
-            if self.bump() != Tok::RBracket {
-                return Err("expected `]` to close bounds".into());
-            }
-            if lo > hi {
-                return Err(format!("empty bounds [{lo},{hi}]"));
-            }
-            Ok(Some((lo, hi)))
-        }
-        fn whole(&mut self) -> Result<usize, String> {
-            match self.bump() {
-                Tok::Num(v) if v.fract() == 0.0 && v >= 0.0 => Ok(v as usize),
-                t => Err(format!("expected a whole number of steps, found {t:?}")),
-            }
-        }
-        fn unary(&mut self) -> Result<Ltl, String> {
-            if *self.peek() == Tok::Not {
-                self.bump();
-                return Ok(Ltl::Not(bx(self.unary()?)));
-            }
-            let Some(w) = self.word().map(str::to_string) else {
-                return self.primary();
-            };
-            let f: fn(Ltl) -> Ltl = match w.as_str() {
-                "X" => |f| Ltl::Next(bx(f)),
-                "WX" | "N" => |f| Ltl::WeakNext(bx(f)),
-                "Y" => |f| Ltl::Yesterday(bx(f)),
-                "Z" | "WY" => |f| Ltl::WeakYesterday(bx(f)),
-                "F" | "G" | "O" | "H" => {
-                    self.bump();
-                    let b = self.bounds()?;
-                    let inner = bx(self.unary()?);
-                    return Ok(match w.as_str() {
-                        "F" => Ltl::Eventually(b, inner),
-                        "G" => Ltl::Always(b, inner),
-                        "O" => Ltl::Once(b, inner),
-                        _ => Ltl::Historically(b, inner),
-                    });
-                }
-                _ => return self.primary(),
-            };
-            self.bump();
-            Ok(f(self.unary()?))
-        }
-        fn primary(&mut self) -> Result<Ltl, String> {
-            match self.bump() {
-                Tok::LParen => {
-                    let f = self.formula()?;
-                    match self.bump() {
-                        Tok::RParen => Ok(f),
-                        t => Err(format!("expected `)`, found {t:?}")),
-                    }
-                }
-                Tok::Word(w) if w == "true" => Ok(Ltl::Const(true)),
-                Tok::Word(w) if w == "false" => Ok(Ltl::Const(false)),
-                Tok::Word(w) if w == "last" => Ok(Ltl::Last),
-                Tok::Word(w) if is_keyword(&w) => {
-                    Err(format!("operator `{w}` where a formula was expected"))
-                }
-                Tok::Word(w) => {
-                    let lower = w
-                        .chars()
-                        .next()
-                        .is_some_and(|c| c.is_ascii_lowercase() || c == '_')
-                        && w.chars()
-                            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
-                    if !lower {
-                        return Err(format!(
-                            "unknown word `{w}`: atoms are lower case, operators are {}",
-                            KEYWORDS.join(" ")
-                        ));
-                    }
-                    let cmp = self.comparison(&w)?;
-                    self.atoms.push(RawAtom { name: w, cmp });
-                    Ok(Ltl::Atom(self.atoms.len() - 1))
-                }
-                t => Err(format!("expected a formula, found {t:?}")),
-            }
-        }
-        fn comparison(&mut self, name: &str) -> Result<Option<(CmpOp, Literal)>, String> {
-            let Tok::Cmp(op) = *self.peek() else {
-                return Ok(None);
-            };
-            self.bump();
-            let (neg, t) = match self.bump() {
-                Tok::Minus => (true, self.bump()),
-                t => (false, t),
-            };
-            let lit = match t {
-                Tok::Word(v) if !neg && !is_keyword(&v) => Literal::Ident(v),
-                Tok::Num(v) => {
-                    let unit = match self.peek().clone() {
-                        Tok::Percent => {
-                            self.bump();
-                            Some("%".to_string())
-                        }
-                        Tok::Word(u) if !is_keyword(&u) => {
-                            self.bump();
-                            Some(u)
-                        }
-                        _ => None,
-                    };
-                    Literal::Number {
-                        value: if neg { -v } else { v },
-                        unit,
-                    }
-                }
-                t => {
-                    return Err(format!(
-                        "expected a value after `{name} {op:?}`, found {t:?}"
-                    ));
-                }
-            };
-            Ok(Some((op, lit)))
-        }
-    }
-
-    /// Parse a formula (no name resolution).
-    pub fn parse(src: &str) -> Result<Formula, String> {
-        let mut p = Parser {
-            toks: lex(src)?,
-            pos: 0,
-            atoms: Vec::new(),
-        };
-        let root = p.formula()?;
-        if *p.peek() != Tok::End {
+    /// Parse a rule formula with the LTL crate's parser, and reject an
+    /// unparenthesized chain `a -> b -> c`: the LTL grammar reads it
+    /// left-associatively (as flloat does), the IR's propositions the other
+    /// way, so a spec must write the parentheses.
+    pub fn parse(src: &str) -> Result<ltl::Formula, String> {
+        let f = ltl::parse(src).map_err(|e| e.to_string())?;
+        if let Some(at) = implication_chain(&f) {
             return Err(format!(
-                "expected an operator or end of input, found {:?}",
-                p.peek()
+                "unparenthesized `a -> b -> c` at {}..{}: the LTL grammar reads it left-associatively; add parentheses",
+                at.start, at.end
             ));
         }
-        Ok(Formula {
-            root,
-            atoms: p.atoms,
+        Ok(f)
+    }
+
+    /// The span of an implication whose left operand is an implication
+    /// written without parentheses. The parser gives a binary node the span
+    /// from its left operand's start to its right operand's end, widened to
+    /// the parentheses when the node was written in parentheses.
+    fn implication_chain(f: &ltl::Formula) -> Option<Range<usize>> {
+        f.nodes().iter().find_map(|n| {
+            let NodeKind::Binary(BinaryOp::Implies, lhs, _) = n.kind else {
+                return None;
+            };
+            let l = f.node(lhs);
+            let NodeKind::Binary(BinaryOp::Implies, a, b) = l.kind else {
+                return None;
+            };
+            let bare = f.node(a).span.start..f.node(b).span.end;
+            (l.span == bare).then(|| n.span.clone())
         })
     }
 
-    /// Resolve every atom of a formula against the model.
-    pub fn resolve(model: &Model, f: &Formula) -> Result<Vec<Prop>, Vec<String>> {
+    /// Resolve every atom of a formula against the model, in
+    /// `formula.atoms()` order; every failure is listed.
+    pub fn resolve(model: &Model, f: &ltl::Formula) -> Result<Vec<Prop>, Vec<String>> {
         let mut out = Vec::new();
         let mut errs = Vec::new();
-        for a in &f.atoms {
-            match model.resolve_atom(&a.name, a.cmp.as_ref().map(|(op, l)| (*op, l))) {
+        for a in f.atoms() {
+            match resolve_ltl_atom(model, a) {
                 Ok(atom) => out.push(Prop::Atom(atom)),
-                Err(e) => errs.push(format!("`{}`: {e}", a.name)),
+                Err(e) => errs.push(format!("`{a}`: {e}")),
             }
         }
         if errs.is_empty() { Ok(out) } else { Err(errs) }
     }
 
-    /// A run, labelled: evaluates formulas at positions 0..=T.
-    pub struct Trace<'a> {
-        pub model: &'a Model,
-        pub run: &'a Run,
-        pub atoms: Vec<Prop>,
+    /// A formula on a run: the atoms' values at every state `0..=T`.
+    pub struct Trace<'f> {
+        formula: &'f ltl::Formula,
+        trace: Vec<Vec<ltl::Tri>>,
     }
 
-    fn any(it: impl Iterator<Item = Tri>) -> Tri {
-        it.fold(Tri::False, Tri::or)
+    /// A Kleene value of the LTL crate as the IR's `Tri`.
+    fn ir_tri(t: ltl::Tri) -> Tri {
+        match t {
+            ltl::Tri::True => Tri::True,
+            ltl::Tri::False => Tri::False,
+            ltl::Tri::Unknown => Tri::Unknown,
+        }
     }
 
-    fn all(it: impl Iterator<Item = Tri>) -> Tri {
-        it.fold(Tri::True, Tri::and)
-    }
-
-    impl Trace<'_> {
-        fn last(&self) -> usize {
-            self.run.len()
+    impl<'f> Trace<'f> {
+        /// Label `run` with the atoms of `formula` (`atoms` from [`resolve`]).
+        pub fn new(model: &Model, run: &Run, formula: &'f ltl::Formula, atoms: &[Prop]) -> Self {
+            assert_eq!(
+                atoms.len(),
+                formula.atoms().len(),
+                "atoms of another formula"
+            );
+            let trace = (0..run.num_states())
+                .map(|i| {
+                    atoms
+                        .iter()
+                        .map(|a| ltl_tri(model.eval_in_run(a, run, i)))
+                        .collect()
+                })
+                .collect();
+            Trace { formula, trace }
         }
 
-        /// The truth of `f` at position `i` (Kleene logic over the
-        /// three-valued labelling).
-        pub fn eval(&self, f: &Ltl, i: usize) -> Tri {
-            let n = self.last();
-            match f {
-                Ltl::Const(b) => Tri::from(*b),
-                Ltl::Last => Tri::from(i == n),
-                Ltl::Atom(a) => self.model.eval_in_run(&self.atoms[*a], self.run, i),
-                Ltl::Not(a) => self.eval(a, i).not(),
-                Ltl::And(a, b) => self.eval(a, i).and(self.eval(b, i)),
-                Ltl::Or(a, b) => self.eval(a, i).or(self.eval(b, i)),
-                Ltl::Implies(a, b) => self.eval(a, i).not().or(self.eval(b, i)),
-                Ltl::Iff(a, b) => {
-                    let (x, y) = (self.eval(a, i), self.eval(b, i));
-                    x.not().or(y).and(x.or(y.not()))
-                }
-                Ltl::Next(a) => {
-                    if i < n {
-                        self.eval(a, i + 1)
-                    } else {
-                        Tri::False
-                    }
-                }
-                Ltl::WeakNext(a) => {
-                    if i < n {
-                        self.eval(a, i + 1)
-                    } else {
-                        Tri::True
-                    }
-                }
-                Ltl::Yesterday(a) => {
-                    if i > 0 {
-                        self.eval(a, i - 1)
-                    } else {
-                        Tri::False
-                    }
-                }
-                Ltl::WeakYesterday(a) => {
-                    if i > 0 {
-                        self.eval(a, i - 1)
-                    } else {
-                        Tri::True
-                    }
-                }
-                Ltl::Eventually(b, a) => any(self.future(i, *b).map(|j| self.eval(a, j))),
-                Ltl::Always(b, a) => all(self.future(i, *b).map(|j| self.eval(a, j))),
-                Ltl::Once(b, a) => any(self.past(i, *b).map(|j| self.eval(a, j))),
-                Ltl::Historically(b, a) => all(self.past(i, *b).map(|j| self.eval(a, j))),
-                Ltl::Until(b, a, c) => self.until(a, c, i, *b),
-                Ltl::WeakUntil(a, c) => self
-                    .until(a, c, i, None)
-                    .or(all((i..=n).map(|j| self.eval(a, j)))),
-                Ltl::Release(a, c) => {
-                    // a R c = !(!a U !c)
-                    let na = Ltl::Not(a.clone());
-                    let nc = Ltl::Not(c.clone());
-                    self.until(&na, &nc, i, None).not()
-                }
-                Ltl::StrongRelease(a, c) => {
-                    // a M c = !(!a W !c)
-                    let w = Ltl::WeakUntil(
-                        Box::new(Ltl::Not(a.clone())),
-                        Box::new(Ltl::Not(c.clone())),
-                    );
-                    self.eval(&w, i).not()
-                }
-                Ltl::Since(a, c) => self.since(a, c, i),
-                Ltl::Trigger(a, c) => {
-                    // a T c = !(!a S !c)
-                    let na = Ltl::Not(a.clone());
-                    let nc = Ltl::Not(c.clone());
-                    self.since(&na, &nc, i).not()
-                }
+        /// The value of the formula at state 0 ([`ltl::holds`]).
+        pub fn value(&self) -> Tri {
+            match ltl::holds(self.formula, &self.trace, 0) {
+                Ok(t) => ir_tri(t),
+                Err(e) => panic!("`{}` on the run: {e}", self.formula.source()),
             }
         }
 
-        /// Positions `j` with `i + lo <= j <= i + hi` on the trace (all
-        /// of `i..=T` when unbounded); empty when `i + lo` is past the end.
-        fn future(&self, i: usize, b: Bounds) -> std::ops::Range<usize> {
-            let end = self.last() + 1;
-            match b {
-                None => i..end,
-                Some((lo, hi)) => (i + lo).min(end)..(i + hi + 1).min(end),
+        /// The value of every subformula at every state ([`ltl::evaluate`]).
+        pub fn table(&self) -> Table<'f> {
+            match ltl::evaluate(self.formula, &self.trace) {
+                Ok(values) => Table {
+                    formula: self.formula,
+                    values,
+                },
+                Err(e) => panic!("`{}` on the run: {e}", self.formula.source()),
             }
         }
+    }
 
-        /// Positions `j` with `i - hi <= j <= i - lo`, `j >= 0` (all of
-        /// `0..=i` when unbounded); empty when `lo > i`.
-        fn past(&self, i: usize, b: Bounds) -> std::ops::Range<usize> {
-            match b {
-                None => 0..i + 1,
-                Some((lo, _)) if lo > i => 0..0,
-                Some((lo, hi)) => i.saturating_sub(hi)..i - lo + 1,
-            }
+    /// Values of every subformula at every state of one run.
+    pub struct Table<'f> {
+        formula: &'f ltl::Formula,
+        values: ltl::Evaluation,
+    }
+
+    impl Table<'_> {
+        /// The value of subformula `n` at state `i`.
+        pub fn get(&self, n: NodeId, i: usize) -> Tri {
+            assert!(i < self.values.len(), "state {i} is not on the run");
+            ir_tri(self.values.get(n, i))
         }
 
-        fn until(&self, a: &Ltl, c: &Ltl, i: usize, b: Bounds) -> Tri {
-            any(self
-                .future(i, b)
-                .map(|k| self.eval(c, k).and(all((i..k).map(|j| self.eval(a, j))))))
+        /// The first state where the body of a `G(…)` rule is not true
+        /// (`None` when the rule is not of that shape or the body holds
+        /// everywhere).
+        pub fn first_bad(&self) -> Option<usize> {
+            let f = self.formula;
+            let NodeKind::Unary(UnaryOp::Always, body) = f.node(f.root()).kind else {
+                return None;
+            };
+            (0..self.values.len()).find(|&i| self.get(body, i) != Tri::True)
         }
 
-        fn since(&self, a: &Ltl, c: &Ltl, i: usize) -> Tri {
-            any((0..=i).map(|k| {
-                self.eval(c, k)
-                    .and(all((k + 1..=i).map(|j| self.eval(a, j))))
-            }))
+        /// Whether one of the rule's [`triggers`] is true at some state.
+        pub fn fires(&self) -> bool {
+            triggers(self.formula, self.formula.root())
+                .into_iter()
+                .any(|t| (0..self.values.len()).any(|i| self.get(t, i) == Tri::True))
         }
     }
 
     /// The antecedents that make a rule of the shape `G(a -> b)`,
     /// `G((a -> b) & (c -> d))` apply; a rule is *exercised* by a run when one
     /// of them holds somewhere on it.
-    pub fn triggers(f: &Ltl) -> Vec<&Ltl> {
-        match f {
-            Ltl::Always(None, body) => triggers(body),
-            Ltl::And(a, b) => {
-                let mut v = triggers(a);
-                v.extend(triggers(b));
+    pub fn triggers(f: &ltl::Formula, n: NodeId) -> Vec<NodeId> {
+        match f.node(n).kind {
+            NodeKind::Unary(UnaryOp::Always, body) => triggers(f, body),
+            NodeKind::Binary(BinaryOp::And, a, b) => {
+                let mut v = triggers(f, a);
+                v.extend(triggers(f, b));
                 v
             }
-            Ltl::Implies(a, _) => vec![a],
+            NodeKind::Binary(BinaryOp::Implies, a, _) => vec![a],
             _ => vec![],
         }
     }
 }
 
+/// A rule formula of a panel with its atoms resolved.
+struct RuleFormula {
+    id: String,
+    formula: panelshield_ltl::Formula,
+    atoms: Vec<Prop>,
+}
+
 /// Parse and resolve every rule of a panel; panics listing every problem.
-fn rule_formulas(p: &Panel) -> Vec<(String, ltl::Formula, Vec<Prop>)> {
+fn rule_formulas(p: &Panel) -> Vec<RuleFormula> {
     let mut out = Vec::new();
     let mut errs = Vec::new();
     for r in &p.rules {
-        match ltl::parse(&r.formula) {
+        match rules::parse(&r.formula) {
             Err(e) => errs.push(format!("{} {}: {e}\n  {}", p.name(), r.id, r.formula)),
-            Ok(f) => match ltl::resolve(&p.model, &f) {
+            Ok(formula) => match rules::resolve(&p.model, &formula) {
                 Err(es) => {
                     for e in es {
                         errs.push(format!("{} {}: {e}", p.name(), r.id));
                     }
                 }
-                Ok(atoms) => out.push((r.id.clone(), f, atoms)),
+                Ok(atoms) => out.push(RuleFormula {
+                    id: r.id.clone(),
+                    formula,
+                    atoms,
+                }),
             },
         }
     }
     assert!(errs.is_empty(), "rule formulas:\n{}", errs.join("\n"));
     out
+}
+
+/// The value at state 0 of `src`, parsed and resolved against `p`'s model,
+/// on `run`.
+fn formula_value(p: &Panel, src: &str, run: &Run) -> Tri {
+    let f = rules::parse(src).unwrap_or_else(|e| panic!("`{src}` does not parse: {e}"));
+    let atoms = rules::resolve(&p.model, &f)
+        .unwrap_or_else(|es| panic!("`{src}` does not resolve:\n{}", es.join("\n")));
+    rules::Trace::new(&p.model, run, &f, &atoms).value()
 }
 
 // ---------------------------------------------------------------- counts and citations
@@ -673,13 +298,26 @@ fn rule_atoms_resolve() {
 fn the_tokenizer_rejects_what_the_grammar_rejects() {
     let p = panel("pms");
     for (bad, why) in [
-        ("G(start_cmd -> Y(mode == MAN)", "expected `)`"),
+        ("G(start_cmd -> Y(mode == MAN)", "expected ')'"),
         ("G(a -> b -> c)", "left-associatively"),
+        ("G(start_cmd -> mode == MAN -> true)", "left-associatively"),
+        ("G((a) -> (b) -> c)", "left-associatively"),
         ("G(Start -> true)", "unknown word"),
-        ("G(start_cmd ->)", "expected a formula"),
+        ("G(start_cmd ->)", "expected formula after '->'"),
     ] {
-        let e = ltl::parse(bad).unwrap_err();
+        let e = rules::parse(bad).expect_err(bad);
         assert!(e.contains(why), "{bad}: {e}");
+    }
+    // With the parentheses written, either reading is accepted.
+    for good in [
+        "G((a -> b) -> c)",
+        "G(((a -> b)) -> c)",
+        "G(a -> (b -> c))",
+        "G((a) -> (b) | c)",
+    ] {
+        if let Err(e) = rules::parse(good) {
+            panic!("{good} should parse: {e}");
+        }
     }
     // Names the model does not know, and values of the wrong kind.
     for bad in [
@@ -688,9 +326,9 @@ fn the_tokenizer_rejects_what_the_grammar_rejects() {
         "G(start_cmd -> Y(gen_load_pct <= 10 bar))",
         "G(start_cmd -> Y(bus_voltage_pct == ALIVE))",
     ] {
-        let f = ltl::parse(bad).unwrap();
+        let f = rules::parse(bad).unwrap_or_else(|e| panic!("{bad} should parse: {e}"));
         assert!(
-            ltl::resolve(&p.model, &f).is_err(),
+            rules::resolve(&p.model, &f).is_err(),
             "{bad} should not resolve"
         );
     }
@@ -772,32 +410,21 @@ fn check_reference_plans(name: &str, plans: Vec<RefPlan>) {
         // Every rule holds on the run; collect the ones it exercises.
         let mut violated = Vec::new();
         let mut exercised = BTreeSet::new();
-        for (id, f, atoms) in &rules {
-            let tr = ltl::Trace {
-                model: m,
-                run: &run,
-                atoms: atoms.clone(),
-            };
-            let v = tr.eval(&f.root, 0);
+        for r in &rules {
+            let tr = rules::Trace::new(m, &run, &r.formula, &r.atoms);
+            let table = tr.table();
+            let v = tr.value();
             if v != Tri::True {
-                let first_bad = (0..run.num_states())
-                    .find(|&i| match &f.root {
-                        ltl::Ltl::Always(None, body) => tr.eval(body, i) != Tri::True,
-                        _ => false,
-                    })
-                    .map_or(String::new(), |i| {
-                        format!(
-                            " (first at state {i}, step {:?})",
-                            run.step(i).map(|s| s.to_string())
-                        )
-                    });
-                violated.push(format!("{id}: {v:?}{first_bad}"));
+                let first_bad = table.first_bad().map_or(String::new(), |i| {
+                    format!(
+                        " (first at state {i}, step {:?})",
+                        run.step(i).map(|s| s.to_string())
+                    )
+                });
+                violated.push(format!("{}: {v:?}{first_bad}", r.id));
             }
-            let fires = ltl::triggers(&f.root)
-                .into_iter()
-                .any(|t| (0..run.num_states()).any(|i| tr.eval(t, i) == Tri::True));
-            if fires {
-                exercised.insert(id.as_str());
+            if table.fires() {
+                exercised.insert(r.id.as_str());
             }
         }
         assert!(
@@ -1237,15 +864,12 @@ fn only_the_ambiguous_snapshots_are_ambiguous() {
 
 /// Evaluate one rule of a panel on a run.
 fn rule_value(p: &Panel, id: &str, run: &Run) -> Tri {
-    let r = p.rules.iter().find(|r| r.id == id).unwrap();
-    let f = ltl::parse(&r.formula).unwrap();
-    let atoms = ltl::resolve(&p.model, &f).unwrap();
-    ltl::Trace {
-        model: &p.model,
-        run,
-        atoms,
-    }
-    .eval(&f.root, 0)
+    let r = p
+        .rules
+        .iter()
+        .find(|r| r.id == id)
+        .unwrap_or_else(|| panic!("{}: no rule {id}", p.name()));
+    formula_value(p, &r.formula, run)
 }
 
 fn ambiguous_run(p: &Panel, snapshot: &str, steps: Vec<Step>) -> (Vec<Value>, Run) {
@@ -1543,16 +1167,7 @@ fn the_reference_evaluator_agrees_with_hand_computed_cases() {
             press("gcb_off_button"),
         ],
     );
-    let eval = |src: &str| {
-        let f = ltl::parse(src).unwrap();
-        let atoms = ltl::resolve(&p.model, &f).unwrap();
-        ltl::Trace {
-            model: &p.model,
-            run: &run,
-            atoms,
-        }
-        .eval(&f.root, 0)
-    };
+    let eval = |src: &str| formula_value(&p, src, &run);
     assert_eq!(eval("F(gcb_open_cmd & Y(check_deloaded))"), Tri::True);
     assert_eq!(eval("F(gcb_open_cmd & Y(set_load))"), Tri::False);
     assert_eq!(
