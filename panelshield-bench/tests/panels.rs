@@ -44,7 +44,6 @@ fn panel(name: &str) -> Panel {
 /// A run of `T` steps is the LTLf trace of its `T + 1` states, positions
 /// `0..=T`, so `last` holds at state `T`.
 mod rules {
-    use std::ops::Range;
 
     use panelshield_ir::{Model, Prop, Run, Tri};
     use panelshield_ltl::{self as ltl, BinaryOp, NodeId, NodeKind, UnaryOp};
@@ -56,31 +55,13 @@ mod rules {
     /// way, so a spec must write the parentheses.
     pub fn parse(src: &str) -> Result<ltl::Formula, String> {
         let f = ltl::parse(src).map_err(|e| e.to_string())?;
-        if let Some(at) = implication_chain(&f) {
+        if let Some(at) = f.implication_chains().first() {
             return Err(format!(
                 "unparenthesized `a -> b -> c` at {}..{}: the LTL grammar reads it left-associatively; add parentheses",
                 at.start, at.end
             ));
         }
         Ok(f)
-    }
-
-    /// The span of an implication whose left operand is an implication
-    /// written without parentheses. The parser gives a binary node the span
-    /// from its left operand's start to its right operand's end, widened to
-    /// the parentheses when the node was written in parentheses.
-    fn implication_chain(f: &ltl::Formula) -> Option<Range<usize>> {
-        f.nodes().iter().find_map(|n| {
-            let NodeKind::Binary(BinaryOp::Implies, lhs, _) = n.kind else {
-                return None;
-            };
-            let l = f.node(lhs);
-            let NodeKind::Binary(BinaryOp::Implies, a, b) = l.kind else {
-                return None;
-            };
-            let bare = f.node(a).span.start..f.node(b).span.end;
-            (l.span == bare).then(|| n.span.clone())
-        })
     }
 
     /// Resolve every atom of a formula against the model, in

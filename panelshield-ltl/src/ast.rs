@@ -288,6 +288,35 @@ impl Formula {
     pub fn source(&self) -> &str {
         &self.source
     }
+    /// The spans of implications written as an unparenthesized chain
+    /// `a -> b -> c`, outermost first in node order (children before
+    /// parents, so inner chains come first).
+    ///
+    /// The grammar reads such a chain left-associatively, `(a -> b) -> c`,
+    /// as flloat does; most readers expect `a -> (b -> c)`. The parser
+    /// accepts it for compatibility; a caller that wants every formula
+    /// unambiguous (PanelShield's rule bases do) rejects a formula with any.
+    /// `(a -> b) -> c` and `a -> (b -> c)` are not chains.
+    #[must_use]
+    pub fn implication_chains(&self) -> Vec<Range<usize>> {
+        self.nodes
+            .iter()
+            .filter_map(|n| {
+                let NodeKind::Binary(BinaryOp::Implies, lhs, _) = n.kind else {
+                    return None;
+                };
+                let l = self.node(lhs);
+                let NodeKind::Binary(BinaryOp::Implies, a, b) = l.kind else {
+                    return None;
+                };
+                // A parenthesised operand's span includes its parentheses,
+                // so it is wider than its own operands' extent.
+                let bare = self.node(a).span.start..self.node(b).span.end;
+                (l.span == bare).then(|| n.span.clone())
+            })
+            .collect()
+    }
+
     /// The atom written as `text` (e.g. `"door_open"` or `"speed <= 50 Hz"`),
     /// if the formula mentions it. The text is parsed as one atom, so spacing
     /// does not matter.

@@ -269,3 +269,28 @@ fn spans_cover_subformulas() {
     assert!(texts.contains(&"(start -> O ready_checked)"));
     assert_eq!(&src[f.node(f.root()).span.clone()], src);
 }
+
+#[test]
+fn implication_chains_are_found_by_span() {
+    let chains = |src: &str| parse(src).expect(src).implication_chains();
+    // The chain itself, and inside larger formulas (its span is the outer
+    // implication's, parentheses included when it is written in them).
+    assert_eq!(chains("a -> b -> c"), vec![0..11]);
+    assert_eq!(chains("G(a -> b -> c)"), vec![1..14]);
+    assert_eq!(chains("a -> b -> c -> d"), vec![0..11, 0..16]);
+    assert_eq!(chains("(a) -> (b) -> c"), vec![0..15]);
+    assert_eq!(chains("x & (a -> b -> c) | y"), vec![4..17]);
+    // Parenthesised either way, or no chain at all.
+    for src in [
+        "(a -> b) -> c",
+        "((a -> b)) -> c",
+        "a -> (b -> c)",
+        "(a) -> (b) | c",
+        "a -> b",
+        "G(a -> F b) -> c",
+        "a & b -> c",
+        "true",
+    ] {
+        assert_eq!(chains(src), Vec::<std::ops::Range<usize>>::new(), "{src}");
+    }
+}

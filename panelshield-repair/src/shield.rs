@@ -285,6 +285,19 @@ impl Shield {
                     continue;
                 }
             };
+            // The grammar reads `a -> b -> c` as `(a -> b) -> c` (flloat);
+            // a rule base must not depend on a reader knowing that (the IR's
+            // propositions reject the chain too).
+            if let Some(chain) = formula.implication_chains().first() {
+                diags.push(src.diag(
+                    base + chain.start..base + chain.end,
+                    format!(
+                        "rule {}: `a -> b -> c` without parentheses is ambiguous (LTL reads it as `(a -> b) -> c`); add parentheses",
+                        spec.id
+                    ),
+                ));
+                continue;
+            }
             let mut map = Vec::with_capacity(formula.atoms().len());
             let mut ok = true;
             for a in formula.atoms() {

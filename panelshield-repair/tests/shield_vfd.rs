@@ -258,3 +258,31 @@ fn the_fsm_section_is_found_in_any_toml_spelling() {
     let without = Shield::new(without).unwrap_or_else(|d| panic!("{d}"));
     assert!(!without.checks_fsm());
 }
+
+#[test]
+fn an_unparenthesized_implication_chain_is_a_located_error() {
+    let rule = "formula = \"G(start_cmd -> check_ready -> ready)\"";
+    let anchor = VFD.find("formula = \"").expect("a rule formula");
+    let line_end = anchor + VFD[anchor..].find('\n').expect("end of line");
+    let spec = format!("{}{rule}{}", &VFD[..anchor], &VFD[line_end..]);
+    let panel = Panel::from_toml("chain.toml", &spec).expect("the IR does not parse LTL");
+    let d = match Shield::new(panel) {
+        Ok(_) => panic!("a chained `->` was accepted"),
+        Err(d) => d.to_string(),
+    };
+    let line = spec[..anchor].matches('\n').count() + 1;
+    assert!(
+        d.contains(&format!("chain.toml:{line}:13:")),
+        "not located at the chain: {d}"
+    );
+    assert!(d.contains("without parentheses is ambiguous"), "{d}");
+    // Parenthesised, the same rule compiles.
+    let fixed = spec.replace(
+        "start_cmd -> check_ready -> ready",
+        "start_cmd -> (check_ready -> ready)",
+    );
+    let panel = Panel::from_toml("fixed.toml", &fixed).expect("loads");
+    if let Err(d) = Shield::new(panel) {
+        panic!("the parenthesised rule does not compile:\n{d}");
+    }
+}
