@@ -363,6 +363,18 @@ impl Arm {
         }
     }
 
+    /// |det J|, the volume of the Jacobian (m³; the same for any point on
+    /// the tool, since moving the reference point multiplies J by a matrix
+    /// of determinant 1), in closed form: for the UR geometry it factors as
+    /// `|a2·a3·sin q3·sin q5·X₁|` with X₁ the shoulder measure of
+    /// [`Arm::singularity_measures`], so it vanishes exactly at the three
+    /// singularities. The test `manipulability_is_the_jacobian_determinant`
+    /// checks it against the determinant of [`Arm::jacobian`].
+    pub fn manipulability(&self, q: &Joints) -> f64 {
+        let m = self.singularity_measures(q);
+        (self.dh.a2 * self.dh.a3).abs() * m.elbow * m.wrist * m.shoulder
+    }
+
     /// Every solution for a TCP target pose given in the controller's base
     /// frame (see [`Arm::ik_flange`], which this calls after removing the
     /// TCP offset; the verification is done on the TCP pose itself).
@@ -1035,6 +1047,34 @@ mod tests {
             }
         }
         assert!(checked > 20_000, "only {checked} solutions checked");
+    }
+
+    #[test]
+    fn manipulability_is_the_jacobian_determinant() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let tcp = Tcp::from_vector(&[0.02, 0.01, 0.12, 0.3, -0.2, 0.1]).expect("valid TCP");
+        let mut worst = 0.0f64;
+        for model in Model::ALL {
+            for arm in [Arm::new(model), Arm::new(model).with_tcp(tcp)] {
+                for _ in 0..5_000 {
+                    let q: Joints = std::array::from_fn(|_| (next() * 2.0 - 1.0) * TAU);
+                    let det = arm.jacobian(&q).determinant().abs();
+                    worst = worst.max((arm.manipulability(&q) - det).abs());
+                }
+                // Zero at each singularity.
+                assert_eq!(arm.manipulability(&[0.3, -1.0, 0.0, 0.4, 1.0, 0.2]), 0.0);
+                assert_eq!(arm.manipulability(&[0.3, -1.0, 1.2, 0.4, 0.0, 0.2]), 0.0);
+            }
+        }
+        // |det J| is at most ~1e-3 m³ for a UR3; rounding of the 6×6 LU is
+        // far below 1e-15.
+        assert!(worst < 1e-15, "closed form differs from det J by {worst:e}");
     }
 
     #[test]

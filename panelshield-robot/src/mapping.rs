@@ -1138,7 +1138,7 @@ impl Mapper<'_> {
                 });
             }
         }
-        let w = self.arm.jacobian(q).determinant().abs();
+        let w = self.arm.manipulability(q);
         if w < l.min_manipulability {
             return Err(ReachCause::Singular {
                 kind: SingularKind::Manipulability,
