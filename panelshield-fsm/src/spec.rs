@@ -242,17 +242,10 @@ fn array<T: for<'de> Deserialize<'de>>(
 /// Read the `[fsm]` section of `panel`. `None` when there is none or it is
 /// not a table (with a diagnostic).
 pub(crate) fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<RawFsm> {
-    let fsm = match panel.reserved_section("fsm") {
-        Ok(Some(fsm)) => fsm,
-        Ok(None) => {
-            d.err(
-                0..0,
-                "the panel spec has no `[fsm]` section: the safety automaton needs its tables",
-            );
-            return None;
-        }
+    let fsm = match panel.required_section("fsm", "the safety automaton needs its tables") {
+        Ok(fsm) => fsm,
         Err(e) => {
-            d.list.push(e.into_diagnostic());
+            d.list.push(e);
             return None;
         }
     };

@@ -185,6 +185,24 @@ impl Panel {
             )),
         }
     }
+
+    /// [`Panel::reserved_section`] for a reader that cannot do without the
+    /// section: its absence is a diagnostic too, "the panel spec has no
+    /// `[name]` section: {needed_for}", at the start of the file.
+    pub fn required_section(
+        &self,
+        name: &str,
+        needed_for: &str,
+    ) -> Result<ReservedSection<'_>, Diagnostic> {
+        match self.reserved_section(name) {
+            Ok(Some(section)) => Ok(section),
+            Ok(None) => Err(self.source.diag(
+                0..0,
+                format!("the panel spec has no `[{name}]` section: {needed_for}"),
+            )),
+            Err(e) => Err(e.into_diagnostic()),
+        }
+    }
 }
 
 /// A top-level table of a panel spec, located in the file: what
@@ -1390,6 +1408,15 @@ mod tests {
         let p = panel("");
         assert!(p.reserved_section("fsm").unwrap().is_none());
         assert!(p.reserved_section("layout").unwrap().is_none());
+        // Required, its absence is a diagnostic at the start of the file.
+        let e = p
+            .required_section("fsm", "the automaton needs it")
+            .unwrap_err();
+        assert_eq!(
+            e.message,
+            "the panel spec has no `[fsm]` section: the automaton needs it"
+        );
+        assert_eq!((e.line, e.column), (1, 1));
     }
 
     #[test]

@@ -464,17 +464,13 @@ fn check_len(d: &mut Diags<'_>, v: &Spanned<Vec<f64>>, n: usize, what: &str) -> 
 fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<Layout> {
     let model = &panel.model;
     let text = panel.source().text();
-    let layout = match panel.reserved_section("layout") {
-        Ok(Some(layout)) => layout,
-        Ok(None) => {
-            d.err(
-                0..0,
-                "the panel spec has no `[layout]` section: the robot needs the panel's pose and where each control is",
-            );
-            return None;
-        }
+    let layout = match panel.required_section(
+        "layout",
+        "the robot needs the panel's pose and where each control is",
+    ) {
+        Ok(layout) => layout,
         Err(e) => {
-            d.list.push(e.into_diagnostic());
+            d.list.push(e);
             return None;
         }
     };
