@@ -171,19 +171,36 @@ pub fn sin_cos6(x: &[f64; 6]) -> ([f64; 6], [f64; 6]) {
     sin_cos_batch(x)
 }
 
-/// atan(k/8) for k = 0…8, correctly rounded (checked against `std` by the
-/// test `atan_table_matches_std`), padded to 16 entries so that a 4-bit
-/// index needs no bounds check (the padding is never read: k ≤ 8).
-const ATAN_EIGHTHS: [f64; 16] = [
+/// atan(k/16) for k = 0…16, correctly rounded (computed to 60 digits;
+/// the test `atan_table_matches_std` checks them against `std`), padded to
+/// 32 entries so that a 5-bit index needs no bounds check (the padding is
+/// never read: k ≤ 16).
+const ATAN_SIXTEENTHS: [f64; 32] = [
     0.0,
+    0.062_418_809_995_957_35,
     0.124_354_994_546_761_44,
+    0.185_347_949_995_694_76,
     0.244_978_663_126_864_14,
+    0.302_884_868_374_971_4,
     0.358_770_670_270_572_25,
+    0.412_410_441_597_387_3,
     0.463_647_609_000_806_1,
+    0.512_389_460_310_737_7,
     0.558_599_315_343_562_4,
+    0.602_287_346_134_964_2,
     0.643_501_108_793_284_4,
+    0.682_316_554_874_748_1,
     0.718_829_999_621_624_5,
+    0.753_151_280_962_194_4,
     FRAC_PI_4,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
+    f64::NAN,
     f64::NAN,
     f64::NAN,
     f64::NAN,
@@ -247,24 +264,22 @@ fn atan2_finite(y: f64, x: f64) -> f64 {
 #[inline(always)]
 fn atan2_tail(t: f64, steep: bool, x: f64, y: f64) -> f64 {
     // t = n/d ∈ [0, 1]: atan(t) = atan(c) + atan(u), u = (t − c)/(1 + t·c),
-    // with c = k/8 the eighth nearest to t, so that |u| ≤ 1/16 and seven
-    // odd Taylor terms leave a truncation error below 1e-19. The two
-    // divisions are serial within one call, but the batched callers have
-    // many independent calls in flight.
-    // 8t rounded to an integer k ∈ 0..=8 (ties to even) by the ROUNDER
+    // with c = k/16 the sixteenth nearest to t, so that |u| ≤ 1/32 and five
+    // odd Taylor terms leave a truncation error below 2.5e-18 (relative to
+    // the result, below 8e-17 even for k = 0, where the result is ≈ t). The
+    // two divisions are serial within one call, but the batched callers
+    // have many independent calls in flight.
+    // 16t rounded to an integer k ∈ 0..=16 (ties to even) by the ROUNDER
     // trick: k is in the low mantissa bits, and the mask keeps the table
     // index in bounds without a check.
-    let rounded = t * 8.0 + ROUNDER;
-    let k = (rounded.to_bits() & 15) as usize;
-    let c = (rounded - ROUNDER) * 0.125;
+    let rounded = t * 16.0 + ROUNDER;
+    let k = (rounded.to_bits() & 31) as usize;
+    let c = (rounded - ROUNDER) * 0.0625;
     let u = (t - c) / (1.0 + t * c);
     let z = u * u;
     let z2 = z * z;
-    let z4 = z2 * z2;
-    let p = (1.0 / 3.0 - z * (1.0 / 5.0))
-        + z2 * (1.0 / 7.0 - z * (1.0 / 9.0))
-        + z4 * (1.0 / 11.0 - z * (1.0 / 13.0));
-    let a = ATAN_EIGHTHS[k] + (u - u * z * p);
+    let p = (1.0 / 3.0 - z * (1.0 / 5.0)) + z2 * (1.0 / 7.0 - z * (1.0 / 9.0));
+    let a = ATAN_SIXTEENTHS[k] + (u - u * z * p);
     let a = if steep {
         (PIO2_HI - a) + PIO2_MID + PIO2_LO
     } else {
@@ -358,8 +373,8 @@ mod tests {
 
     #[test]
     fn atan_table_matches_std() {
-        for (k, &v) in ATAN_EIGHTHS.iter().enumerate().take(9) {
-            assert_eq!(v, (k as f64 / 8.0).atan(), "atan({k}/8)");
+        for (k, &v) in ATAN_SIXTEENTHS.iter().enumerate().take(17) {
+            assert_eq!(v, (k as f64 / 16.0).atan(), "atan({k}/16)");
         }
     }
 
