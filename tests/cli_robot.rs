@@ -282,6 +282,10 @@ fn plan_json_lists_the_waypoints_of_every_step() {
         "{out}"
     );
     assert!(out.contains("reachable: 5 step(s)"), "{out}");
+    assert!(
+        out.contains("verified: every LTL rule holds, every transition is legal for the safety automaton, every target is reachable"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -366,7 +370,8 @@ fn plan_unreachable_exits_1_with_the_reach_violation() {
         viol["message"].as_str().unwrap().contains("cannot reach"),
         "{viol}"
     );
-    // --format urscript prints no program for an unreachable plan.
+    // --format urscript prints no program for an unreachable plan: standard
+    // output stays empty, the report goes to standard error.
     let o = panelshield(&[
         "robot",
         "plan",
@@ -380,11 +385,11 @@ fn plan_unreachable_exits_1_with_the_reach_violation() {
         "urscript",
     ]);
     assert_eq!(o.status.code(), Some(1));
-    let out = text(&o.stdout);
-    assert!(!out.contains("def panelshield_plan"), "{out}");
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    let err = text(&o.stderr);
     assert!(
-        out.contains("[reach] step 2 `control_trigger(estop_button, press)`"),
-        "{out}"
+        err.contains("[reach] step 2 `control_trigger(estop_button, press)`"),
+        "{err}"
     );
 
     // An ambiguous selector position is a finding too, never a guess.
@@ -517,8 +522,8 @@ fn plan_reachable_but_unsafe_gets_no_program() {
     };
     let o = args("urscript");
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    let out = text(&o.stdout);
-    assert!(!out.contains("def panelshield_plan"), "{out}");
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    let out = text(&o.stderr);
     assert!(out.contains("reachable: 4 step(s)"), "{out}");
     assert!(out.contains("[ltl:R-START-READY] step 3:"), "{out}");
     assert!(

@@ -318,26 +318,31 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
         }));
         return Ok(status);
     }
-    println!(
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "panel {} on a {} — initial state from {state_name}",
         panel.name(),
         model.name()
     );
     for a in &ambiguous {
-        println!("  ! {a}");
+        let _ = writeln!(out, "  ! {a}");
     }
     if reachable {
-        print!("{}", plan_text(&mapping.plan));
-        println!(
+        out.push_str(&plan_text(&mapping.plan));
+        let _ = writeln!(
+            out,
             "reachable: {} step(s), {} waypoint(s)",
             mapping.plan.steps.len(),
             mapping.plan.waypoints.len()
         );
     } else {
         for v in &mapping.violations {
-            println!("{v}");
+            let _ = writeln!(out, "{v}");
         }
-        println!(
+        let _ = writeln!(
+            out,
             "unreachable: {} violation(s) tagged `reach`",
             mapping.violations.len()
         );
@@ -348,22 +353,39 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
         } else {
             format!("step {}", v.idx)
         };
-        println!("[{}:{}] {at}: {}", v.tag.as_str(), v.rule, v.cause.sentence);
+        let _ = writeln!(
+            out,
+            "[{}:{}] {at}: {}",
+            v.tag.as_str(),
+            v.rule,
+            v.cause.sentence
+        );
     }
     if report.safe {
-        println!(
-            "verified: every LTL rule holds, every transition is legal, every target is reachable"
+        let _ = writeln!(
+            out,
+            "verified: every LTL rule holds{}, every target is reachable",
+            if shield.checks_fsm() {
+                ", every transition is legal for the safety automaton"
+            } else {
+                " (the panel has no safety automaton)"
+            }
         );
+    } else if !rules.is_empty() {
+        let _ = writeln!(
+            out,
+            "not safe: {} rule violation(s); `panelshield verify` gives the counterexample and its edit",
+            rules.len()
+        );
+    }
+    if format == FormatArg::Urscript {
+        // Standard output is the program or nothing, so that
+        // `robot plan --format urscript > prog.script` never leaves a file
+        // that is not a program; the report goes to standard error.
+        let _ = writeln!(out, "no URScript program: the plan is not verified safe");
+        eprint!("{out}");
     } else {
-        if !rules.is_empty() {
-            println!(
-                "not safe: {} rule violation(s); `panelshield verify` gives the counterexample and its edit",
-                rules.len()
-            );
-        }
-        if format == FormatArg::Urscript {
-            println!("no URScript program: the plan is not verified safe");
-        }
+        print!("{out}");
     }
     Ok(status)
 }
