@@ -159,3 +159,69 @@ fn plan_schema_is_json() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.to_string().contains("set_point"));
 }
+
+#[test]
+fn spec_check_compiles_rules_automaton_and_layout_too() {
+    // What `verify` and `robot plan` compile is checked here as well: a rule
+    // that does not parse, a chained `->`, and a layout entry renamed to a
+    // control that does not exist (so the real one has none) are all
+    // reported together, located, in file order, with exit 1.
+    const VFD: &str = include_str!("../panelshield-bench/panels/vfd.toml");
+    let first = VFD.find("formula = \"").expect("a rule formula");
+    let end = first + VFD[first..].find('\n').expect("line end");
+    let second = end + VFD[end..].find("formula = \"").expect("a second formula");
+    let end2 = second + VFD[second..].find('\n').expect("line end");
+    let mut spec = format!(
+        "{}formula = \"G(start_cmd U)\"{}formula = \"G(start_cmd -> check_ready -> ready)\"{}",
+        &VFD[..first],
+        &VFD[end..second],
+        &VFD[end2..]
+    );
+    let estop = "estop_button = { at = [";
+    assert!(spec.contains(estop));
+    spec = spec.replacen(estop, "no_such_button = { at = [", 1);
+    let p = tmp("bad_sections.toml", &spec);
+    let o = panelshield(&["spec", "check", "--panel", &p], None);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    // Line numbers from the original file: the edits keep every line.
+    let line = |at: usize| VFD[..at].matches('\n').count() + 1;
+    assert!(
+        out.contains(&format!("bad_sections.toml:{}:", line(first)))
+            && out.contains("expected formula after 'U'"),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!("bad_sections.toml:{}:13:", line(second)))
+            && out.contains("without parentheses is ambiguous"),
+        "{out}"
+    );
+    assert!(out.contains("unknown control `no_such_button`"), "{out}");
+    assert!(out.contains("has no entry for `estop_button`"), "{out}");
+    assert!(out.contains("4 diagnostics"), "{out}");
+    let o = panelshield(&["--format", "json", "spec", "check", "--panel", &p], None);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["valid"], false);
+    assert_eq!(v["diagnostics"].as_array().map(Vec::len), Some(4));
+}
+
+#[test]
+fn plan_and_state_cannot_both_be_stdin() {
+    for cmd in [
+        &["run"][..],
+        &["verify"],
+        &["fsm", "check"],
+        &["robot", "plan"],
+    ] {
+        let mut args: Vec<&str> = cmd.to_vec();
+        args.extend(["--panel", "vfd", "--plan", "-", "--state", "-"]);
+        // Refused before anything is read.
+        let o = panelshield(&args, None);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        assert!(
+            text(&o.stderr).contains("`--plan -` and `--state -` both read standard input"),
+            "{cmd:?}: {}",
+            text(&o.stderr)
+        );
+    }
+}

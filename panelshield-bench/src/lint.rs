@@ -775,6 +775,18 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
                 continue;
             }
         };
+        // The shield rejects the ambiguous chain; so does the linter.
+        if let Some(chain) = f.implication_chains().first() {
+            findings.push(Finding {
+                kind: FindingKind::Unparsable,
+                subjects: vec![r.id.clone()],
+                message: format!(
+                    "rule {}: `a -> b -> c` without parentheses at {}..{} is ambiguous (LTL reads it as `(a -> b) -> c`); add parentheses",
+                    r.id, chain.start, chain.end
+                ),
+            });
+            continue;
+        }
         let mut map = Vec::new();
         let mut ok = true;
         for a in f.atoms() {
@@ -1263,6 +1275,30 @@ bits = {{ run = false }}
             .iter()
             .map(|f| (f.kind, f.subjects.clone()))
             .collect()
+    }
+
+    #[test]
+    fn an_unparenthesized_implication_chain_is_a_finding() {
+        let p = spec(
+            &[
+                rule("R-CHAIN", "G(start_cmd -> dir != OFF -> run)"),
+                rule("R-PAREN", "G(start_cmd -> (dir != OFF -> run))"),
+            ]
+            .concat(),
+        );
+        let r = lint(&p, &LintConfig::default());
+        let chain: Vec<&Finding> = r
+            .findings
+            .iter()
+            .filter(|f| f.kind == FindingKind::Unparsable)
+            .collect();
+        assert_eq!(chain.len(), 1, "{:?}", r.findings);
+        assert_eq!(chain[0].subjects, vec!["R-CHAIN".to_string()]);
+        assert!(
+            chain[0].message.contains("without parentheses at 1..33"),
+            "{}",
+            chain[0].message
+        );
     }
 
     #[test]

@@ -188,6 +188,7 @@ impl PlanInput {
     /// Load the panel, the plan and the snapshot, and abstract the snapshot;
     /// every malformed or unknown input is bad input naming the argument.
     pub fn load(&self) -> Result<Loaded, CliError> {
+        one_stdin(&self.plan, self.state.as_deref())?;
         let panel = load_panel(&self.panel)?;
         let plan = load_plan(&self.plan)?;
         let (state_name, snap) = load_snapshot(&panel, self.state.as_deref())?;
@@ -200,6 +201,18 @@ impl PlanInput {
             ambiguous,
         })
     }
+}
+
+/// Standard input can be read once: `--plan -` and `--state -` together
+/// are bad usage.
+pub fn one_stdin(plan: &str, state: Option<&str>) -> Result<(), CliError> {
+    if plan == "-" && state == Some("-") {
+        return Err(CliError(
+            "`--plan -` and `--state -` both read standard input; give one of them as a file"
+                .to_string(),
+        ));
+    }
+    Ok(())
 }
 
 /// Abs of a snapshot, with malformed snapshots as bad input.

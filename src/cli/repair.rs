@@ -9,7 +9,8 @@ use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
 
 use super::{
-    CliError, Format, Status, load_panel, load_plan, load_snapshot, print_json, read_input,
+    CliError, Format, Status, load_panel, load_plan, load_snapshot, one_stdin, print_json,
+    read_input,
 };
 
 /// Plan, verify and repair until safe or out of budget.
@@ -63,6 +64,9 @@ pub fn make_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     if args.max_iters == 0 {
         return Err(CliError("--max-iters must be at least 1".into()));
+    }
+    if let Some(plan) = &args.plan {
+        one_stdin(plan, args.state.as_deref())?;
     }
     let panel = load_panel(&args.panel)?;
     let (state_name, snapshot) = load_snapshot(&panel, args.state.as_deref())?;

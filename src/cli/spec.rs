@@ -13,7 +13,9 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum Cmd {
-    /// Validate a spec; print every diagnostic with file, line and column.
+    /// Validate a spec — the model, the LTL rules, the safety automaton
+    /// (`[fsm]`) and the robot layout (`[layout]`) — and print every
+    /// diagnostic with file, line and column.
     Check {
         /// Built-in panel name (vfd) or path to a TOML spec.
         #[arg(long)]
@@ -30,7 +32,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             print_json(&panelshield_ir::plan_json_schema());
             Ok(Status::Ok)
         }
-        Cmd::Check { panel } => match panelshield_bench::panels::load(panel) {
+        Cmd::Check { panel } => match panelshield_bench::panels::load(panel)
+            .map_err(LoadOr::Load)
+            .and_then(|p| check_sections(&p).map(|()| p).map_err(LoadOr::Sections))
+        {
             Ok(p) => {
                 match format {
                     Format::Json => print_json(&json!({
@@ -60,7 +65,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Ok)
             }
-            Err(panelshield_bench::panels::LoadError::Invalid(d)) => {
+            Err(
+                LoadOr::Load(panelshield_bench::panels::LoadError::Invalid(d))
+                | LoadOr::Sections(d),
+            ) => {
                 match format {
                     Format::Json => print_json(&json!({ "valid": false, "diagnostics": d.0 })),
                     Format::Human => {
@@ -74,7 +82,35 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Findings)
             }
-            Err(e) => Err(CliError(e.to_string())),
+            Err(LoadOr::Load(e)) => Err(CliError(e.to_string())),
         },
     }
+}
+
+/// Why `spec check` found the spec invalid: the IR's loader, or the
+/// sections the higher crates compile.
+enum LoadOr {
+    Load(panelshield_bench::panels::LoadError),
+    Sections(panelshield_ir::Diagnostics),
+}
+
+/// What `verify` and `robot plan` would compile beyond the model: every rule
+/// (with the automaton, when there is an `[fsm]`), and the `[layout]` when
+/// there is one. All their diagnostics together, in file order.
+fn check_sections(p: &panelshield_ir::Panel) -> Result<(), panelshield_ir::Diagnostics> {
+    let mut all = Vec::new();
+    if let Err(d) = panelshield_repair::shield::Shield::new(p.clone()) {
+        all.extend(d.0);
+    }
+    if !matches!(p.reserved_section("layout"), Ok(None))
+        && let Err(d) = panelshield_robot::Layout::from_panel(p)
+    {
+        all.extend(d.0);
+    }
+    if all.is_empty() {
+        return Ok(());
+    }
+    all.sort_by_key(|d| (d.line, d.column));
+    all.dedup();
+    Err(panelshield_ir::Diagnostics(all))
 }
