@@ -289,8 +289,8 @@ impl Formula {
         &self.source
     }
     /// The spans of implications written as an unparenthesized chain
-    /// `a -> b -> c`, outermost first in node order (children before
-    /// parents, so inner chains come first).
+    /// `a -> b -> c`, in node order: children before parents, so a chain
+    /// comes before a longer chain that contains it.
     ///
     /// The grammar reads such a chain left-associatively, `(a -> b) -> c`,
     /// as flloat does; most readers expect `a -> (b -> c)`. The parser

@@ -604,7 +604,11 @@ fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<Layout> {
     let view_default = view_distance.unwrap_or(DEFAULT_VIEW_DISTANCE);
     let mut controls = Vec::new();
     let mut entry_span: Vec<Option<Range<usize>>> = vec![None; model.controls().len()];
-    let controls_span = locate(text, "[layout.controls]").unwrap_or(header.clone());
+    // The `[layout.controls]` table as the parser located it (a text
+    // search would be fooled by spacing or by the header inside a string).
+    let controls_span = controls_value
+        .as_ref()
+        .map_or(header.clone(), |(_, v)| v.span());
     match controls_value {
         None => d.err(
             header.clone(),
@@ -725,15 +729,6 @@ fn hint_angles(text: &str, found: &mut [Diagnostic]) {
             );
         }
     }
-}
-
-/// The span of a table header line.
-fn locate(text: &str, header: &str) -> Option<Range<usize>> {
-    if text.starts_with(header) {
-        return Some(0..header.len());
-    }
-    text.find(&format!("\n{header}"))
-        .map(|p| p + 1..p + 1 + header.len())
 }
 
 /// The actions of a control.

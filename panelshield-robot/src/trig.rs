@@ -9,7 +9,7 @@
 //! arguments); the kinematics' accuracy target, 1e-10, is five orders of
 //! magnitude coarser.
 //!
-//! Arguments outside the fast path's range (|x| ≥ 2²⁰·π/8 for `sin_cos`,
+//! Arguments outside the fast path's range (|x| > (2²⁰ − 2)·π/8 for `sin_cos`,
 //! non-finite values for both) are handed to `std`, so the functions are
 //! total and agree with `std` on special values — signed zeros included for
 //! `atan2`, where they pick the branch; `sin_cos` returns +0 for ±0.
