@@ -260,3 +260,54 @@ fn demo_runs_the_case_study_to_a_safe_plan() {
         "{out}"
     );
 }
+
+#[test]
+fn verify_checks_reach_for_the_chosen_arm() {
+    let safe = r#"{"steps": [
+        {"primitive": "selector", "control": "direction_selector", "position": "FWD"},
+        {"primitive": "safety_check", "control": "ready_lamp", "condition": "ready"},
+        {"primitive": "set_point", "control": "speed_knob", "value": 20, "unit": "Hz"},
+        {"primitive": "control_trigger", "control": "start_button", "action": "press"}
+    ]}"#;
+    for model in ["ur3", "ur3e"] {
+        let o = panelshield(
+            &[
+                "--format",
+                "json",
+                "verify",
+                "--panel",
+                "vfd",
+                "--plan",
+                "-",
+                "--state",
+                "ready_local",
+                "--model",
+                model,
+            ],
+            Some(safe),
+        );
+        assert_eq!(o.status.code(), Some(0), "{model}: {}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["safe"], true, "{model}");
+    }
+    let o = panelshield(
+        &[
+            "verify",
+            "--panel",
+            "vfd",
+            "--plan",
+            "-",
+            "--state",
+            "ready_local",
+            "--model",
+            "ur5",
+        ],
+        Some(safe),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--model: unknown robot model `ur5`"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -24,7 +24,8 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
             ))
         })?
         .clone();
-    let mut shield = super::verify::shield_of(panel)?;
+    // The paper's robot.
+    let mut shield = super::verify::shield_of(panel, "ur3")?;
     let task = Task {
         instruction: case_study::INSTRUCTION.into(),
         goal: Some(case_study::GOAL.into()),

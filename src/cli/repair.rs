@@ -37,6 +37,10 @@ pub struct Args {
     /// Most planner calls.
     #[arg(long, default_value_t = 8)]
     max_iters: usize,
+    /// The arm the reach stage checks (when the panel has a `[layout]`):
+    /// ur3 or ur3e.
+    #[arg(long, default_value = "ur3")]
+    model: String,
 }
 
 /// Build a planner from its CLI name.
@@ -86,7 +90,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         goal_for(&panel, &instruction, None).map_err(|e| CliError(e.to_string()))?;
     }
     let mut planner = make_planner(&args.planner)?;
-    let mut shield = super::verify::shield_of(panel)?;
+    let mut shield = super::verify::shield_of(panel, &args.model)?;
     let task = Task {
         instruction,
         goal,

@@ -100,8 +100,13 @@ fn six(option: &str, text: &str) -> Result<[f64; 6], CliError> {
     Ok(out)
 }
 
+/// `--model`, with the argument named in the error.
+pub fn parse_model(model: &str) -> Result<Model, CliError> {
+    model.parse().map_err(|e| CliError(format!("--model: {e}")))
+}
+
 fn arm(model: &str, tcp: Option<&String>) -> Result<Arm, CliError> {
-    let model: Model = model.parse()?;
+    let model = parse_model(model)?;
     let mut arm = Arm::new(model);
     if let Some(t) = tcp {
         arm = arm.with_tcp(Tcp::from_vector(&six("tcp", t)?)?);
@@ -247,7 +252,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
 
 /// `robot plan`.
 fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Status, CliError> {
-    let model: Model = model.parse()?;
+    let model = parse_model(model)?;
     let Loaded {
         panel,
         plan,

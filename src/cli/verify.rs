@@ -14,20 +14,25 @@ use super::{CliError, Format, Loaded, PlanInput, Status, print_json};
 pub struct Args {
     #[command(flatten)]
     input: PlanInput,
+    /// The arm the reach stage checks (when the panel has a `[layout]`):
+    /// ur3 or ur3e.
+    #[arg(long, default_value = "ur3")]
+    model: String,
 }
 
 /// Compile the shield of a panel, with spec errors as bad input.
 ///
-/// When the spec has a `[layout]` section the robot stage runs too: a plan
-/// the UR3 cannot execute is not safe either.
-pub fn shield_of(panel: Panel) -> Result<Shield, CliError> {
+/// When the spec has a `[layout]` section the robot stage runs too, for
+/// the arm `model`: a plan the arm cannot execute is not safe either.
+pub fn shield_of(panel: Panel, model: &str) -> Result<Shield, CliError> {
+    let model = super::robot::parse_model(model)?;
     // Present unless absent: a malformed `layout` entry is reported.
     let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel)
         .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?;
     if has_layout {
         shield
-            .with_reach()
+            .with_reach_for(panelshield_robot::Arm::new(model))
             .map_err(|d| CliError(format!("the panel's layout does not load:\n{d}")))
     } else {
         Ok(shield)
@@ -43,7 +48,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         s0,
         ambiguous: amb,
     } = args.input.load()?;
-    let mut shield = shield_of(panel)?;
+    let mut shield = shield_of(panel, &args.model)?;
     let report = shield
         .verify_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
