@@ -10,8 +10,12 @@
 //!   (1e-10 m and 1e-10 rad). This is not an estimate: each candidate is
 //!   re-checked by forward kinematics of the very joint values returned
 //!   (polished by at most two Newton steps first if its residual exceeds
-//!   [`REFINE_ABOVE`]), and dropped if it fails. In practice the residuals
-//!   are around 1e-15 (see the README for the measured maxima).
+//!   [`REFINE_ABOVE`]), and dropped if it fails. The residual stored in
+//!   [`Solution::error`] is bit for bit what [`Arm::fk`] of the returned
+//!   joints gives (the check shares the placement and trigonometry of the
+//!   joints candidates have in common, which changes no value). In practice
+//!   the residuals are around 1e-15 (see the README for the measured
+//!   maxima).
 //! - **Completeness.** All branches of the analytic solution are computed:
 //!   two shoulder (q1) × two wrist (q5) × two elbow (q3) branches, up to 8
 //!   solutions; branches that coincide at a singularity are returned once.
