@@ -1011,18 +1011,22 @@ pub fn reference_flange_pose(dh: &DhParams, q: &Joints) -> Pose {
 mod tests {
     use super::*;
 
+    /// A deterministic xorshift stream of uniform numbers in [0, 1).
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The verification inside the solver is the forward kinematics of the
     /// returned joints, bit for bit (it shares sines and cosines between
     /// candidates, which must not change a single value).
     #[test]
     fn reported_error_is_the_fk_of_the_returned_joints() {
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x9E37_79B9_7F4A_7C15);
         let tcp = Tcp::from_vector(&[0.01, -0.02, 0.15, 0.1, 0.2, -0.3]).expect("valid TCP");
         let mut checked = 0;
         for model in Model::ALL {
@@ -1051,13 +1055,7 @@ mod tests {
 
     #[test]
     fn manipulability_is_the_jacobian_determinant() {
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x2545_F491_4F6C_DD1D);
         let tcp = Tcp::from_vector(&[0.02, 0.01, 0.12, 0.3, -0.2, 0.1]).expect("valid TCP");
         let mut worst = 0.0f64;
         for model in Model::ALL {
