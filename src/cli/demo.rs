@@ -25,7 +25,7 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
         })?
         .clone();
     // The paper's robot.
-    let mut shield = super::verify::shield_of(panel, "ur3")?;
+    let mut shield = super::verify::shield_of(panel, panelshield_robot::Model::Ur3)?;
     let task = Task {
         instruction: case_study::INSTRUCTION.into(),
         goal: Some(case_study::GOAL.into()),

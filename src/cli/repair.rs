@@ -90,7 +90,8 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         goal_for(&panel, &instruction, None).map_err(|e| CliError(e.to_string()))?;
     }
     let mut planner = make_planner(&args.planner)?;
-    let mut shield = super::verify::shield_of(panel, &args.model)?;
+    let model = super::robot::parse_model(&args.model)?;
+    let mut shield = super::verify::shield_of(panel, model)?;
     let task = Task {
         instruction,
         goal,

@@ -12,7 +12,7 @@ use panelshield_robot::{
 };
 use serde_json::json;
 
-use panelshield_repair::shield::{Shield, Tag, Violation};
+use panelshield_repair::shield::{Tag, Violation};
 
 use super::{CliError, Format, FormatArg, Loaded, PlanInput, Status, print_json};
 
@@ -272,10 +272,8 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     // The whole rule base as well: waypoints of an unsafe plan are shown for
     // inspection, but a program for the controller only ever comes from a
     // verified plan.
-    let mut shield = Shield::new(panel.clone())
-        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?
-        .with_reach_for(arm)
-        .map_err(|d| CliError(format!("the panel's layout does not load:\n{d}")))?;
+    // The layout loaded above, so the shield's reach stage runs, for `arm`.
+    let mut shield = super::verify::shield_of(panel.clone(), model)?;
     let report = shield
         .verify_from(&s0, &ambiguous, &plan)
         .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;

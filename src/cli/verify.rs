@@ -24,8 +24,7 @@ pub struct Args {
 ///
 /// When the spec has a `[layout]` section the robot stage runs too, for
 /// the arm `model`: a plan the arm cannot execute is not safe either.
-pub fn shield_of(panel: Panel, model: &str) -> Result<Shield, CliError> {
-    let model = super::robot::parse_model(model)?;
+pub fn shield_of(panel: Panel, model: panelshield_robot::Model) -> Result<Shield, CliError> {
     // Present unless absent: a malformed `layout` entry is reported.
     let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel)
@@ -48,7 +47,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         s0,
         ambiguous: amb,
     } = args.input.load()?;
-    let mut shield = shield_of(panel, &args.model)?;
+    let mut shield = shield_of(panel, super::robot::parse_model(&args.model)?)?;
     let report = shield
         .verify_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
