@@ -1221,7 +1221,7 @@ fn lower<T: Clone>(o: &mut Observation<T>, conf: f64) -> bool {
     };
     *o = Observation::WithConfidence {
         value: Some(v),
-        confidence: Some(conf),
+        confidence: conf,
     };
     true
 }

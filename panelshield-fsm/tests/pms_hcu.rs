@@ -318,7 +318,7 @@ fn ambiguous(panel: &Panel, name: &str, var: &str) -> Vec<Value> {
         var.to_string(),
         Observation::WithConfidence {
             value,
-            confidence: Some(0.5),
+            confidence: 0.5,
         },
     );
     let (s, amb) = panel.model.abstract_snapshot(&z).expect("abstract");

@@ -83,16 +83,19 @@
 
 pub mod diag;
 pub mod ids;
+pub mod json;
 pub mod model;
 pub mod plan;
 pub mod prop;
 pub mod run;
 pub mod spec;
 pub mod state;
+pub mod text;
 mod tri;
 
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
 pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
+pub use json::JsonError;
 pub use model::{
     Action, AtomError, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, PlanError,
     PlanErrors, ResolvedStep, Role, SnapshotErrors, VarType, Variable,
@@ -104,6 +107,8 @@ pub use prop::{
     Atom, CmpOp, Literal, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts, parse_prop,
 };
 pub use run::Run;
-pub use spec::{Panel, ReservedSection, RuleSpec, SectionError, Task, compile_prop};
-pub use state::{Ambiguity, AmbiguityReason, Observation, Snapshot, Value};
+pub use spec::{
+    Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task, compile_prop,
+};
+pub use state::{Ambiguity, AmbiguityReason, Observation, ObservedValue, Snapshot, Value};
 pub use tri::Tri;

@@ -11,6 +11,7 @@ use crate::plan::{ArgRef, Plan, PrimitiveKind, Step};
 use crate::prop::{Atom, CmpOp, Literal, Prop, StepArg, StepFacts};
 use crate::run::Run;
 use crate::state::{Ambiguity, AmbiguityReason, Snapshot, Value};
+use crate::text::escape;
 
 /// The role a variable plays; checkers and linters use it (the FSM takes
 /// its modes from variables with role `mode`).
@@ -329,6 +330,46 @@ pub struct SnapshotErrors(pub Vec<String>);
 #[error("{0}")]
 pub struct AtomError(pub String);
 
+/// A comparison constant must be finite.
+fn finite(name: &str, value: f64) -> Result<f64, AtomError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(AtomError(format!(
+            "`{name}` is compared with {value}, which is not a finite number; constants must be finite"
+        )))
+    }
+}
+
+/// `inf`, `infinity`, `nan` in any case: what a user writes for a
+/// non-finite constant.
+fn is_non_finite_name(s: &str) -> bool {
+    matches!(s.to_ascii_lowercase().as_str(), "inf" | "infinity" | "nan")
+}
+
+fn not_finite(name: &str, op: CmpOp, s: &str) -> AtomError {
+    AtomError(format!(
+        "`{name} {} {s}`: `{s}` is not a finite number; constants must be finite",
+        op.symbol()
+    ))
+}
+
+/// A unit `e999` after a number is an exponent the atom syntax does not
+/// have: say so.
+fn exponent_hint(value: f64, unit: &str) -> String {
+    let mut cs = unit.chars();
+    let exp = matches!(cs.next(), Some('e' | 'E'))
+        && cs.clone().next().is_some()
+        && cs.all(|c| c.is_ascii_digit() || c == '+' || c == '-');
+    if exp {
+        format!(
+            "; numbers have no exponent notation (`{value}{unit}` reads as {value} with unit `{unit}`): write the number in full"
+        )
+    } else {
+        String::new()
+    }
+}
+
 /// The device model of one panel.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -472,8 +513,23 @@ impl Model {
                 return Ok(Atom::Ctl { control, negate });
             }
             ("arg", Some((op, Literal::Number { value, unit }))) => {
-                let _ = unit;
-                return Ok(Atom::ArgNum { op, rhs: *value });
+                let value = finite(name, *value)?;
+                if let Some(u) = unit {
+                    let units = self.arg_units();
+                    if !units.iter().any(|x| x == u) {
+                        return Err(AtomError(format!(
+                            "`arg` compared with `{value} {}`: `{}` is not a unit a step's number is in ({}){}",
+                            escape(u),
+                            escape(u),
+                            units.join(", "),
+                            exponent_hint(value, u)
+                        )));
+                    }
+                }
+                return Ok(Atom::ArgNum { op, rhs: value });
+            }
+            ("arg", Some((op, Literal::Ident(s)))) if is_non_finite_name(s) => {
+                return Err(not_finite(name, op, s));
             }
             ("arg", Some((op, Literal::Ident(s)))) => {
                 let negate = neg_of(op, "arg")?;
@@ -543,16 +599,31 @@ impl Model {
             ))),
             (VarType::Number { unit, bands, .. }, Some((op, lit))) => match lit {
                 Literal::Number { value, unit: u } => {
+                    let value = finite(name, *value)?;
                     if let Some(u) = u
                         && u != unit
                     {
-                        return Err(AtomError(format!("`{name}` is in {unit}, not {u}")));
+                        return Err(AtomError(format!(
+                            "`{name}` is in {unit}, not {}{}",
+                            escape(u),
+                            exponent_hint(value, u)
+                        )));
                     }
                     Ok(Atom::NumCmp {
                         var,
                         op,
-                        rhs: *value,
+                        rhs: value,
                     })
+                }
+                Literal::Ident(s) if is_non_finite_name(s) => Err(not_finite(name, op, s)),
+                Literal::Ident(s) if !matches!(op, CmpOp::Eq | CmpOp::Ne) => {
+                    Err(AtomError(format!(
+                        "`{name}` {} `{}`: a numeric variable is compared with a number by {}, or with one of its bands by == or != (bands: {})",
+                        op.symbol(),
+                        escape(s),
+                        op.symbol(),
+                        self.list(bands.iter().map(|b| b.name.as_str()))
+                    )))
                 }
                 Literal::Ident(s) => {
                     let negate = neg_of(op, name)?;
@@ -581,6 +652,20 @@ impl Model {
         }
     }
 
+    /// The units a step's number can carry: `s` (waits) and every knob's
+    /// set-point unit.
+    fn arg_units(&self) -> Vec<String> {
+        let mut out = vec!["s".to_string()];
+        for c in &self.controls {
+            if let Some(u) = &c.unit
+                && !out.contains(u)
+            {
+                out.push(u.clone());
+            }
+        }
+        out
+    }
+
     fn list<'a>(&self, it: impl Iterator<Item = &'a str>) -> String {
         let v: Vec<&str> = it.collect();
         if v.is_empty() {
@@ -603,12 +688,20 @@ impl Model {
         if let Some(p) = &z.panel
             && p != &self.name
         {
-            errs.push(format!("snapshot is of panel `{p}`, not `{}`", self.name));
+            errs.push(format!(
+                "snapshot is of panel `{}`, not `{}`",
+                escape(p),
+                self.name
+            ));
         }
         // Every key must name a variable observed from that section.
-        let expect = |section: &str, key: &str, errs: &mut Vec<String>| match self.var_id(key) {
-            None => errs.push(format!("{section}.{key}: unknown variable `{key}`")),
+        let expect = |section: &str, raw: &str, errs: &mut Vec<String>| match self.var_id(raw) {
+            None => {
+                let key = escape(raw);
+                errs.push(format!("{section}.{key}: unknown variable `{key}`"))
+            }
             Some(id) => {
+                let key = raw;
                 let want = match self.var(id).observe {
                     Observe::Reading => "readings",
                     Observe::Bit => "bits",
@@ -642,6 +735,7 @@ impl Model {
                 .iter()
                 .any(|v| matches!(&v.observe, Observe::WordBit { word, .. } if word == k))
             {
+                let k = escape(k);
                 errs.push(format!(
                     "words.{k}: no variable of this panel is read from a word `{k}`"
                 ));
@@ -690,7 +784,7 @@ impl Model {
                                 VarType::Enum { values } => values.join(", "),
                                 _ => String::new(),
                             };
-                            errs.push(format!("states.{name}: `{s}` is not a value of `{name}`; expected one of {values}"));
+                            errs.push(format!("states.{name}: `{}` is not a value of `{name}`; expected one of {values}", escape(s)));
                             Ok(Value::Unknown)
                         }
                     },
@@ -771,7 +865,12 @@ impl Model {
 
     /// Resolve one step: its control, parameter and the action that gives it
     /// semantics. A step the model has no action for is an error.
+    ///
+    /// A step whose number the model cannot take (a non-finite set-point, a
+    /// wait that is negative or not finite, [`Step::check_values`]) is an
+    /// error here, wherever the step came from.
     pub fn resolve_step(&self, step: &Step) -> Result<ResolvedStep, String> {
+        step.check_values()?;
         let kind = step.primitive();
         let control = match step.control() {
             None => None,
@@ -784,7 +883,8 @@ impl Model {
                         .map(|k| k.id.as_str())
                         .collect();
                     format!(
-                        "unknown control `{c}`; controls that take `{kind}`: {}",
+                        "unknown control `{}`; controls that take `{kind}`: {}",
+                        escape(c),
                         self.list(fitting.into_iter())
                     )
                 })?;
@@ -817,7 +917,8 @@ impl Model {
             && unit != want
         {
             return Err(format!(
-                "unit `{unit}` does not match the control's unit `{want}`"
+                "unit `{}` does not match the control's unit `{want}`",
+                escape(unit)
             ));
         }
         if let (Step::Selector { position: p, .. } | Step::ModeSwitch { mode: p, .. }, Some(c)) =
@@ -871,7 +972,8 @@ impl Model {
             _ => "position",
         };
         format!(
-            "`{s}` is not a {what} of this control; expected one of {}",
+            "`{}` is not a {what} of this control; expected one of {}",
+            escape(s),
             self.list(options.iter().map(String::as_str))
         )
     }

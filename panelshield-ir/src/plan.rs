@@ -8,6 +8,9 @@ use std::fmt;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::json::object_only;
+use crate::text::escape;
+
 /// The primitive set U.
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
@@ -92,7 +95,15 @@ impl TriggerAction {
 
 /// One plan step η = (u, θ): a primitive, the control it acts on and its
 /// parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+///
+/// Its JSON form is an object tagged by `primitive`; the positional form
+/// serde would also accept (`["selector", "x", "FWD"]`), unknown and
+/// duplicate fields are errors. Numbers are checked where the step enters
+/// the model ([`Step::check_values`], called by
+/// [`Model::resolve_step`](crate::Model::resolve_step)), so a step built in
+/// code with a non-finite number is an error too, not only one parsed from
+/// JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(tag = "primitive", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Step {
     /// Switch a mode control (key switch, mode selector) to a target mode.
@@ -144,6 +155,73 @@ pub enum Step {
     },
 }
 
+/// The derived shape of [`Step`] (variant for variant), read through
+/// [`object_only`]; `step_repr_matches_step` in the tests keeps the two in
+/// step.
+#[derive(Deserialize)]
+#[serde(tag = "primitive", rename_all = "snake_case", deny_unknown_fields)]
+enum StepRepr {
+    ModeSwitch {
+        control: String,
+        mode: String,
+    },
+    SafetyCheck {
+        control: String,
+        condition: String,
+    },
+    ControlTrigger {
+        control: String,
+        action: TriggerAction,
+    },
+    SetPoint {
+        control: String,
+        value: f64,
+        unit: String,
+    },
+    Selector {
+        control: String,
+        position: String,
+    },
+    Wait {
+        seconds: f64,
+    },
+    Observe {
+        control: String,
+    },
+}
+
+impl From<StepRepr> for Step {
+    fn from(r: StepRepr) -> Step {
+        match r {
+            StepRepr::ModeSwitch { control, mode } => Step::ModeSwitch { control, mode },
+            StepRepr::SafetyCheck { control, condition } => {
+                Step::SafetyCheck { control, condition }
+            }
+            StepRepr::ControlTrigger { control, action } => {
+                Step::ControlTrigger { control, action }
+            }
+            StepRepr::SetPoint {
+                control,
+                value,
+                unit,
+            } => Step::SetPoint {
+                control,
+                value,
+                unit,
+            },
+            StepRepr::Selector { control, position } => Step::Selector { control, position },
+            StepRepr::Wait { seconds } => Step::Wait { seconds },
+            StepRepr::Observe { control } => Step::Observe { control },
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Step {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Step, D::Error> {
+        object_only::<D, StepRepr>(d, "a step object {\"primitive\": ..., ...}").map(Step::from)
+    }
+}
+
 /// The parameter θ of a step, as one value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ArgRef<'a> {
@@ -154,9 +232,10 @@ pub enum ArgRef<'a> {
 }
 
 impl fmt::Display for ArgRef<'_> {
+    /// Names print through [`crate::text::escape`].
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ArgRef::Name(s) => f.write_str(s),
+            ArgRef::Name(s) => f.write_str(&escape(s)),
             ArgRef::Number(x) => write!(f, "{x}"),
         }
     }
@@ -189,6 +268,20 @@ impl Step {
         }
     }
 
+    /// The step's numbers are ones the model can take: a set-point is
+    /// finite, a wait is finite and `>= 0` seconds. `Err` says what is wrong.
+    pub fn check_values(&self) -> Result<(), &'static str> {
+        match self {
+            Step::SetPoint { value, .. } if !value.is_finite() => {
+                Err("set-point value is not finite")
+            }
+            Step::Wait { seconds } if !seconds.is_finite() || *seconds < 0.0 => {
+                Err("wait duration must be a finite number of seconds >= 0")
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// The step's parameter, if it has one (`observe` has none).
     pub fn arg(&self) -> Option<ArgRef<'_>> {
         match self {
@@ -205,17 +298,24 @@ impl Step {
 
 impl fmt::Display for Step {
     /// Compact form used in diagnostics: `selector(direction_selector, REV)`.
+    /// Names are escaped ([`crate::text::escape`]): a step's strings are
+    /// input and may hold control characters.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Step::SetPoint {
                 control,
                 value,
                 unit,
-            } => write!(f, "set_point({control}, {value} {unit})"),
+            } => write!(
+                f,
+                "set_point({}, {value} {})",
+                escape(control),
+                escape(unit)
+            ),
             Step::Wait { seconds } => write!(f, "wait({seconds} s)"),
-            Step::Observe { control } => write!(f, "observe({control})"),
+            Step::Observe { control } => write!(f, "observe({})", escape(control)),
             other => {
-                let c = other.control().unwrap_or("");
+                let c = escape(other.control().unwrap_or(""));
                 match other.arg() {
                     Some(a) => write!(f, "{}({c}, {a})", other.primitive()),
                     None => write!(f, "{}({c})", other.primitive()),
@@ -226,7 +326,10 @@ impl fmt::Display for Step {
 }
 
 /// A plan π = [η1, …, ηT].
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+///
+/// Its JSON form is an object `{"steps": [...], "rationale": "..."}`; the
+/// positional form (`[[...]]`) and unknown fields are errors.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     /// The steps, executed in order.
@@ -234,6 +337,25 @@ pub struct Plan {
     /// Optional free-text rationale from the planner; never interpreted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rationale: Option<String>,
+}
+
+/// The derived shape of [`Plan`], read through [`object_only`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanRepr {
+    steps: Vec<Step>,
+    #[serde(default)]
+    rationale: Option<String>,
+}
+
+impl<'de> Deserialize<'de> for Plan {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Plan, D::Error> {
+        let r: PlanRepr = object_only(d, "a plan object {\"steps\": [...]}")?;
+        Ok(Plan {
+            steps: r.steps,
+            rationale: r.rationale,
+        })
+    }
 }
 
 impl Plan {
@@ -255,25 +377,26 @@ impl Plan {
         self.steps.is_empty()
     }
 
-    /// Parse a plan from JSON. Syntax and shape errors carry line and column;
-    /// non-finite numbers are rejected with the step index.
+    /// Parse a plan from JSON under the input rule of [`crate::json`]
+    /// (duplicate keys, unknown fields and positional forms are errors; a
+    /// leading byte order mark is ignored). Syntax and shape errors carry
+    /// line and column; non-finite numbers are rejected with the step index
+    /// ([`Step::check_values`]).
     pub fn from_json(text: &str) -> Result<Plan, PlanParseError> {
-        let plan: Plan = serde_json::from_str(text).map_err(|e| PlanParseError {
+        let plan: Plan = crate::json::from_str(text).map_err(|e| PlanParseError {
             line: e.line(),
             column: e.column(),
-            message: e.to_string(),
+            message: e.message(),
         })?;
-        for (i, step) in plan.steps.iter().enumerate() {
-            let bad = match step {
-                Step::SetPoint { value, .. } if !value.is_finite() => {
-                    Some("set-point value is not finite")
-                }
-                Step::Wait { seconds } if !seconds.is_finite() || *seconds < 0.0 => {
-                    Some("wait duration must be a finite number of seconds >= 0")
-                }
-                _ => None,
-            };
-            if let Some(msg) = bad {
+        plan.check_values()?;
+        Ok(plan)
+    }
+
+    /// [`Step::check_values`] of every step; the first error names the
+    /// 1-based step index.
+    pub fn check_values(&self) -> Result<(), PlanParseError> {
+        for (i, step) in self.steps.iter().enumerate() {
+            if let Err(msg) = step.check_values() {
                 return Err(PlanParseError {
                     line: 0,
                     column: 0,
@@ -281,7 +404,7 @@ impl Plan {
                 });
             }
         }
-        Ok(plan)
+        Ok(())
     }
 
     /// Serialize to pretty JSON.
@@ -340,6 +463,97 @@ mod tests {
         let e =
             Plan::from_json(r#"{"steps": [{"primitive": "wait", "seconds": -1}]}"#).unwrap_err();
         assert!(e.to_string().contains("step 1"), "{e}");
+    }
+
+    #[test]
+    fn positional_forms_are_errors() {
+        // A whole plan, a step, and the steps array of a plan in sequence form.
+        for text in [
+            r#"[[["set_point","speed_knob",10,"Hz"]]]"#,
+            r#"{"steps": [["selector","direction_selector","FWD"]]}"#,
+            r#"{"steps": [["wait", 5]]}"#,
+        ] {
+            let e = Plan::from_json(text).unwrap_err();
+            assert_eq!(e.line, 1, "{e}");
+            assert!(e.message.contains("invalid type: sequence"), "{text}: {e}");
+        }
+        let e = serde_json::from_str::<Step>(r#"["wait", 5]"#).unwrap_err();
+        assert!(e.to_string().contains("expected a step object"), "{e}");
+    }
+
+    #[test]
+    fn duplicate_keys_are_errors_in_plans() {
+        for text in [
+            r#"{"steps": [], "steps": []}"#,
+            r#"{"steps": [{"primitive": "wait", "primitive": "observe", "seconds": 1}]}"#,
+            r#"{"steps": [{"primitive": "wait", "seconds": 1, "seconds": 2}]}"#,
+        ] {
+            let e = Plan::from_json(text).unwrap_err();
+            assert!(e.message.contains("duplicate key"), "{text}: {e}");
+        }
+        // Without the first pass, serde still refuses repeated fields.
+        let e = serde_json::from_str::<Plan>(
+            r#"{"steps": [{"primitive": "wait", "seconds": 1, "seconds": 2}]}"#,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("duplicate field"), "{e}");
+    }
+
+    #[test]
+    fn errors_print_one_location() {
+        let e = Plan::from_json(r#"{"steps": [{"primitive": "wait", "secs": 1}]}"#).unwrap_err();
+        let s = e.to_string();
+        assert_eq!(s.matches("line").count(), 1, "{s}");
+        assert!(s.starts_with("plan JSON, line 1, column "), "{s}");
+        // A leading byte order mark is ignored.
+        assert!(Plan::from_json("\u{feff}{\"steps\": []}").is_ok());
+    }
+
+    #[test]
+    fn step_repr_matches_step() {
+        // Every variant survives JSON both ways through the mirror.
+        let steps = vec![
+            Step::ModeSwitch {
+                control: "k".into(),
+                mode: "LOCAL".into(),
+            },
+            Step::SafetyCheck {
+                control: "l".into(),
+                condition: "c".into(),
+            },
+            Step::ControlTrigger {
+                control: "b".into(),
+                action: TriggerAction::Release,
+            },
+            Step::SetPoint {
+                control: "n".into(),
+                value: -2.5,
+                unit: "Hz".into(),
+            },
+            Step::Selector {
+                control: "s".into(),
+                position: "FWD".into(),
+            },
+            Step::Wait { seconds: 3.0 },
+            Step::Observe {
+                control: "d".into(),
+            },
+        ];
+        let plan = Plan {
+            steps,
+            rationale: Some("r".into()),
+        };
+        assert_eq!(Plan::from_json(&plan.to_json()).unwrap(), plan);
+        assert_eq!(PrimitiveKind::ALL.len(), plan.steps.len());
+    }
+
+    #[test]
+    fn step_names_print_escaped() {
+        let s = Step::Selector {
+            control: "a\nerror[x]".into(),
+            position: "\u{202e}X".into(),
+        };
+        assert_eq!(s.to_string(), "selector(a\\nerror[x], \\u{202e}X)");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //!
 //! | section | what it declares |
 //! |---|---|
-//! | `[panel]` (table) | `name`, `title`, `description`, `confidence_threshold` |
+//! | `[panel]` (table) | `name`, `title`, `description`, `confidence_threshold`, `default_snapshot` (the snapshot commands start from when none is chosen) |
 //! | `[[clause]]` | manual evidence: `id`, `document`, `section`, `text` |
 //! | `[[variable]]` | `name`, `type` (`bool`/`enum`/`number`), `role`, `values` (enum), `unit`, `range`, `bands`, `tolerance` (number), `observe` (`reading`/`bit`/`state`/`word`/`none`), `word` + `bit`, `initial` (for `none`), `description` |
 //! | `[[control]]` | `id`, `kind` (`button`/`selector`/`toggle`/`knob`/`indicator`/`display`), `label`, `positions`, `unit`, `shows`, `description` |
@@ -12,7 +12,7 @@
 //! | `[[action]]` | Trans: `primitive`, `control`, optional `arg`, and either `set` (unconditional) or `cases = [{ when, set }, …, { set }]` |
 //! | `[[rule]]` | LTL rules: `id`, `formula`, `clauses`, `explain` |
 //! | `[[task]]` | task templates: `id`, `phrases`, `goal`, `description` |
-//! | `[snapshot.NAME]` | named initial snapshots (the snapshot JSON shape) |
+//! | `[snapshot.NAME]` | named initial snapshots (the snapshot JSON shape; names match `[A-Za-z0-9_-]+`) |
 //! | `[fsm]`, `[layout]` | reserved for the FSM and robot crates, which read them through [`Panel::reserved_section`] |
 //!
 //! Loading validates everything once and reports every finding of the
@@ -33,8 +33,9 @@ use crate::model::{
     Variable,
 };
 use crate::plan::PrimitiveKind;
-use crate::prop::{Prop, PropAst, parse_prop};
+use crate::prop::{Prop, PropAst, PropError, parse_prop};
 use crate::state::{Snapshot, Value};
+use crate::text::{escape, needs_escape};
 
 /// An LTL rule as declared; the LTL crate parses `formula`.
 #[derive(Clone, Debug, PartialEq)]
@@ -80,8 +81,11 @@ pub struct Panel {
     pub rules: Vec<RuleSpec>,
     /// Task templates.
     pub tasks: Vec<Task>,
-    /// Named initial snapshots, in file order.
+    /// Named initial snapshots, by name.
     pub snapshots: Vec<(String, Snapshot)>,
+    /// `[panel] default_snapshot`: the snapshot to start from when none is
+    /// chosen (validated: it names one of `snapshots`).
+    pub default_snapshot: Option<String>,
     source: SourceFile,
 }
 
@@ -117,14 +121,27 @@ impl Panel {
     }
 
     /// Parse a proposition (goal, guard) against this panel's model.
-    pub fn parse_prop(&self, text: &str) -> Result<Prop, String> {
-        let ast = parse_prop(text).map_err(|e| e.to_string())?;
+    pub fn parse_prop(&self, text: &str) -> Result<Prop, PropCompileError> {
+        let ast = parse_prop(text).map_err(PropCompileError::Syntax)?;
         compile_prop(&self.model, &ast)
-            .map_err(|(span, m)| format!("{m} at {}..{}", span.start, span.end))
+            .map_err(|(span, message)| PropCompileError::Resolve { span, message })
+    }
+
+    /// The snapshot commands start from when none is chosen: the one the
+    /// spec names in `[panel] default_snapshot`. `None` when the spec names
+    /// none (then a command needs an explicit snapshot).
+    pub fn default_snapshot(&self) -> Option<(&str, &Snapshot)> {
+        let name = self.default_snapshot.as_deref()?;
+        self.snapshot(name).map(|s| (name, s))
     }
 
     /// Load and validate a panel spec. `file` names it in diagnostics.
+    ///
+    /// A leading UTF-8 byte order mark is ignored (as in every input
+    /// document, see [`crate::json`]); locations count from the character
+    /// after it.
     pub fn from_toml(file: &str, text: &str) -> Result<Panel, Diagnostics> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         Loader::new(SourceFile::new(file, text)).load()
     }
 
@@ -236,6 +253,43 @@ impl<'p> ReservedSection<'p> {
     }
 }
 
+/// Why [`Panel::parse_prop`] could not compile a proposition: where in the
+/// text (byte span) and what.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PropCompileError {
+    /// The text is not a proposition.
+    #[error("{0}")]
+    Syntax(PropError),
+    /// It parses, but names something the model does not have, or compares
+    /// it wrongly.
+    #[error("{message} at {}..{}", span.start, span.end)]
+    Resolve {
+        /// Byte span in the text.
+        span: Range<usize>,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl PropCompileError {
+    /// Byte span of the error in the proposition's text.
+    pub fn span(&self) -> Range<usize> {
+        match self {
+            PropCompileError::Syntax(e) => e.span.clone(),
+            PropCompileError::Resolve { span, .. } => span.clone(),
+        }
+    }
+
+    /// What is wrong, without the span.
+    pub fn message(&self) -> &str {
+        match self {
+            PropCompileError::Syntax(e) => &e.message,
+            PropCompileError::Resolve { message, .. } => message,
+        }
+    }
+}
+
 /// Why [`Panel::reserved_section`] could not return a section. Each variant
 /// carries the located diagnostic to report.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -310,6 +364,7 @@ struct RawPanel {
     #[serde(default)]
     description: String,
     confidence_threshold: Spanned<f64>,
+    default_snapshot: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -526,8 +581,10 @@ impl Loader {
                 None
             }
         };
+        let mut default_snapshot = None;
         let (name, title, description, threshold) = match panel {
             Some(p) => {
+                default_snapshot = p.default_snapshot;
                 let t = *p.confidence_threshold.get_ref();
                 if !(0.0..=1.0).contains(&t) {
                     self.err(
@@ -567,6 +624,19 @@ impl Loader {
         let rules = self.load_rules(&doc, &model);
         let tasks = self.load_tasks(&doc, &model);
         let snapshots = self.load_snapshots(&doc, &model);
+        if let Some(d) = &default_snapshot
+            && !snapshots.iter().any(|(n, _)| n == d.get_ref())
+        {
+            let names: Vec<&str> = snapshots.iter().map(|(n, _)| n.as_str()).collect();
+            self.err(
+                d.span(),
+                format!(
+                    "`default_snapshot` names `{}`, which is not a snapshot of this spec; its snapshots: {}",
+                    escape(d.get_ref()),
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                ),
+            );
+        }
         if self.diags.is_empty() {
             Ok(Panel {
                 title,
@@ -575,6 +645,7 @@ impl Loader {
                 rules,
                 tasks,
                 snapshots,
+                default_snapshot: default_snapshot.map(Spanned::into_inner),
                 source: self.src,
             })
         } else {
@@ -588,6 +659,9 @@ impl Loader {
             let Some(c) = self.de::<RawClause>(&e, "[[clause]]") else {
                 continue;
             };
+            if !check_printable_id(self, &c.id, "clause id") {
+                continue;
+            }
             if model.clause_index.contains_key(c.id.get_ref()) {
                 self.err(
                     c.id.span(),
@@ -1152,6 +1226,12 @@ impl Loader {
                 );
                 continue;
             }
+            if let Some(id) = &a.id
+                && !check_printable_id(self, id, "action id")
+            {
+                continue;
+            }
+            let id_span = a.id.as_ref().map_or(span.clone(), |i| i.span());
             let id = ActionId::from_index(model.actions.len());
             let name = a.id.map(|s| s.into_inner()).unwrap_or_else(|| {
                 let c = control.map_or("", |c| model.control(c).id.as_str());
@@ -1160,6 +1240,13 @@ impl Loader {
                     None => format!("{prim}:{c}"),
                 }
             });
+            if model.actions.iter().any(|x| x.id == name) {
+                self.err(
+                    id_span,
+                    format!("duplicate action id `{name}` (ids are unique; an action without `id` is named `primitive:control:arg`)"),
+                );
+                continue;
+            }
             model.action_index.insert(key, id);
             model.actions.push(Action {
                 id: name,
@@ -1178,6 +1265,9 @@ impl Loader {
             let Some(r) = self.de::<RawRule>(&e, "[[rule]]") else {
                 continue;
             };
+            if !check_printable_id(self, &r.id, "rule id") {
+                continue;
+            }
             if out.iter().any(|x| &x.id == r.id.get_ref()) {
                 self.err(
                     r.id.span(),
@@ -1218,6 +1308,9 @@ impl Loader {
             let Some(t) = self.de::<RawTask>(&e, "[[task]]") else {
                 continue;
             };
+            if !check_printable_id(self, &t.id, "task id") {
+                continue;
+            }
             if out.iter().any(|x| &x.id == t.id.get_ref()) {
                 self.err(
                     t.id.span(),
@@ -1253,6 +1346,16 @@ impl Loader {
         };
         for (k, v) in t.iter() {
             let name: &Cow<'_, str> = k.get_ref();
+            if !is_snapshot_name(name) {
+                self.err(
+                    k.span(),
+                    format!(
+                        "snapshot name `{}` must match [A-Za-z0-9_-]+ (it is what `--state` takes)",
+                        escape(name)
+                    ),
+                );
+                continue;
+            }
             let what = format!("[snapshot.{name}]");
             let Some(s) = self.de::<Snapshot>(v, &what) else {
                 continue;
@@ -1299,6 +1402,36 @@ fn check_ident(l: &mut Loader, s: &Spanned<String>, what: &str) -> bool {
         );
     }
     ok
+}
+
+/// Ids that are printed (clauses, rules, actions, tasks) are free text but
+/// non-empty, without surrounding spaces, and printable: no control or
+/// bidirectional character ([`crate::text::needs_escape`]), which printed
+/// raw would forge or reorder output lines.
+fn check_printable_id(l: &mut Loader, s: &Spanned<String>, what: &str) -> bool {
+    let v = s.get_ref();
+    let msg = if v.trim().is_empty() {
+        format!("{what} is empty")
+    } else if let Some(c) = v.chars().find(|&c| needs_escape(c)) {
+        format!(
+            "{what} `{}` contains the control or bidirectional character U+{:04X}; ids must be printable",
+            escape(v),
+            c as u32
+        )
+    } else if v.trim() != v {
+        format!("{what} `{v}` has leading or trailing spaces")
+    } else {
+        return true;
+    };
+    l.err(s.span(), msg);
+    false
+}
+
+/// A snapshot name: what `--state NAME` takes, never mistaken for a path.
+fn is_snapshot_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 fn check_value_ident(l: &mut Loader, s: &Spanned<String>) -> bool {

@@ -81,9 +81,22 @@ fn cold_start_case_study_run() {
     assert_eq!(m.eval_in_run(&running, &run, run.len() - 1), Tri::False);
     // The step atoms see the step that produced each state.
     let dir = p.parse_prop("dir_change & Y_is_not_an_atom").unwrap_err();
+    // Upper case is not an atom name: a syntax error at the name's span.
     assert!(
-        dir.contains("unknown atom `Y_is_not_an_atom`") || dir.contains("lower case"),
-        "{dir}"
+        matches!(&dir, panelshield_ir::PropCompileError::Syntax(_)),
+        "{dir:?}"
+    );
+    assert_eq!(dir.span(), 13..29, "{dir}");
+    assert!(dir.message().contains("lower case"), "{dir}");
+    let unknown = p.parse_prop("dir_change & not_an_atom").unwrap_err();
+    assert!(
+        matches!(&unknown, panelshield_ir::PropCompileError::Resolve { .. }),
+        "{unknown:?}"
+    );
+    assert_eq!(unknown.span(), 13..24, "{unknown}");
+    assert!(
+        unknown.message().contains("unknown atom `not_an_atom`"),
+        "{unknown}"
     );
     let start = p.parse_prop("start_cmd").unwrap();
     assert_eq!(m.eval_in_run(&start, &run, 7), Tri::True);

@@ -171,7 +171,7 @@ pub fn repair_loop(
                 panelshield_ir::PlanError {
                     index: 0,
                     step: "goal".into(),
-                    message: e,
+                    message: e.to_string(),
                 },
             ]))
         })?),

@@ -72,7 +72,7 @@ pub fn goal_for(
         return panel
             .parse_prop(g)
             .map(|p| (g.to_string(), p))
-            .map_err(SearchError::Goal);
+            .map_err(|e| SearchError::Goal(e.to_string()));
     }
     let q = instruction.to_lowercase();
     let q = q.trim().trim_end_matches('.');
