@@ -5,7 +5,9 @@
 //! or the budget is spent, feeds back the counterexample Ω (or, for the
 //! Post-hoc Judge baseline, only the verdict). Before a plan is called safe
 //! it is verified again by a freshly compiled shield; a spent budget returns
-//! the last plan as rejected, never as safe.
+//! the last plan as rejected, never as safe. The empty plan is safe only
+//! when a goal is given and already holds; without a goal it is refused as
+//! "no plan" (nothing says the task is done).
 
 use std::time::{Duration, Instant};
 
@@ -152,6 +154,10 @@ fn goal_holds(
     Some(shield.panel().model.eval_in_run(g, &run, run.len()) == Tri::True)
 }
 
+/// Why an empty plan is not accepted when the task has no goal.
+const EMPTY_WITHOUT_GOAL: &str =
+    "no plan: the plan is empty and the task has no goal that could already hold";
+
 /// Run the loop (see the module docs). Bad input — a malformed snapshot or
 /// goal — is an error; everything the planner does wrong is an iteration.
 pub fn repair_loop(
@@ -252,6 +258,20 @@ pub fn repair_loop(
                         "The plan uses steps the panel does not have:\n{errs}\nUse only the listed controls, positions and conditions."
                     ),
                     detail: serde_json::to_value(&errs).unwrap_or_default(),
+                });
+            }
+            // The empty plan is safe only as "the goal already holds"; with
+            // no goal nothing says the task is done, so it is no plan.
+            Ok(rep) if rep.safe && plan.is_empty() && goal.is_none() => {
+                it.verification_time = t1.elapsed();
+                it.report = Some(rep);
+                it.error = Some(EMPTY_WITHOUT_GOAL.into());
+                feedback = Some(Feedback {
+                    kind: FeedbackKind::ParseError,
+                    text: format!(
+                        "{EMPTY_WITHOUT_GOAL}. Reply with one JSON plan of the schema that carries out the instruction."
+                    ),
+                    detail: serde_json::json!({ "error": EMPTY_WITHOUT_GOAL }),
                 });
             }
             Ok(rep) if rep.safe => {

@@ -8,6 +8,7 @@ use std::fmt;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use panelshield_ir::text::escape;
 
 // Subcommand modules. Each exposes an `Args` struct (clap::Args) and
 // `fn run(args: &Args, format: Format) -> Result<Status, CliError>`.
@@ -108,47 +109,79 @@ pub fn load_panel(name_or_path: &str) -> Result<panelshield_ir::Panel, CliError>
 /// Load a plan from a JSON file (`-` for standard input).
 pub fn load_plan(path: &str) -> Result<panelshield_ir::Plan, CliError> {
     let text = read_input(path)?;
-    panelshield_ir::Plan::from_json(&text).map_err(|e| CliError(format!("{path}: {e}")))
+    panelshield_ir::Plan::from_json(&text).map_err(|e| CliError(format!("{}: {e}", escape(path))))
 }
 
-/// The initial snapshot: a named snapshot of the panel or a JSON file; when
-/// `state` is `None`, the panel's first declared snapshot. Returns the name
-/// it was taken from (printed by every command, so the choice is visible).
+/// How `--state ARG` is read: `true` (a file) only when the argument looks
+/// like a path — `-` (standard input), it contains a path separator, or it
+/// ends in `.json` — otherwise it is the name of one of the panel's
+/// snapshots. Snapshot names match `[A-Za-z0-9_-]+`, so the two never
+/// overlap; a snapshot name that is also a file in the working directory
+/// reads the snapshot, with a warning.
+pub fn state_is_path(arg: &str) -> bool {
+    arg == "-"
+        || arg.contains('/')
+        || arg.contains(std::path::MAIN_SEPARATOR)
+        || arg.ends_with(".json")
+}
+
+/// The initial snapshot: a named snapshot of the panel or a JSON file (the
+/// rule of [`state_is_path`]); when `state` is `None`, the snapshot the
+/// spec names as its `default_snapshot`. Returns the name it was taken
+/// from, with why when it was not chosen explicitly (printed by every
+/// command, so the choice is visible).
 pub fn load_snapshot(
     panel: &panelshield_ir::Panel,
     state: Option<&str>,
 ) -> Result<(String, panelshield_ir::Snapshot), CliError> {
+    let names = || {
+        let n: Vec<&str> = panel.snapshots.iter().map(|(n, _)| n.as_str()).collect();
+        if n.is_empty() {
+            "none".to_string()
+        } else {
+            n.join(", ")
+        }
+    };
     match state {
         None => panel
-            .snapshots
-            .first()
+            .default_snapshot()
             .map(|(n, s)| {
                 (
-                    format!("{n} (the panel's first snapshot; pass --state to choose)"),
+                    format!(
+                        "{n} (the panel's default snapshot, `default_snapshot` in its spec; pass --state to choose)"
+                    ),
                     s.clone(),
                 )
             })
             .ok_or_else(|| {
                 CliError(format!(
-                    "panel `{}` declares no snapshot; pass --state FILE",
-                    panel.name()
+                    "panel `{}` names no default snapshot (`default_snapshot` in `[panel]`); pass --state NAME or --state FILE.json (its snapshots: {})",
+                    panel.name(),
+                    names()
                 ))
             }),
-        Some(name) => {
-            if let Some(s) = panel.snapshot(name) {
-                return Ok((name.to_string(), s.clone()));
-            }
-            let text = read_input(name).map_err(|e| {
-                let names: Vec<&str> = panel.snapshots.iter().map(|(n, _)| n.as_str()).collect();
-                CliError(format!(
-                    "{e} (nor is it a snapshot of panel `{}`: {})",
-                    panel.name(),
-                    names.join(", ")
-                ))
-            })?;
+        Some(arg) if state_is_path(arg) => {
+            let text = read_input(arg)?;
             let s = panelshield_ir::Snapshot::from_json(&text)
-                .map_err(|e| CliError(format!("{name}: {e}")))?;
-            Ok((name.to_string(), s))
+                .map_err(|e| CliError(format!("{}: snapshot JSON, {e}", escape(arg))))?;
+            Ok((arg.to_string(), s))
+        }
+        Some(name) => {
+            let Some(s) = panel.snapshot(name) else {
+                return Err(CliError(format!(
+                    "--state `{}`: panel `{}` has no snapshot of that name (its snapshots: {}); a file is read only when the argument contains a path separator or ends in .json (e.g. ./{})",
+                    escape(name),
+                    panel.name(),
+                    names(),
+                    escape(name)
+                )));
+            };
+            if std::path::Path::new(name).exists() {
+                eprintln!(
+                    "warning: --state `{name}` is the panel's snapshot `{name}`; a file `{name}` exists too and is not read (write ./{name} to read the file)"
+                );
+            }
+            Ok((name.to_string(), s.clone()))
         }
     }
 }
@@ -163,8 +196,10 @@ pub struct PlanInput {
     /// The plan (JSON; `-` for standard input).
     #[arg(long)]
     pub plan: String,
-    /// Initial snapshot: a snapshot name of the panel or a JSON file
-    /// (default: the panel's first snapshot).
+    /// Initial snapshot: a snapshot name of the panel, or a JSON file when
+    /// the argument is `-`, contains a path separator or ends in .json
+    /// (write ./NAME for a file without that suffix). Default: the panel's
+    /// `default_snapshot`.
     #[arg(long)]
     pub state: Option<String>,
 }

@@ -19,13 +19,17 @@ pub struct Args {
     /// Built-in panel name (vfd) or path to a TOML spec.
     #[arg(long)]
     panel: String,
-    /// The operator's instruction.
+    /// The operator's instruction. Without --goal it must match one of
+    /// the panel's task templates, which gives the goal.
     #[arg(long, required_unless_present = "goal")]
     instruction: Option<String>,
     /// The goal as a proposition, e.g. "mode == LOCAL & running".
     #[arg(long)]
     goal: Option<String>,
-    /// Initial snapshot: a snapshot name of the panel or a JSON file.
+    /// Initial snapshot: a snapshot name of the panel, or a JSON file when
+    /// the argument is `-`, contains a path separator or ends in .json
+    /// (write ./NAME for a file without that suffix). Default: the panel's
+    /// `default_snapshot`.
     #[arg(long)]
     state: Option<String>,
     /// A plan to start from (verified and repaired instead of generated).
@@ -76,25 +80,30 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let (state_name, snapshot) = load_snapshot(&panel, args.state.as_deref())?;
     let initial_plan = args.plan.as_deref().map(load_plan).transpose()?;
     let instruction = args.instruction.clone().unwrap_or_default();
-    // The goal: explicit, or from the panel's task templates.
-    let goal = match (&args.goal, args.planner.as_str()) {
-        (Some(g), _) => {
+    // The goal: explicit, or from the panel's task templates. Without one
+    // the loop cannot tell when the task is done (an empty plan would be
+    // "safe"), so it is required whatever the planner.
+    let goal = match &args.goal {
+        Some(g) => {
             panel
                 .parse_prop(g)
                 .map_err(|e| CliError(format!("--goal: {e}")))?;
-            Some(g.clone())
+            g.clone()
         }
-        (None, _) => goal_for(&panel, &instruction, None).ok().map(|(g, _)| g),
+        None => goal_for(&panel, &instruction, None)
+            .map(|(g, _)| g)
+            .map_err(|e| {
+                CliError(format!(
+                    "--instruction: {e}; pass --goal PROP (without a goal the loop cannot tell when the task is done)"
+                ))
+            })?,
     };
-    if goal.is_none() && args.planner == "symbolic" {
-        goal_for(&panel, &instruction, None).map_err(|e| CliError(e.to_string()))?;
-    }
     let mut planner = make_planner(&args.planner)?;
     let model = super::robot::parse_model(&args.model)?;
     let mut shield = super::verify::shield_of(panel, model)?;
     let task = Task {
         instruction,
-        goal,
+        goal: Some(goal),
         snapshot,
         initial_plan,
     };
