@@ -75,6 +75,10 @@ struct Compiler<'p> {
     n_sym: usize,
     classes: Vec<ActionClass>,
     modes: Vec<ModeVar>,
+    /// The modes were dropped because their product is too large; that
+    /// one diagnostic says so, and nothing is reported about mentions of
+    /// the (now absent) modes.
+    modes_dropped: bool,
     n_states: usize,
     state_values: Vec<u16>,
     transitions: Vec<Transition>,
@@ -101,6 +105,7 @@ impl<'p> Compiler<'p> {
             n_sym: 0,
             classes: Vec::new(),
             modes: Vec::new(),
+            modes_dropped: false,
             n_states: 1,
             state_values: Vec::new(),
             transitions: Vec::new(),
@@ -494,6 +499,7 @@ impl<'p> Compiler<'p> {
                 ),
             );
             self.modes.clear();
+            self.modes_dropped = true;
             product = 1;
         }
         let mut stride = product;
@@ -518,6 +524,7 @@ impl<'p> Compiler<'p> {
         let name = var.get_ref();
         match self.modes.iter().position(|m| &m.name == name) {
             Some(k) => Some(k),
+            None if self.modes_dropped => None,
             None => {
                 let modes: Vec<&str> = self.modes.iter().map(|m| m.name.as_str()).collect();
                 self.d.err(
@@ -599,6 +606,9 @@ impl<'p> Compiler<'p> {
     /// A condition on the mode alone, as the set of states where it holds.
     fn mode_cond(&mut self, text: &Spanned<String>, key: &str) -> Option<BitSet> {
         let cond = self.state_cond(text, key)?;
+        if self.modes_dropped {
+            return None;
+        }
         if let Some(v) = cond
             .vars
             .iter()

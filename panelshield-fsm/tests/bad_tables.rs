@@ -422,4 +422,23 @@ fn duplicate_classes_and_oversized_products_are_rejected() {
         line(&spec, "[[fsm.mode]]", 0),
         "the mode product has 16384 states × 0 inputs; at most 4096 states",
     );
+    // Entries that mention the dropped modes add no "not a mode" flood: the
+    // product diagnostic is the only one about the modes.
+    let mut spec = spec.replace("\n[fsm]\n", "\n[fsm]\ninitial = \"m0 == A\"\n");
+    for i in 0..7 {
+        spec.push_str(&format!(
+            "[[fsm.transition]]\nid = \"T-{i}\"\nvariable = \"m{i}\"\nfrom = \"A\"\nto = \"B\"\nclauses = [\"C\"]\n"
+        ));
+    }
+    let errs = errors(&spec);
+    has(
+        &errs,
+        line(&spec, "[[fsm.mode]]", 0),
+        "the mode product has 16384 states",
+    );
+    let flood: Vec<&String> = errs
+        .iter()
+        .filter(|e| e.contains("not a mode of the automaton") || e.contains("may only read"))
+        .collect();
+    assert!(flood.is_empty(), "{}", errs.join("\n"));
 }

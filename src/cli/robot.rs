@@ -6,6 +6,7 @@
 //! rotation vector `rx,ry,rz` in radians. `--tcp` gives a tool offset in
 //! the flange frame (the same six-vector form); the pose is then the TCP's.
 
+use panelshield_ir::text::escape;
 use panelshield_robot::{
     Arm, IkError, Joints, Layout, Model, Pose, ReachLimits, RobotPlan, Speeds, Tcp, map_run,
     pose_from_vector, pose_to_vector, to_urscript,
@@ -72,26 +73,56 @@ enum Cmd {
     },
 }
 
-/// Parse exactly six comma-separated finite numbers.
-fn six(option: &str, text: &str) -> Result<[f64; 6], CliError> {
+/// Largest length accepted in a pose or tool offset, metres: far beyond any
+/// arm's reach, small enough that the kinematics stay finite.
+const MAX_LENGTH_M: f64 = 100.0;
+/// Largest angle accepted in joints, seeds and rotation vectors, radians
+/// (more than 150 turns: surely an input error).
+const MAX_ANGLE_RAD: f64 = 1000.0;
+
+/// What the six numbers of an option are.
+#[derive(Clone, Copy)]
+enum Six {
+    /// Six joint angles (radians).
+    Joints,
+    /// x,y,z (metres) then a rotation vector (radians).
+    Pose,
+}
+
+/// Parse exactly six comma-separated finite numbers within the option's
+/// range ([`MAX_LENGTH_M`], [`MAX_ANGLE_RAD`]); the error names the option
+/// and the value.
+fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 6 {
         return Err(CliError(format!(
-            "--{option} needs 6 comma-separated numbers, got {} (`{text}`)",
-            parts.len()
+            "--{option} needs 6 comma-separated numbers, got {} (`{}`)",
+            parts.len(),
+            escape(text)
         )));
     }
     let mut out = [0.0; 6];
     for (i, (slot, part)) in out.iter_mut().zip(&parts).enumerate() {
         let v: f64 = part.parse().map_err(|_| {
             CliError(format!(
-                "--{option}: value {} (`{part}`) is not a number",
-                i + 1
+                "--{option}: value {} (`{}`) is not a number",
+                i + 1,
+                escape(part)
             ))
         })?;
         if !v.is_finite() {
             return Err(CliError(format!(
                 "--{option}: value {} (`{part}`) is not finite",
+                i + 1
+            )));
+        }
+        let (limit, unit) = match kind {
+            Six::Pose if i < 3 => (MAX_LENGTH_M, "m"),
+            _ => (MAX_ANGLE_RAD, "rad"),
+        };
+        if v.abs() > limit {
+            return Err(CliError(format!(
+                "--{option}: value {} (`{part}`) is out of range: at most {limit} {unit} in magnitude",
                 i + 1
             )));
         }
@@ -109,7 +140,7 @@ fn arm(model: &str, tcp: Option<&String>) -> Result<Arm, CliError> {
     let model = parse_model(model)?;
     let mut arm = Arm::new(model);
     if let Some(t) = tcp {
-        arm = arm.with_tcp(Tcp::from_vector(&six("tcp", t)?)?);
+        arm = arm.with_tcp(Tcp::from_vector(&six("tcp", t, Six::Pose)?)?);
     }
     Ok(arm)
 }
@@ -139,8 +170,13 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
         Cmd::Fk { model, joints, tcp } => {
             let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
-            let q = six("joints", joints)?;
+            let q = six("joints", joints, Six::Joints)?;
             let pose = arm.fk(&q);
+            if !pose_to_vector(&pose).iter().all(|x| x.is_finite()) {
+                return Err(CliError(
+                    "--joints/--tcp: the pose is not finite for these numbers".to_string(),
+                ));
+            }
             match format {
                 Format::Json => print_json(&pose_json(&pose)),
                 Format::Human => {
@@ -182,9 +218,9 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
         } => {
             let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
-            let target = pose_from_vector(&six("pose", pose)?);
+            let target = pose_from_vector(&six("pose", pose, Six::Pose)?);
             let seed = match seed {
-                Some(s) => six("seed", s)?,
+                Some(s) => six("seed", s, Six::Joints)?,
                 None => [0.0; 6],
             };
             match arm.ik(&target, &seed) {
