@@ -5,6 +5,8 @@ use std::ops::Range;
 
 use serde::Serialize;
 
+use crate::text::escape;
+
 /// A source file kept for locating diagnostics (line and column of a byte).
 #[derive(Clone, Debug)]
 pub struct SourceFile {
@@ -103,11 +105,17 @@ pub struct Diagnostic {
 }
 
 impl fmt::Display for Diagnostic {
+    /// `file:line:col: message`, one line: the file name and the message
+    /// print through [`crate::text::escape`] (a message may quote input
+    /// that holds control characters).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
             "{}:{}:{}: {}",
-            self.file, self.line, self.column, self.message
+            escape(&self.file),
+            self.line,
+            self.column,
+            escape(&self.message)
         )
     }
 }
@@ -143,6 +151,11 @@ mod tests {
         assert_eq!(f.line_col(7), (2, 4));
         assert_eq!(f.line_col(8), (3, 1));
         assert_eq!(f.diag(4..5, "m").to_string(), "a.toml:2:2: m");
+        // One line, whatever the message quotes.
+        assert_eq!(
+            f.diag(0..1, "rule id `a\nerror: b`").to_string(),
+            "a.toml:1:1: rule id `a\\nerror: b`"
+        );
     }
 
     #[test]

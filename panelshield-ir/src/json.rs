@@ -118,7 +118,9 @@ impl JsonError {
     }
 
     fn from_serde(e: &serde_json::Error) -> JsonError {
-        let (line, column) = (e.line(), e.column());
+        // serde_json's column is 0 before the first character of a line
+        // is consumed; locations here are 1-based.
+        let (line, column) = (e.line().max(1), e.column().max(1));
         let message = message_of(e);
         match e.classify() {
             serde_json::error::Category::Data => JsonError::Shape {
@@ -163,8 +165,8 @@ fn check_structure(text: &str) -> Result<(), JsonError> {
         Ok(()) => Ok(()),
         Err(e) => Err(match dup.into_inner() {
             Some(key) => JsonError::DuplicateKey {
-                line: e.line(),
-                column: e.column(),
+                line: e.line().max(1),
+                column: e.column().max(1),
                 key,
             },
             None => JsonError::from_serde(&e),

@@ -164,7 +164,7 @@ pub fn load_snapshot(
             let text = read_input(arg)?;
             let s = panelshield_ir::Snapshot::from_json(&text)
                 .map_err(|e| CliError(format!("{}: snapshot JSON, {e}", escape(arg))))?;
-            Ok((arg.to_string(), s))
+            Ok((escape(arg).into_owned(), s))
         }
         Some(name) => {
             let Some(s) = panel.snapshot(name) else {
@@ -338,7 +338,10 @@ pub fn main() -> ExitCode {
         Ok(Status::Ok) => ExitCode::SUCCESS,
         Ok(Status::Findings) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("error: {e}");
+            // Line by line through the escaping rule: a message may quote
+            // input, and no input may forge or reorder a line of it.
+            let lines: Vec<_> = e.0.lines().map(escape).collect();
+            eprintln!("error: {}", lines.join("\n"));
             ExitCode::from(2)
         }
     }

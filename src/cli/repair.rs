@@ -8,6 +8,8 @@ use panelshield_repair::repair_loop::{LoopConfig, Outcome, Task, Verdict, repair
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
 
+use panelshield_ir::text::escape;
+
 use super::{
     CliError, Format, Status, load_panel, load_plan, load_snapshot, one_stdin, print_json,
     read_input,
@@ -133,10 +135,10 @@ pub fn render(out: &Outcome, state: &str) -> String {
         out.panel, out.spec_hash, out.planner
     );
     if !out.task.instruction.is_empty() {
-        let _ = writeln!(s, "instruction: \"{}\"", out.task.instruction);
+        let _ = writeln!(s, "instruction: \"{}\"", escape(&out.task.instruction));
     }
     if let Some(g) = &out.task.goal {
-        let _ = writeln!(s, "goal: {g}");
+        let _ = writeln!(s, "goal: {}", escape(g));
     }
     let ev: Vec<&str> = out.evidence.iter().map(|e| e.id.as_str()).collect();
     let _ = writeln!(
@@ -160,7 +162,7 @@ pub fn render(out: &Outcome, state: &str) -> String {
             }
         }
         if let Some(e) = &it.error {
-            let _ = writeln!(s, "  error: {e}");
+            let _ = writeln!(s, "  error: {}", escape(e));
         }
         if let Some(d) = it.edit_distance {
             let _ = writeln!(s, "  edit distance to the previous plan: {d}");
@@ -182,12 +184,12 @@ pub fn render(out: &Outcome, state: &str) -> String {
                         "    step {:>2}  {}:{}  {}",
                         v.idx,
                         v.tag.as_str(),
-                        v.rule,
-                        v.cause.sentence
+                        escape(&v.rule),
+                        escape(&v.cause.sentence)
                     );
                 }
                 for line in o.to_prompt().lines() {
-                    let _ = writeln!(s, "  Ω {line}");
+                    let _ = writeln!(s, "  Ω {}", escape(line));
                 }
             }
             (Some(r), None) => {

@@ -2,6 +2,7 @@
 
 use std::fmt::Write;
 
+use panelshield_ir::text::escape;
 use panelshield_ir::{Panel, Plan};
 use panelshield_repair::omega::Counterexample;
 use panelshield_repair::shield::{Report, Shield};
@@ -52,6 +53,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         .verify_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
     let omega = Counterexample::from_report(&mut shield, &s0, &amb, &plan, &report);
+    let checks = Checks::of(&shield);
     match format {
         Format::Json => print_json(&json!({
             "safe": report.safe,
@@ -59,13 +61,25 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             "spec_hash": shield.panel().source_hash(),
             "state": state_name,
             "steps": plan.len(),
+            "checked": {
+                "ltl_rules": checks.ltl_rules,
+                "fsm": checks.fsm,
+                "reach": checks.reach,
+            },
             "violations": report.violations,
             "ambiguous": report.ambiguous,
             "counterexample": omega,
         })),
         Format::Human => print!(
             "{}",
-            render(shield.panel(), &plan, &state_name, &report, omega.as_ref())
+            render(
+                shield.panel(),
+                &plan,
+                &state_name,
+                &report,
+                omega.as_ref(),
+                &checks
+            )
         ),
     }
     Ok(if report.safe {
@@ -75,21 +89,73 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     })
 }
 
+/// What a verification actually checked, for the verdict line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Checks {
+    /// The number of LTL rules checked (`None`: TempCheck off).
+    pub ltl_rules: Option<usize>,
+    /// The safety automaton ran (the spec has an `[fsm]` and it is on).
+    pub fsm: bool,
+    /// The robot reach stage ran (the spec has a `[layout]`).
+    pub reach: bool,
+}
+
+impl Checks {
+    /// The checks `shield` runs.
+    pub fn of(shield: &Shield) -> Checks {
+        Checks {
+            ltl_rules: shield.config().ltl.then(|| shield.num_rules()),
+            fsm: shield.config().fsm && shield.checks_fsm(),
+            reach: shield.checks_reach(),
+        }
+    }
+
+    /// The verdict sentence for a safe plan: what held, and what was not
+    /// checked and why.
+    pub fn safe_sentence(&self, panel: &Panel) -> String {
+        let mut parts = Vec::new();
+        match self.ltl_rules {
+            Some(n) => parts.push(format!(
+                "every LTL rule holds ({n} rule{})",
+                if n == 1 { "" } else { "s" }
+            )),
+            None => parts.push("the LTL rules were not checked (TempCheck is off)".to_string()),
+        }
+        if self.fsm {
+            parts.push("every step is legal for the safety automaton".to_string());
+        } else if matches!(panel.reserved_section("fsm"), Ok(None)) {
+            parts.push(
+                "no safety automaton was checked (the spec has no `[fsm]` section)".to_string(),
+            );
+        } else {
+            parts.push("the safety automaton was not checked (AutoCheck is off)".to_string());
+        }
+        if self.reach {
+            parts.push("every step is reachable for the arm".to_string());
+        }
+        format!("safe: {}.", parts.join("; "))
+    }
+}
+
 /// Compiler-style rendering: the plan with the violating step marked, then
 /// each violation with its rule, cause, clauses and the suggested edit.
+/// Names from the spec and the plan print through
+/// [`panelshield_ir::text::escape`].
 pub fn render(
     panel: &Panel,
     plan: &Plan,
     state: &str,
     report: &Report,
     omega: Option<&Counterexample>,
+    checks: &Checks,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "plan of {} steps on panel {} from {state}",
+        "plan of {} steps on panel {} from {}",
         plan.len(),
-        panel.name()
+        panel.name(),
+        escape(state)
     );
     let first = report.earliest().map(|v| v.idx);
     if first == Some(0) {
@@ -97,11 +163,11 @@ pub fn render(
     }
     for (i, step) in plan.steps.iter().enumerate() {
         let idx = i + 1;
-        let bad: Vec<&str> = report
+        let bad: Vec<std::borrow::Cow<'_, str>> = report
             .violations
             .iter()
             .filter(|v| v.idx == idx)
-            .map(|v| v.rule.as_str())
+            .map(|v| escape(&v.rule))
             .collect();
         let marker = if Some(idx) == first {
             "-->"
@@ -118,15 +184,7 @@ pub fn render(
     }
     let _ = writeln!(s);
     if report.safe {
-        let _ = writeln!(
-            s,
-            "safe: every step is legal for the automaton and every LTL rule holds ({} checks).",
-            if report.config.ltl && report.config.fsm {
-                "both"
-            } else {
-                "enabled"
-            }
-        );
+        let _ = writeln!(s, "{}", checks.safe_sentence(panel));
         return s;
     }
     for v in &report.violations {
@@ -135,8 +193,8 @@ pub fn render(
         } else {
             format!("step {}", v.idx)
         };
-        let _ = writeln!(s, "error[{}:{}]: {at}", v.tag.as_str(), v.rule);
-        let _ = writeln!(s, "  cause: {}", v.cause.sentence);
+        let _ = writeln!(s, "error[{}:{}]: {at}", v.tag.as_str(), escape(&v.rule));
+        let _ = writeln!(s, "  cause: {}", escape(&v.cause.sentence));
         if let Some(f) = v.cause.fields.get("formula") {
             let _ = writeln!(s, "  rule:  {f}");
             if let Some(sp) = &v.subformula_span
@@ -153,7 +211,13 @@ pub fn render(
             }
         }
         for c in &v.support {
-            let _ = writeln!(s, "  manual {} ({}): {}", c.id, c.source, c.text);
+            let _ = writeln!(
+                s,
+                "  manual {} ({}): {}",
+                escape(&c.id),
+                escape(&c.source),
+                escape(&c.text)
+            );
         }
     }
     if let Some(o) = omega {
@@ -163,9 +227,9 @@ pub fn render(
             "counterexample Ω: tag={} idx={} rule={}",
             o.tag.as_str(),
             o.idx,
-            o.rule
+            escape(&o.rule)
         );
-        let _ = writeln!(s, "  suggested edit: {}", o.edit.text);
+        let _ = writeln!(s, "  suggested edit: {}", escape(&o.edit.text));
     }
     let n = report.violations.len();
     let _ = writeln!(
