@@ -1410,14 +1410,14 @@ fn check_ident(l: &mut Loader, s: &Spanned<String>, what: &str) -> bool {
 /// raw would forge or reorder output lines.
 fn check_printable_id(l: &mut Loader, s: &Spanned<String>, what: &str) -> bool {
     let v = s.get_ref();
-    let msg = if v.trim().is_empty() {
-        format!("{what} is empty")
-    } else if let Some(c) = v.chars().find(|&c| needs_escape(c)) {
+    let msg = if let Some(c) = v.chars().find(|&c| needs_escape(c)) {
         format!(
             "{what} `{}` contains the control or bidirectional character U+{:04X}; ids must be printable",
             escape(v),
             c as u32
         )
+    } else if v.trim().is_empty() {
+        format!("{what} is empty")
     } else if v.trim() != v {
         format!("{what} `{v}` has leading or trailing spaces")
     } else {
