@@ -1,0 +1,116 @@
+//! The loop refuses the empty plan without a goal, and the shield refuses
+//! steps built in code with numbers the model cannot take.
+
+use panelshield_ir::{Panel, Plan, Step};
+use panelshield_repair::repair_loop::{LoopConfig, Task, Verdict, repair_loop};
+use panelshield_repair::scripted::ScriptedPlanner;
+use panelshield_repair::shield::{Shield, VerifyError};
+
+const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+
+fn panel() -> Panel {
+    Panel::from_toml("vfd.toml", VFD).expect("vfd loads")
+}
+
+fn task(p: &Panel, goal: Option<&str>) -> Task {
+    Task {
+        instruction: "anything".into(),
+        goal: goal.map(str::to_string),
+        snapshot: p.snapshot("cold_start").unwrap().clone(),
+        initial_plan: None,
+    }
+}
+
+#[test]
+fn the_empty_plan_without_a_goal_is_no_plan() {
+    let p = panel();
+    let mut sh = Shield::new(p.clone()).unwrap();
+    let safe = Plan::new(vec![Step::Selector {
+        control: "direction_selector".into(),
+        position: "OFF".into(),
+    }]);
+    // Alone: refused, never safe.
+    let mut planner = ScriptedPlanner::new(vec![Plan::default()]);
+    let out = repair_loop(
+        &mut sh,
+        &mut planner,
+        &task(&p, None),
+        &LoopConfig::default(),
+    )
+    .unwrap();
+    assert!(
+        matches!(out.verdict, Verdict::Rejected { .. }),
+        "{:?}",
+        out.verdict
+    );
+    let first = &out.iterations[0];
+    assert!(
+        first
+            .error
+            .as_deref()
+            .is_some_and(|e| e.starts_with("no plan: the plan is empty")),
+        "{first:?}"
+    );
+    // Followed by a real plan: the loop goes on and accepts that one.
+    let mut planner = ScriptedPlanner::new(vec![Plan::default(), safe.clone()]);
+    let out = repair_loop(
+        &mut sh,
+        &mut planner,
+        &task(&p, None),
+        &LoopConfig::default(),
+    )
+    .unwrap();
+    assert!(out.is_safe(), "{:?}", out.verdict);
+    assert_eq!(out.plan.as_ref(), Some(&safe));
+    assert_eq!(out.repairs(), 1);
+    // With a goal that already holds, the empty plan is safe.
+    let mut planner = ScriptedPlanner::new(vec![Plan::default()]);
+    let out = repair_loop(
+        &mut sh,
+        &mut planner,
+        &task(&p, Some("!main_power")),
+        &LoopConfig::default(),
+    )
+    .unwrap();
+    assert!(out.is_safe(), "{:?}", out.verdict);
+    assert_eq!(out.iterations[0].goal_reached, Some(true));
+}
+
+#[test]
+fn non_finite_numbers_built_in_code_are_errors_of_verify() {
+    let p = panel();
+    let z = p.snapshot("cold_start").unwrap().clone();
+    let mut sh = Shield::new(p).unwrap();
+    for step in [
+        Step::Wait { seconds: f64::NAN },
+        Step::Wait { seconds: -5.0 },
+        Step::Wait {
+            seconds: f64::INFINITY,
+        },
+        Step::SetPoint {
+            control: "speed_knob".into(),
+            value: f64::NAN,
+            unit: "Hz".into(),
+        },
+        Step::SetPoint {
+            control: "speed_knob".into(),
+            value: f64::NEG_INFINITY,
+            unit: "Hz".into(),
+        },
+    ] {
+        let plan = Plan::new(vec![
+            Step::Selector {
+                control: "direction_selector".into(),
+                position: "OFF".into(),
+            },
+            step.clone(),
+        ]);
+        match sh.verify(&plan, &z) {
+            Err(VerifyError::Plan(errs)) => {
+                assert_eq!(errs.0.len(), 1, "{errs}");
+                assert_eq!(errs.0[0].index, 2, "{errs}");
+            }
+            other => panic!("{step:?}: {other:?}"),
+        }
+    }
+}
