@@ -1,65 +1,45 @@
-//! Short constructors for plan steps, shared by the benchmark generator,
-//! the reference-plan tests and the benches.
+//! Short names for the IR's step constructors ([`Step::selector`] and its
+//! siblings in `panelshield_ir::build`), for the benchmark generator, the
+//! reference-plan tests and the benches, whose plans read best terse.
 
-use panelshield_ir::{Step, TriggerAction};
+use panelshield_ir::Step;
 
-/// `selector(control, position)`.
+/// `selector(control, position)`: [`Step::selector`].
 pub fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
+    Step::selector(control, position)
 }
 
-/// `mode_switch(control, mode)`.
+/// `mode_switch(control, mode)`: [`Step::mode_switch`].
 pub fn mode(control: &str, mode: &str) -> Step {
-    Step::ModeSwitch {
-        control: control.into(),
-        mode: mode.into(),
-    }
+    Step::mode_switch(control, mode)
 }
 
-/// `control_trigger(control, press)`.
+/// `control_trigger(control, press)`: [`Step::press`].
 pub fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
+    Step::press(control)
 }
 
-/// `control_trigger(control, release)`.
+/// `control_trigger(control, release)`: [`Step::release`].
 pub fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
+    Step::release(control)
 }
 
-/// `safety_check(control, condition)`.
+/// `safety_check(control, condition)`: [`Step::safety_check`].
 pub fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
+    Step::safety_check(control, condition)
 }
 
-/// `observe(control)`.
+/// `observe(control)`: [`Step::observe`].
 pub fn observe(control: &str) -> Step {
-    Step::Observe {
-        control: control.into(),
-    }
+    Step::observe(control)
 }
 
-/// `wait(seconds)`.
+/// `wait(seconds)`: [`Step::wait`].
 pub fn wait(seconds: f64) -> Step {
-    Step::Wait { seconds }
+    Step::wait(seconds)
 }
 
-/// `set_point(control, value unit)`.
+/// `set_point(control, value unit)`: [`Step::set_point`].
 pub fn set(control: &str, value: f64, unit: &str) -> Step {
-    Step::SetPoint {
-        control: control.into(),
-        value,
-        unit: unit.into(),
-    }
+    Step::set_point(control, value, unit)
 }

@@ -81,6 +81,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod build;
 pub mod diag;
 pub mod ids;
 pub mod model;
@@ -91,6 +92,7 @@ pub mod spec;
 pub mod state;
 mod tri;
 
+pub use build::{Section, SnapshotBuildError, SnapshotBuildErrors, SnapshotBuilder};
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
 pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
 pub use model::{
