@@ -41,7 +41,7 @@
 
 use std::fmt::Write as _;
 
-use panelshield_ir::{ArgRef, Panel, Plan, PrimitiveKind, Snapshot, Step};
+use panelshield_ir::{ArgRef, Panel, Plan, PrimitiveKind, Snapshot, Step, Value};
 use panelshield_ltl as ltl;
 use panelshield_ltl::Tri;
 use panelshield_repair::shield::{Shield, Tag, VerifyError};
@@ -70,6 +70,10 @@ impl<'a> Src<'a> {
         } else {
             usize::from(self.byte()) % n
         }
+    }
+    /// How many choices were read (inputs longer than this are not used).
+    pub fn consumed(&self) -> usize {
+        self.pos
     }
     /// `true` with probability `k / 8`.
     fn chance(&mut self, k: u8) -> bool {
@@ -590,8 +594,10 @@ impl Case {
 
     fn gen_atom(&self, src: &mut Src<'_>, step_fields: bool, derived: usize) -> At {
         loop {
-            match src.below(if step_fields { 9 } else { 3 }) {
-                0 | 1 => {
+            // Variables half of the time, so that guards read the
+            // (possibly unknown) state often.
+            match src.below(if step_fields { 12 } else { 2 }) {
+                0..=5 => {
                     let var = src.below(self.vars.len());
                     return match self.vars[var].ty {
                         Ty::Bool => At::Bool {
@@ -606,33 +612,33 @@ impl Case {
                         },
                     };
                 }
-                2 if derived > 0 && step_fields => return At::Derived(src.below(derived)),
-                2 => continue,
-                3 => {
+                6 if derived > 0 => return At::Derived(src.below(derived)),
+                6 => continue,
+                7 => {
                     return At::Prim {
                         kind: *src.pick(&PrimitiveKind::ALL),
                         neg: src.chance(2),
                     };
                 }
-                4 if !self.ctls.is_empty() => {
+                8 if !self.ctls.is_empty() => {
                     return At::Ctl {
                         ctl: src.below(self.ctls.len()),
                         neg: src.chance(2),
                     };
                 }
-                5 if !self.symbols.is_empty() => {
+                9 if !self.symbols.is_empty() => {
                     return At::ArgSym {
                         sym: src.pick(&self.symbols).clone(),
                         neg: src.chance(2),
                     };
                 }
-                6 => {
+                10 => {
                     return At::ArgNum {
                         op: *src.pick(&Op::ALL),
                         c: *src.pick(&NUMBERS),
                     };
                 }
-                7 => return At::Stepped,
+                11 => return At::Stepped,
                 _ => continue,
             }
         }
@@ -792,14 +798,11 @@ impl Case {
     }
 
     fn gen_snapshot(&mut self, src: &mut Src<'_>) {
-        let confidences = [
-            None,
-            None,
-            Some(1.0),
-            Some(0.95),
-            Some(THRESHOLD),
-            Some(0.5),
-        ];
+        // Mostly trusted observations (bare, or at or above the threshold);
+        // one in sixteen has a confidence below it.
+        let mut confidences = vec![None; 8];
+        confidences.extend([Some(1.0), Some(0.95), Some(THRESHOLD), Some(THRESHOLD)]);
+        confidences.extend([Some(1.0), Some(0.99), Some(0.91), Some(0.5)]);
         let mut word_state: Option<SnapObs> = None;
         for v in 0..self.vars.len() {
             let var = &self.vars[v];
@@ -812,7 +815,7 @@ impl Case {
                 Obs::Word(_) => {
                     // One observation of the whole word, drawn once.
                     if word_state.is_none() {
-                        word_state = Some(match src.below(8) {
+                        word_state = Some(match src.below(64) {
                             0 => SnapObs::Missing,
                             1 => SnapObs::Unreadable,
                             _ => {
@@ -822,7 +825,7 @@ impl Case {
                     }
                     SnapObs::NotObserved
                 }
-                Obs::Bit | Obs::State => match src.below(10) {
+                Obs::Bit | Obs::State => match src.below(64) {
                     0 => SnapObs::Missing,
                     1 => SnapObs::Unreadable,
                     _ => SnapObs::Value(random_value(src), *src.pick(&confidences)),
@@ -835,6 +838,17 @@ impl Case {
             && let Some(v) = self.vars.iter().position(|v| matches!(v.obs, Obs::Word(_)))
         {
             self.snap[v] = w;
+        }
+        // In three cases of eight one observation is deliberately
+        // ambiguous, so that guards reading it fork Trans.
+        let observed: Vec<usize> = (0..self.vars.len())
+            .filter(|&v| matches!(self.snap[v], SnapObs::Value(..)))
+            .collect();
+        if !observed.is_empty() && src.chance(3) {
+            let v = *src.pick(&observed);
+            if let SnapObs::Value(x, _) = self.snap[v] {
+                self.snap[v] = SnapObs::Value(x, Some(0.5));
+            }
         }
     }
 
@@ -880,11 +894,16 @@ impl Case {
             bad.push(Step::observe(c.id.as_str()));
             bad.push(Step::toggle(c.id.as_str()));
         }
+        // Steps the model cannot resolve (those of no action, and the bad
+        // ones) are rare, so that most plans are verified.
+        let (resolvable, unresolvable): (Vec<Step>, Vec<Step>) =
+            good.into_iter().partition(|s| self.resolve(s).is_some());
+        bad.extend(unresolvable);
         for _ in 0..src.below(9) {
-            let s = if src.below(24) == 0 {
+            let s = if resolvable.is_empty() || src.below(32) == 0 {
                 src.pick(&bad).clone()
             } else {
-                src.pick(&good).clone()
+                src.pick(&resolvable).clone()
             };
             self.plan.push(s);
         }
@@ -1565,25 +1584,10 @@ pub enum Expected {
 impl Case {
     /// The naive reference's verdict.
     pub fn expected(&self) -> Expected {
-        let mut resolved = Vec::new();
-        let mut bad = Vec::new();
-        for (i, s) in self.plan.iter().enumerate() {
-            match self.resolve(s) {
-                Some(r) => resolved.push(r),
-                None => bad.push(i + 1),
-            }
-        }
-        if !bad.is_empty() {
-            return Expected::Refused(bad);
-        }
-        let (s0, amb) = self.abs();
-        let mut states = vec![s0];
-        let mut facts = Vec::new();
-        for (a, f) in resolved {
-            let next = self.trans(states.last().expect("s0"), a, &f);
-            states.push(next);
-            facts.push(f);
-        }
+        let (states, facts, amb) = match self.reference_run() {
+            Ok(r) => r,
+            Err(bad) => return Expected::Refused(bad),
+        };
         let mut out: Vec<(usize, Tag, String)> = amb
             .iter()
             .map(|_| (0, Tag::Init, "INIT-AMBIGUOUS".to_string()))
@@ -1634,6 +1638,32 @@ impl Case {
         }
         out.sort();
         Expected::Report(out)
+    }
+
+    /// The reference run: every state, the facts of every step and the
+    /// variables Abs made unknown; or the 1-based steps that do not resolve.
+    #[allow(clippy::type_complexity)]
+    fn reference_run(&self) -> Result<(Vec<Vec<Val>>, Vec<Facts>, Vec<usize>), Vec<usize>> {
+        let mut resolved = Vec::new();
+        let mut bad = Vec::new();
+        for (i, s) in self.plan.iter().enumerate() {
+            match self.resolve(s) {
+                Some(r) => resolved.push(r),
+                None => bad.push(i + 1),
+            }
+        }
+        if !bad.is_empty() {
+            return Err(bad);
+        }
+        let (s0, amb) = self.abs();
+        let mut states = vec![s0];
+        let mut facts = Vec::new();
+        for (a, f) in resolved {
+            let next = self.trans(states.last().expect("s0"), a, &f);
+            states.push(next);
+            facts.push(f);
+        }
+        Ok((states, facts, amb))
     }
 
     /// Every atom the generator may have put in a rule, in the positive form
@@ -1710,6 +1740,37 @@ impl Case {
             return fail("the snapshot builder and the JSON form differ".into());
         }
         let plan = Plan::new(self.plan.clone());
+        // Abs and Trans themselves: the model's run, state by state.
+        if let Ok((states, _, amb)) = self.reference_run() {
+            let model = &shield.panel().model;
+            let (s0, ambiguous) = match model.abstract_snapshot(&z) {
+                Ok(x) => x,
+                Err(e) => return fail(format!("the snapshot is refused: {e}")),
+            };
+            let names: Vec<&str> = amb.iter().map(|&v| self.vars[v].name.as_str()).collect();
+            let got: Vec<&str> = ambiguous.iter().map(|a| a.variable.as_str()).collect();
+            if names != got {
+                return fail(format!("ambiguous: model {got:?}, reference {names:?}"));
+            }
+            let run = match model.simulate(&s0, &plan) {
+                Ok(r) => r,
+                Err(e) => return fail(format!("the plan is refused: {e}")),
+            };
+            for (i, want) in states.iter().enumerate() {
+                let have: Vec<Val> = run
+                    .state(i)
+                    .iter()
+                    .map(|v| match *v {
+                        Value::Bool(b) => Val::B(b),
+                        Value::Enum(k) => Val::E(k),
+                        _ => Val::Unknown,
+                    })
+                    .collect();
+                if &have != want {
+                    return fail(format!("state {i}: model {have:?}, reference {want:?}"));
+                }
+            }
+        }
         let got = match shield.verify(&plan, &z) {
             Ok(r) => {
                 let mut v: Vec<(usize, Tag, String)> = r
