@@ -35,7 +35,7 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
     ]);
     let arm = Arm::new(Model::Ur3);
     let layout = Layout::from_panel(&panel)?;
-    let mut shield = Shield::new(panel)?.with_reach_for(arm.clone())?;
+    let mut shield = Shield::new(panel)?.with_reach_for(arm)?;
     let report = shield.verify(&plan, &z)?;
     if !report.safe {
         for v in &report.violations {

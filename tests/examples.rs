@@ -15,7 +15,10 @@ mod ur3_urscript;
 #[path = "../examples/verify_plan.rs"]
 mod verify_plan;
 
-fn output(run: fn(&mut dyn std::io::Write) -> Result<(), Box<dyn std::error::Error>>) -> String {
+/// An example's `run`.
+type Run = fn(&mut dyn std::io::Write) -> Result<(), Box<dyn std::error::Error>>;
+
+fn output(run: Run) -> String {
     let mut buf = Vec::new();
     if let Err(e) = run(&mut buf) {
         panic!(

@@ -662,7 +662,7 @@ impl Case {
 
     /// An LTLf formula over at most three atoms, of future and past
     /// temporal depth at most 2 and bounds at most 1, so that every bad
-    /// prefix is recognised by continuations of length [`MAX_CONT`].
+    /// prefix is recognised by the continuations [`bad_prefix`] tries.
     fn gen_rule(&self, src: &mut Src<'_>) -> String {
         let pool: Vec<At> = (0..1 + src.below(3))
             .map(|_| self.gen_atom(src, true, self.derived.len()))
