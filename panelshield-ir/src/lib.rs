@@ -81,6 +81,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod build;
 pub mod diag;
 pub mod ids;
 pub mod json;
@@ -93,6 +94,7 @@ pub mod state;
 pub mod text;
 mod tri;
 
+pub use build::{Section, SnapshotBuildError, SnapshotBuildErrors, SnapshotBuilder};
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
 pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
 pub use json::JsonError;
