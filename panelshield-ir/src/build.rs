@@ -397,10 +397,7 @@ fn insert<T>(
         return true;
     }
     let obs = match confidence {
-        Some(c) => Observation::WithConfidence {
-            value,
-            confidence: Some(c),
-        },
+        Some(confidence) => Observation::WithConfidence { value, confidence },
         None => Observation::Bare(value),
     };
     map.insert(name, obs);
