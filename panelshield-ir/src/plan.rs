@@ -263,7 +263,26 @@ impl Plan {
             column: e.column(),
             message: e.to_string(),
         })?;
-        for (i, step) in plan.steps.iter().enumerate() {
+        plan.check_values()?;
+        Ok(plan)
+    }
+
+    /// A plan from an already parsed JSON value (a binding's dicts and
+    /// lists), with the checks of [`Plan::from_json`]; errors have line 0.
+    pub fn from_value(value: serde_json::Value) -> Result<Plan, PlanParseError> {
+        let plan: Plan = serde_json::from_value(value).map_err(|e| PlanParseError {
+            line: 0,
+            column: 0,
+            message: e.to_string(),
+        })?;
+        plan.check_values()?;
+        Ok(plan)
+    }
+
+    /// The value checks serde cannot express: finite set-points, finite
+    /// non-negative waits.
+    fn check_values(&self) -> Result<(), PlanParseError> {
+        for (i, step) in self.steps.iter().enumerate() {
             let bad = match step {
                 Step::SetPoint { value, .. } if !value.is_finite() => {
                     Some("set-point value is not finite")
@@ -281,7 +300,7 @@ impl Plan {
                 });
             }
         }
-        Ok(plan)
+        Ok(())
     }
 
     /// Serialize to pretty JSON.
@@ -340,6 +359,23 @@ mod tests {
         let e =
             Plan::from_json(r#"{"steps": [{"primitive": "wait", "seconds": -1}]}"#).unwrap_err();
         assert!(e.to_string().contains("step 1"), "{e}");
+    }
+
+    #[test]
+    fn from_value_checks_like_from_json() {
+        let v = serde_json::json!({"steps": [{"primitive": "wait", "seconds": 2.0}]});
+        assert_eq!(
+            Plan::from_value(v).unwrap(),
+            Plan::from_json(r#"{"steps": [{"primitive": "wait", "seconds": 2.0}]}"#).unwrap()
+        );
+        let e = Plan::from_value(
+            serde_json::json!({"steps": [{"primitive": "wait", "seconds": -1.0}]}),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("step 1"), "{e}");
+        let e = Plan::from_value(serde_json::json!({"steps": [{"primitive": "teleport"}]}))
+            .unwrap_err();
+        assert!(e.message.contains("teleport"), "{e}");
     }
 
     #[test]
