@@ -65,7 +65,7 @@ pub fn panel_builtin(name: &str) -> Result<Panel> {
             builtin_names().join(", ")
         ))
     })?;
-    Panel::from_toml(&format!("<builtin:{name}>"), src).map_err(Error::Spec)
+    panel_from_toml(&format!("<builtin:{name}>"), src)
 }
 
 /// A panel from a TOML file.
@@ -74,9 +74,26 @@ pub fn panel_from_file(path: &str) -> Result<Panel> {
     panel_from_toml(path, &text)
 }
 
-/// A panel from TOML text; `file` names it in diagnostics.
+/// A panel from TOML text; `file` names it in diagnostics. Validated as
+/// `panelshield spec check` does: the model, then every rule, the
+/// automaton and the layout, all diagnostics together in file order.
 pub fn panel_from_toml(file: &str, text: &str) -> Result<Panel> {
-    Panel::from_toml(file, text).map_err(Error::Spec)
+    let panel = Panel::from_toml(file, text).map_err(Error::Spec)?;
+    let mut all = Vec::new();
+    if let Err(d) = Shield::new(panel.clone()) {
+        all.extend(d.0);
+    }
+    if !matches!(panel.reserved_section("layout"), Ok(None))
+        && let Err(d) = robot::Layout::from_panel(&panel)
+    {
+        all.extend(d.0);
+    }
+    if all.is_empty() {
+        return Ok(panel);
+    }
+    all.sort_by_key(|d| (d.line, d.column));
+    all.dedup();
+    Err(Error::Spec(Diagnostics(all)))
 }
 
 /// A snapshot of the panel by name; an unknown name lists the known ones.
@@ -339,6 +356,48 @@ pub fn verified_json(
         "ambiguous": v.report.ambiguous,
         "counterexample": v.omega,
     })
+}
+
+/// The labeled run of a plan: the text of every atom of the rule base
+/// (first occurrence order), and one row of values per state (T + 1) —
+/// the trace the LTL rules are checked on.
+pub fn labeled_run(
+    panel: &Panel,
+    plan: &Plan,
+    snapshot: &Snapshot,
+) -> Result<(Vec<String>, Vec<Vec<Tri>>)> {
+    let model = &panel.model;
+    let (s0, _) = model
+        .abstract_snapshot(snapshot)
+        .map_err(|e| Error::Snapshot(e.0))?;
+    let run = model.simulate(&s0, plan).map_err(Error::PlanSteps)?;
+    let mut names: Vec<String> = Vec::new();
+    let mut atoms = Vec::new();
+    for r in &panel.rules {
+        let f = parse_formula(&r.formula)?;
+        for a in f.atoms() {
+            let text = a.to_string();
+            if names.contains(&text) {
+                continue;
+            }
+            let atom = panelshield_repair::shield::resolve_ltl_atom(model, a)
+                .map_err(|e| Error::Usage(format!("rule {}: {e}", r.id)))?;
+            names.push(text);
+            atoms.push(atom);
+        }
+    }
+    let derived = model.derived();
+    let rows = (0..run.num_states())
+        .map(|i| {
+            atoms
+                .iter()
+                .map(|a| {
+                    panelshield_repair::shield::ltl_tri(a.eval(run.state(i), run.facts(i), derived))
+                })
+                .collect()
+        })
+        .collect();
+    Ok((names, rows))
 }
 
 /// Any serializable value as JSON.

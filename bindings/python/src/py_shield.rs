@@ -2,8 +2,9 @@
 
 use std::sync::Arc;
 
+use panelshield_ltl::Tri;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::convert::{IntoPy, dumps, q, to_py};
 use crate::core;
@@ -52,6 +53,35 @@ impl Shield {
             json: core::verified_json(self.pool.panel(), state.as_deref(), plan.len(), &v),
             verified: v,
         })
+    }
+
+    /// The labeled run the LTL rules are checked on: one dict per state
+    /// (the initial state, then one per step), every atom of the rule base
+    /// → True, False or None (unknown). Feed it to `ltl.check` with
+    /// `allow_extra_atoms=True`.
+    fn trace<'py>(
+        &self,
+        plan: &Bound<'py, PyAny>,
+        snapshot: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let py = plan.py();
+        let plan = plan_arg(plan)?;
+        let (_, snap) = snapshot_arg(self.pool.panel(), snapshot)?;
+        let (names, rows) = core::labeled_run(self.pool.panel(), &plan, &snap).py(py)?;
+        let keys: Vec<Bound<'py, PyString>> = names.iter().map(|n| PyString::new(py, n)).collect();
+        let out = PyList::empty(py);
+        for row in rows {
+            let d = PyDict::new(py);
+            for (k, t) in keys.iter().zip(row) {
+                match t {
+                    Tri::True => d.set_item(k, true)?,
+                    Tri::False => d.set_item(k, false)?,
+                    Tri::Unknown => d.set_item(k, py.None())?,
+                }
+            }
+            out.append(d)?;
+        }
+        Ok(out)
     }
 
     /// The panel.

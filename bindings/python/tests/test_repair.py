@@ -1,0 +1,181 @@
+"""repair: the case study repaired by the symbolic planner and by a Python
+planner; the request a Python planner gets; planner errors in the audit
+record."""
+
+import json
+
+import pytest
+
+import panelshield as ps
+from conftest import CASE_STUDY_GOAL, CASE_STUDY_INSTRUCTION, run_cli
+
+
+def test_case_study_rejected_then_repaired_symbolically(vfd, case_plan):
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", plan=case_plan)
+    assert out.safe and out.verdict == "safe" and out.reason is None
+    first = out.iterations[0]
+    assert first["report"]["safe"] is False
+    assert first["counterexample"]["rule"] == "R-POWER-ON-DIR-OFF"
+    assert out.iterations[-1]["report"]["safe"] is True
+    assert out.iterations[-1]["goal_reached"] is True
+    # The final plan is safe for a freshly compiled shield too.
+    assert ps.Shield(vfd).verify(out.plan, "cold_start").safe
+    assert out.planner == "symbolic"
+    assert json.loads(out.to_json()) == out.to_dict()
+
+
+def test_same_outcome_as_the_cli(cli, tmp_path, vfd, case_plan):
+    f = tmp_path / "plan.json"
+    f.write_text(json.dumps({"steps": case_plan}))
+    code, cli_out, err = run_cli(
+        cli, "repair", "--panel", "vfd", "--instruction", CASE_STUDY_INSTRUCTION,
+        "--state", "cold_start", "--plan", str(f),
+    )
+    assert code == 0, err
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", plan=case_plan).to_dict()
+    for d in (out, cli_out):
+        for it in d["iterations"]:
+            it.pop("planning_time")
+            it.pop("verification_time")
+    assert out == cli_out
+
+
+class OmegaPlanner:
+    """A Python planner: the flawed case-study plan first, then Ω's edit
+    applied to the previous plan. Records every request."""
+
+    def __init__(self, first):
+        self.first = first
+        self.requests = []
+
+    def __call__(self, req):
+        self.requests.append(req)
+        if req.previous is None:
+            return self.first
+        return req.previous.apply_edit(req.feedback_json["edit"]["edit"])
+
+
+def test_python_planner_drives_repair_to_a_safe_plan(vfd, case_plan):
+    planner = OmegaPlanner(case_plan)
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
+    assert out.safe, out.to_json(indent=2)
+    assert out.planner.startswith("python:")
+    assert len(out.iterations) == len(planner.requests) >= 2
+    assert ps.Shield(vfd).verify(out.plan, "cold_start").safe
+
+    first, second = planner.requests[0], planner.requests[1]
+    assert first.iteration == 0 and second.iteration == 1
+    assert first.instruction == CASE_STUDY_INSTRUCTION
+    assert first.goal == CASE_STUDY_GOAL
+    assert first.snapshot == vfd.snapshots["cold_start"]
+    assert first.evidence and {"id", "source", "text", "score"} <= set(first.evidence[0])
+    assert first.previous is None and first.feedback is None and first.feedback_json is None
+    assert first.panel.name == "vfd"
+    assert second.previous.steps == case_plan
+    assert second.feedback_kind == "counterexample"
+    assert "R-POWER-ON-DIR-OFF" in second.feedback
+    assert second.feedback_json["rule"] == "R-POWER-ON-DIR-OFF"
+    assert second.feedback_json["edit"]["effect"] == "fixes"
+    d = second.to_dict()
+    assert d["previous"]["steps"] == case_plan and d["panel"] == "vfd"
+
+
+def test_planner_exception_is_an_audited_planner_error(vfd, case_plan):
+    calls = []
+
+    def planner(req):
+        calls.append(req.iteration)
+        if req.iteration == 0:
+            return case_plan
+        raise ValueError("boom: no idea how to fix this")
+
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
+    assert not out.safe and out.verdict == "rejected"
+    assert calls == [0, 1]  # the exception ends the loop
+    err = out.iterations[1]["error"]
+    assert "ValueError: boom: no idea how to fix this" in err
+    assert "test_repair.py" in err  # where it was raised
+    assert "ValueError" in out.reason
+    assert out.plan.steps == case_plan  # the last plan proposed, rejected
+
+
+def test_malformed_replies_are_fed_back_and_the_loop_goes_on(vfd, case_plan):
+    def planner(req):
+        if req.iteration == 0:
+            return [{"primitive": "teleport", "control": "x"}]
+        if req.iteration == 1:
+            assert req.feedback_kind == "parse_error"
+            assert "teleport" in req.feedback
+            return 42
+        if req.iteration == 2:
+            return [{"primitive": "selector", "control": "no_such_control", "position": "OFF"}]
+        assert req.feedback_kind == "parse_error"
+        assert "no_such_control" in req.feedback
+        return [{"primitive": "selector", "control": "direction_selector", "position": "OFF"}] + case_plan
+
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
+    errs = [it["error"] for it in out.iterations]
+    assert "teleport" in errs[0] and "not a valid plan" in errs[0]
+    assert "int" in errs[1]
+    assert "no_such_control" in errs[2]
+    assert out.safe and errs[-1] is None
+
+
+def test_planner_returning_none_ends_the_loop(vfd):
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=lambda r: None)
+    assert not out.safe and len(out.iterations) == 1
+    assert "returned None" in out.reason
+
+
+def test_keyboard_interrupt_in_a_planner_propagates(vfd):
+    def planner(req):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
+
+
+def test_budget_spent_is_rejected(vfd, case_plan):
+    out = ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start",
+                    planner=lambda r: case_plan, max_iters=3)
+    assert not out.safe and len(out.iterations) == 3
+    assert "3 iterations" in out.reason
+
+
+def test_verdict_feedback_gives_no_counterexample(vfd, case_plan):
+    seen = []
+
+    def planner(req):
+        seen.append((req.feedback_kind, req.feedback_json))
+        return case_plan
+
+    ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner=planner,
+              max_iters=2, feedback="verdict")
+    assert seen[1] == ("verdict", {"safe": False})
+
+
+def test_bad_repair_arguments_raise(vfd):
+    with pytest.raises(ps.PanelShieldError, match="instruction or a goal"):
+        ps.repair(vfd, snapshot="cold_start")
+    with pytest.raises(ps.PanelShieldError, match="max_iters"):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", max_iters=0)
+    with pytest.raises(ps.PanelShieldError, match="goal"):
+        ps.repair(vfd, goal="no_such_atom & (", snapshot="cold_start")
+    with pytest.raises(ps.PanelShieldError, match="feedback"):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", feedback="vibes")
+    with pytest.raises(ps.PlannerError, match="unknown planner"):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner="oracle")
+    with pytest.raises(ps.PlannerError, match="callable"):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner=3)
+    with pytest.raises(ps.SnapshotError):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="nowhere")
+    with pytest.raises(ps.PanelShieldError):
+        # the symbolic planner needs a goal, and this instruction matches no task
+        ps.repair(vfd, instruction="make coffee", snapshot="cold_start")
+
+
+def test_openai_planner_without_configuration_is_a_planner_error(vfd, monkeypatch):
+    for k in ("PANELSHIELD_LLM_BASE_URL", "PANELSHIELD_LLM_MODEL", "PANELSHIELD_LLM_API_KEY", "OPENAI_API_KEY"):
+        monkeypatch.delenv(k, raising=False)
+    with pytest.raises(ps.PlannerError):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner="openai")
