@@ -81,7 +81,7 @@ def test_agrees_with_a_pure_python_evaluator():
         t = random_trace(rng, rng.randint(1, 6))
         want = ltlf_pure.holds_recursive(f, t)
         assert ltlf_pure.holds_dp(f, t) == want, f
-        assert ps.ltl.check(f, t).verdict == name[want], (f, t)
+        assert ps.ltl.check(f, t, allow_extra_atoms=True).verdict == name[want], (f, t)
 
 
 def test_monitor_matches_check_step_by_step():
@@ -89,13 +89,13 @@ def test_monitor_matches_check_step_by_step():
     for _ in range(200):
         f = random_formula(rng, 3)
         t = random_trace(rng, rng.randint(1, 6))
-        m = ps.ltl.Monitor(f)
+        m = ps.ltl.Monitor(f, allow_extra_atoms=True)
         assert m.steps == 0 and m.verdict is None
         for k, step in enumerate(t):
             v = m.step(step)
             assert v in ("violated_for_good", "satisfied_for_good", "presumably_true", "presumably_false")
             assert m.verdict == v and m.steps == k + 1
-        fin, whole = m.finish(), ps.ltl.check(f, t)
+        fin, whole = m.finish(), ps.ltl.check(f, t, allow_extra_atoms=True)
         assert (fin.verdict, fin.earliest_violation, fin.kind) == (
             whole.verdict, whole.earliest_violation, whole.kind)
         m.reset()
@@ -105,8 +105,9 @@ def test_monitor_matches_check_step_by_step():
 def test_monitor_online_use():
     m = ps.ltl.Monitor("G (start -> O ready)")
     assert set(m.atoms) == {"start", "ready"}
-    assert m.step(["ready"]) == "presumably_true"
-    assert m.step({"start": True, "ready": False}) == "presumably_true"
+    assert m.step([]) == "presumably_true"
+    assert m.step(["ready"]) == "satisfied_for_good"  # O ready holds from now on
+    assert m.step({"start": True, "ready": False}) == "satisfied_for_good"
     m.reset()
     assert m.step(["start"]) == "violated_for_good"
     assert m.finish().earliest_violation == 0

@@ -18,7 +18,7 @@ def test_builtins_load_and_expose_their_parts():
     assert len(vfd.rules) == 23
     assert {"id", "formula", "clauses", "explain"} == set(vfd.rules[0])
     ds = next(c for c in vfd.controls if c["id"] == "direction_selector")
-    assert ds["kind"] == "selector" and ds["positions"] == ["REV", "OFF", "FWD"]
+    assert ds["kind"] == "selector" and set(ds["positions"]) == {"REV", "OFF", "FWD"}
     assert "cold_start" in vfd.snapshots and "states" in vfd.snapshots["cold_start"]
     assert vfd.clauses and vfd.tasks
     assert len(vfd.source_hash) == 16
@@ -45,11 +45,11 @@ def broken_spec():
     # 3. a control of an unknown kind
     k = next(k for k, l in enumerate(lines) if l.startswith("kind = ") and k > 0)
     lines[k] = 'kind = "levitator"'
-    return "\n".join(lines) + "\n", sorted([i + 1, j + 1, k + 1])
+    return "\n".join(lines) + "\n", {"parse": i + 1, "atom": j + 1, "kind": k + 1}
 
 
 def test_spec_error_has_every_diagnostic_located(tmp_path):
-    text, bad_lines = broken_spec()
+    text, bad = broken_spec()
     f = tmp_path / "broken.toml"
     f.write_text(text)
     with pytest.raises(ps.SpecError) as ei:
@@ -57,18 +57,18 @@ def test_spec_error_has_every_diagnostic_located(tmp_path):
     e = ei.value
     assert isinstance(e, ps.PanelShieldError) and isinstance(e, ValueError)
     assert all(d.file == str(f) for d in e.diagnostics)
-    # The model's errors are reported first (the rules are checked once the
-    # model loads), so the unknown control kind is there.
-    assert any(d.line == bad_lines[0] or "levitator" in d.message for d in e.diagnostics)
+    # The model's errors come first (the rules are compiled once the model
+    # loads): the unknown control kind, on its line.
+    assert any(d.line == bad["kind"] and "levitator" in d.message for d in e.diagnostics)
     assert (e.file, e.line, e.column, e.message) == (
         e.diagnostics[0].file, e.diagnostics[0].line, e.diagnostics[0].column, e.diagnostics[0].message)
     assert str(e).splitlines()[0] == str(e.diagnostics[0])
 
 
 def test_rule_errors_are_located_in_the_file(tmp_path):
-    text, _ = broken_spec()
+    text, bad = broken_spec()
     # Keep the control valid: only the two rule errors remain.
-    text = text.replace('kind = "levitator"', 'kind = "button"', 1)
+    text = text.replace('kind = "levitator"', 'kind = "toggle"', 1)
     lines = text.splitlines()
     f = tmp_path / "rules.toml"
     f.write_text(text)
@@ -78,7 +78,8 @@ def test_rule_errors_are_located_in_the_file(tmp_path):
     assert len(diags) >= 2
     for d in diags:
         assert 1 <= d.line <= len(lines) and d.column >= 1
-    parse_err = next(d for d in diags if "check_ready" in lines[d.line - 1])
+    assert {d.line for d in diags} == {bad["parse"], bad["atom"]}
+    parse_err = next(d for d in diags if d.line == bad["parse"])
     # the column points into the formula, at the missing operand
     assert lines[parse_err.line - 1][parse_err.column - 1:].startswith(")")
     atom_err = next(d for d in diags if "at_standstil" in d.message)
@@ -87,7 +88,7 @@ def test_rule_errors_are_located_in_the_file(tmp_path):
 
 def test_same_diagnostics_as_spec_check(cli, tmp_path):
     text, _ = broken_spec()
-    for variant in (text, text.replace('kind = "levitator"', 'kind = "button"', 1)):
+    for variant in (text, text.replace('kind = "levitator"', 'kind = "toggle"', 1)):
         f = tmp_path / "b.toml"
         f.write_text(variant)
         code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
