@@ -7,6 +7,7 @@ check of the same 23 rules on the same trace, in one run.
   with the plan as a fresh list of step dicts every call — the conversion
   from dicts, Abs, the simulated run, the labeling, the 23 LTL rules and
   the safety automaton.
+* the same with a ``Plan`` and ``Snapshot`` built once (no conversion);
 * ``pure Python (linear)``: ``ltlf_pure.holds_dp`` on the labeled run,
   every subformula once per position.
 * ``pure Python (flloat-style)``: ``ltlf_pure.holds_recursive``, the
@@ -34,15 +35,18 @@ import panelshield as ps  # noqa: E402
 from plans import fifty_step_plan  # noqa: E402
 
 
-def per_call(fn, calls: int, rounds: int) -> float:
-    """Median over `rounds` of the mean time of one call (seconds)."""
-    samples = []
+def interleaved(cases, rounds: int):
+    """For each (fn, calls): the median over `rounds` of the mean time of one
+    call (seconds). The cases are timed in turn within every round, so a
+    change of machine load affects them alike."""
+    samples = [[] for _ in cases]
     for _ in range(rounds):
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        samples.append((time.perf_counter() - t0) / calls)
-    return statistics.median(samples)
+        for k, (fn, calls) in enumerate(cases):
+            t0 = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            samples[k].append((time.perf_counter() - t0) / calls)
+    return [statistics.median(s) for s in samples]
 
 
 def fmt(t: float) -> str:
@@ -76,21 +80,29 @@ def main() -> None:
         k[0] = (k[0] + 1) % len(fresh)
         return shield.verify(fresh[k[0]], "ready_local").safe
 
+    plan_obj = ps.Plan(steps)
+    snap = vfd.snapshot("ready_local")
+
+    def rust_prebuilt():
+        return shield.verify(plan_obj, snap).safe
+
     def dp():
         return all(ltlf_pure.holds_dp(f, trace) for _, f in rules)
 
     def rec():
         return all(ltlf_pure.holds_recursive(f, trace) for _, f in rules)
 
-    t_rust = per_call(rust, 2000, args.rounds)
-    t_dp = per_call(dp, 20, args.rounds)
-    t_rec = per_call(rec, 2, max(3, args.rounds // 3))
+    t_rust, t_pre, t_dp, t_rec = interleaved(
+        [(rust, 500), (rust_prebuilt, 500), (dp, 10), (rec, 1)], args.rounds
+    )
 
-    print(f"50-step VFD plan, 23 LTL rules, {len(trace)} states; Python {sys.version.split()[0]}")
+    print(f"50-step VFD plan, 23 LTL rules, {len(trace)} states; Python {sys.version.split()[0]}; "
+          f"medians of {args.rounds} interleaved rounds")
     print()
     print("| check | median per plan | vs panelshield |")
     print("|---|---|---|")
     print(f"| panelshield from Python (dict conversion, run, 23 rules, automaton) | {fmt(t_rust)} | 1× |")
+    print(f"| panelshield from Python, plan and snapshot objects built once | {fmt(t_pre)} | {t_pre / t_rust:.2f}× |")
     print(f"| pure Python LTLf, linear-time evaluation (rules only) | {fmt(t_dp)} | {t_dp / t_rust:.0f}× slower |")
     print(f"| pure Python LTLf, flloat-style recursion (rules only) | {fmt(t_rec)} | {t_rec / t_rust:.0f}× slower |")
 

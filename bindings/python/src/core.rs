@@ -248,6 +248,7 @@ fn compile(panel: Panel, reach: Option<robot::Model>) -> Result<Shield> {
 /// verifications on one Python object run in parallel.
 pub struct ShieldPool {
     panel: Panel,
+    source_hash: String,
     reach: Option<robot::Model>,
     checks_reach: bool,
     checks_fsm: bool,
@@ -268,6 +269,7 @@ impl ShieldPool {
     pub fn new(panel: Panel, reach: Option<robot::Model>) -> Result<ShieldPool> {
         let shield = compile(panel.clone(), reach)?;
         Ok(ShieldPool {
+            source_hash: panel.source_hash(),
             checks_reach: shield.checks_reach(),
             checks_fsm: shield.checks_fsm(),
             num_rules: shield.num_rules(),
@@ -280,6 +282,11 @@ impl ShieldPool {
     /// The panel.
     pub fn panel(&self) -> &Panel {
         &self.panel
+    }
+
+    /// The panel's spec hash (computed once).
+    pub fn source_hash(&self) -> &str {
+        &self.source_hash
     }
 
     /// Whether the reach stage runs.
@@ -341,15 +348,15 @@ fn verify_with(shield: &mut Shield, plan: &Plan, snapshot: &Snapshot) -> Result<
 /// The JSON document of a verification, with the keys of the CLI's
 /// `verify --format json`.
 pub fn verified_json(
-    panel: &Panel,
+    pool: &ShieldPool,
     state: Option<&str>,
     plan_len: usize,
     v: &Verified,
 ) -> serde_json::Value {
     serde_json::json!({
         "safe": v.report.safe,
-        "panel": panel.name(),
-        "spec_hash": panel.source_hash(),
+        "panel": pool.panel().name(),
+        "spec_hash": pool.source_hash(),
         "state": state,
         "steps": plan_len,
         "violations": v.report.violations,

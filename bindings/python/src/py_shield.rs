@@ -50,7 +50,7 @@ impl Shield {
         });
         let v = v.py(py)?;
         Ok(Report {
-            json: core::verified_json(self.pool.panel(), state.as_deref(), plan.len(), &v),
+            json: core::verified_json(&self.pool, state.as_deref(), plan.len(), &v),
             verified: v,
         })
     }
