@@ -154,3 +154,30 @@ def test_reach_stage_on_a_panel_with_layout():
     assert ps.Shield(hcu).checks_reach
     assert not ps.Shield(hcu, reach=None).checks_reach
     assert "reach='ur3e'" in repr(ps.Shield(hcu, reach="ur3e"))
+
+
+def test_verify_releases_the_gil(vfd):
+    """A Python thread keeps running while one long verification (1000
+    steps with the reach stage) is inside Rust: with the GIL held it could
+    not run at all during the call."""
+    import time
+
+    sh = ps.Shield(vfd)
+    plan, snap = ps.Plan(fifty_step_plan() * 20), vfd.snapshot("ready_local")
+    stamps, stop = [], threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            stamps.append(time.perf_counter())
+
+    t = threading.Thread(target=spin)
+    t.start()
+    time.sleep(0.01)
+    t0 = time.perf_counter()
+    r = sh.verify(plan, snap)
+    t1 = time.perf_counter()
+    stop.set()
+    t.join()
+    assert r.safe and r.steps == 1000
+    lo, hi = t0 + 0.25 * (t1 - t0), t1 - 0.25 * (t1 - t0)
+    assert any(lo < s < hi for s in stamps), (t1 - t0, len(stamps))
