@@ -36,6 +36,13 @@ fn walk(obj: &Bound<'_, PyAny>, path: &mut String, depth: usize) -> Result<Value
             here(path)
         ));
     }
+    // Strings first: most values of a plan are.
+    if let Ok(s) = obj.cast::<PyString>() {
+        return s
+            .to_cow()
+            .map(|s| Value::String(s.into_owned()))
+            .map_err(|e| format!("{}: {e}", here(path)));
+    }
     if obj.is_none() {
         return Ok(Value::Null);
     }
@@ -57,12 +64,6 @@ fn walk(obj: &Bound<'_, PyAny>, path: &mut String, depth: usize) -> Result<Value
         return serde_json::Number::from_f64(x)
             .map(Value::Number)
             .ok_or_else(|| format!("{}: {x} is not a finite number", here(path)));
-    }
-    if let Ok(s) = obj.cast::<PyString>() {
-        return s
-            .to_cow()
-            .map(|s| Value::String(s.into_owned()))
-            .map_err(|e| format!("{}: {e}", here(path)));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut map = serde_json::Map::with_capacity(d.len());
