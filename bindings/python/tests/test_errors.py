@@ -141,3 +141,13 @@ print("survived", n)
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("survived")
+
+
+def test_exception_attributes(shield):
+    with pytest.raises(ps.SnapshotError) as ei:
+        shield.verify([SELECTOR], "nowhere")
+    assert ei.value.errors and "cold_start" in ei.value.errors[0]
+    assert ei.value.message == str(ei.value)
+    with pytest.raises(ps.PlanError) as ei:
+        shield.verify([{"primitive": "teleport"}], "cold_start")
+    assert ei.value.line is None and ei.value.errors == [] and "teleport" in ei.value.message
