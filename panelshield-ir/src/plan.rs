@@ -392,6 +392,18 @@ impl Plan {
         Ok(plan)
     }
 
+    /// A plan from an already parsed JSON value (a binding's dicts and
+    /// lists), with the checks of [`Plan::from_json`]; errors have line 0.
+    pub fn from_value(value: serde_json::Value) -> Result<Plan, PlanParseError> {
+        let plan: Plan = serde_json::from_value(value).map_err(|e| PlanParseError {
+            line: 0,
+            column: 0,
+            message: e.to_string(),
+        })?;
+        plan.check_values()?;
+        Ok(plan)
+    }
+
     /// [`Step::check_values`] of every step; the first error names the
     /// 1-based step index.
     pub fn check_values(&self) -> Result<(), PlanParseError> {
@@ -554,6 +566,23 @@ mod tests {
             position: "\u{202e}X".into(),
         };
         assert_eq!(s.to_string(), "selector(a\\nerror[x], \\u{202e}X)");
+    }
+
+    #[test]
+    fn from_value_checks_like_from_json() {
+        let v = serde_json::json!({"steps": [{"primitive": "wait", "seconds": 2.0}]});
+        assert_eq!(
+            Plan::from_value(v).unwrap(),
+            Plan::from_json(r#"{"steps": [{"primitive": "wait", "seconds": 2.0}]}"#).unwrap()
+        );
+        let e = Plan::from_value(
+            serde_json::json!({"steps": [{"primitive": "wait", "seconds": -1.0}]}),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("step 1"), "{e}");
+        let e = Plan::from_value(serde_json::json!({"steps": [{"primitive": "teleport"}]}))
+            .unwrap_err();
+        assert!(e.message.contains("teleport"), "{e}");
     }
 
     #[test]
