@@ -1570,6 +1570,37 @@ mod tests {
     }
 
     #[test]
+    fn snapshot_tables_follow_the_input_rule() {
+        let bad = |rest: &str| -> String {
+            let text = format!(
+                "{HEAD}[[variable]]\nname = \"on\"\ntype = \"bool\"\nrole = \"lamp\"\n{rest}"
+            );
+            Panel::from_toml("p.toml", &text).unwrap_err().to_string()
+        };
+        // TOML itself refuses a repeated key, with its location.
+        let e = bad("[snapshot.s]\nbits = { on = true, on = false }\n");
+        assert!(
+            e.starts_with("p.toml:10:21:") && e.contains("duplicate key"),
+            "{e}"
+        );
+        let e = bad("[snapshot.s]\nbits = { on = { value = true, confidnce = 0.2 } }\n");
+        assert!(e.contains("`bits.on`: unknown key `confidnce`"), "{e}");
+        let e = bad("[snapshot.s]\nbits = { on = { value = true } }\n");
+        assert!(e.contains("needs `confidence`"), "{e}");
+        let e = bad("[snapshot.s]\nbits = { on = [true] }\n");
+        assert!(e.contains("`bits.on`: expected true or false"), "{e}");
+        let e = bad("[snapshot.\"a b\"]\nbits = { on = true }\n");
+        assert!(e.contains("snapshot name `a b` must match"), "{e}");
+        let e = bad("[snapshot.s]\nbits = { on = { value = true, confidence = nan } }\n");
+        assert!(e.contains("confidence NaN outside [0, 1]"), "{e}");
+        // A BOM before the spec is ignored; locations count after it.
+        let p = Panel::from_toml("p.toml", &format!("\u{feff}{HEAD}")).unwrap();
+        assert_eq!(p.name(), "p");
+        let e = Panel::from_toml("p.toml", &format!("\u{feff}{HEAD}x = 1\n")).unwrap_err();
+        assert_eq!((e.0[0].line, e.0[0].column), (5, 1), "{e}");
+    }
+
+    #[test]
     fn reserved_section_of_unparsable_source_is_a_diagnostic() {
         let mut p = panel("");
         p.source = SourceFile::new("p.toml", "a = 1\n[fsm\n");
