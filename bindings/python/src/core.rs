@@ -207,7 +207,7 @@ pub fn snapshot_from_value(v: serde_json::Value) -> Result<Snapshot> {
 
 /// A snapshot from JSON text.
 pub fn snapshot_from_json(text: &str) -> Result<Snapshot> {
-    Snapshot::from_json(text).map_err(|e| Error::Snapshot(vec![e]))
+    Snapshot::from_json(text).map_err(|e| Error::Snapshot(vec![e.to_string()]))
 }
 
 /// A snapshot's JSON value.
