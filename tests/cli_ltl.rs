@@ -11,12 +11,16 @@ fn run(args: &[&str], stdin: &str) -> (i32, String, String) {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run panelshield");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(stdin.as_bytes())
-        .expect("write stdin");
+    // The CLI may exit (e.g. on a bad formula) before it reads its input;
+    // the pipe is then closed and the write fails with EPIPE. That is not a
+    // test failure: the exit code and stderr below are what is checked.
+    let mut pipe = child.stdin.take().expect("stdin");
+    match pipe.write_all(stdin.as_bytes()) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        Err(e) => panic!("write stdin: {e}"),
+    }
+    drop(pipe);
     let out = child.wait_with_output().expect("wait");
     (
         out.status.code().unwrap_or(-1),
@@ -147,7 +151,7 @@ fn bad_input_exits_2_with_position() {
             "[[]]",
             "expected formula after 'U', found end of input at 3..3",
         ),
-        ("a", "[[\"a\"], ", "invalid JSON at line 1 column"),
+        ("a", "[[\"a\"], ", "trace: invalid JSON: EOF while parsing"),
         ("a", "{}", "expected a JSON array of steps"),
         ("a", "[]", "empty trace"),
         (
@@ -155,16 +159,42 @@ fn bad_input_exits_2_with_position() {
             r#"[{"a": true}]"#,
             "trace step 0: no value for atom `b`",
         ),
-        (
-            "a",
-            r#"[["a"], ["typo"]]"#,
-            "trace step 1: the formula has no atom `typo`",
-        ),
         ("a", r#"[{"a": 1}]"#, "must be true, false or null"),
         (
             "a",
             "[42]",
-            "trace step 0: expected an array of atom names or an object",
+            "expected step 0 to be an array of atom names or an object of atom values at line 1 column 3",
+        ),
+        (
+            "a",
+            r#"[["a"], [true, false]]"#,
+            "trace step 1: expected atom names (strings) in an array step, found true",
+        ),
+        // Duplicate keys are an error with a location, never "last wins".
+        (
+            "G p",
+            r#"[{"p": false, "p": true}]"#,
+            "trace step 0: duplicate key `p` (each atom is given once) at line 1 column 17",
+        ),
+        (
+            "G p",
+            r#"[{"p": true}, {"p": true, "p": true}]"#,
+            "trace step 1: duplicate key `p`",
+        ),
+        (
+            "G (speed <= 50)",
+            r#"[{"speed<=50": false, "speed <= 50": true}]"#,
+            "trace step 0: atom `speed <= 50` is given twice (as `speed<=50` and `speed <= 50`)",
+        ),
+        (
+            "F p",
+            r#"[["p", "p"]]"#,
+            "trace step 0: atom `p` is listed twice",
+        ),
+        (
+            "F p",
+            r#"[["p"]] []"#,
+            "trace: invalid JSON: trailing characters",
         ),
     ];
     for (formula, trace, msg) in cases {
@@ -178,18 +208,50 @@ fn bad_input_exits_2_with_position() {
             "{formula} / {trace}: stderr {err:?} lacks {msg:?}"
         );
     }
-    // Extra atoms are accepted when asked for.
-    let (code, _, _) = run(
-        &[
-            "ltl",
-            "check",
-            "--formula",
-            "F a",
-            "--trace",
-            "-",
-            "--allow-extra-atoms",
-        ],
+}
+
+#[test]
+fn extra_atoms_are_accepted_and_unseen_formula_atoms_warned() {
+    // Atoms the formula does not use are ignored by default.
+    let (code, _, err) = run(
+        &["ltl", "check", "--formula", "F a", "--trace", "-"],
         r#"[["typo"], ["a"]]"#,
     );
-    assert_eq!(code, 0);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    let (code, v) = json_check(
+        "F a",
+        r#"[{"a": false, "other": true}, {"a": true, "x": null}]"#,
+    );
+    assert_eq!((code, v["verdict"].as_str()), (0, Some("satisfied")));
+    // A formula atom that no step mentions is warned about (the likelier
+    // typo), with its span in the formula.
+    let args = [
+        "ltl",
+        "check",
+        "--formula",
+        "G (start -> O ready)",
+        "--trace",
+        "-",
+    ];
+    let (code, _, err) = run(&args, r#"[["start", "redy"]]"#);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(
+            "warning: the formula's atom `ready` (at 14..19) appears in no step of the trace"
+        ),
+        "{err}"
+    );
+    // --deny-warnings turns it into an error.
+    let mut strict = args.to_vec();
+    strict.push("--deny-warnings");
+    let (code, out, err) = run(&strict, r#"[["start", "redy"]]"#);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(
+        err.contains("1 warning(s) and --deny-warnings was given"),
+        "{err}"
+    );
+    // No warning, no error.
+    let (code, _, err) = run(&strict, r#"[["ready"], ["start"]]"#);
+    assert_eq!(code, 0, "{err}");
 }

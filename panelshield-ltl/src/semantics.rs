@@ -203,11 +203,15 @@ fn direct<S: AsRef<[Tri]>>(
     }
 }
 
-/// Steps `i+lo ..= min(i+hi, n-1)` (empty if `i+lo >= n`).
+/// Steps `i+lo ..= min(i+hi, n-1)`, always inside `0..n`; empty (`n..n`)
+/// when the window starts at or after the end of the trace.
 fn future_window(i: usize, n: usize, b: crate::Bounds) -> std::ops::Range<usize> {
     let lo = i.saturating_add(b.lo as usize);
+    if lo >= n {
+        return n..n;
+    }
     let hi = i.saturating_add(b.hi as usize).min(n - 1);
-    lo..hi.saturating_add(1).max(lo)
+    lo..hi + 1
 }
 
 /// Steps `max(0, i-hi) ..= i-lo` (empty if `i < lo`).
@@ -326,10 +330,13 @@ pub fn evaluate<S: AsRef<[Tri]>>(f: &Formula, trace: &[S]) -> Result<Evaluation,
                 }
                 BinaryOp::UntilIn(w) => {
                     for i in 0..n {
+                        // `prefix` is the conjunction of `a` over `i..j`;
+                        // the window is clipped to the trace, so `j < n`.
+                        let window = future_window(i, n, w);
                         let mut acc = Tri::False;
                         let mut prefix = Tri::True;
-                        for j in i..future_window(i, n, w).end {
-                            if j >= i + w.lo as usize {
+                        for j in i..window.end {
+                            if j >= window.start {
                                 acc = acc | (v(b, j) & prefix);
                             }
                             prefix = prefix & v(a, j);

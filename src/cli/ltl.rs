@@ -9,12 +9,16 @@
 //!   from an object step is an error: values are never silently false.
 //!
 //! Atom names are written as in the formula (`door_open`,
-//! `speed <= 50 Hz`; spacing does not matter). A name the formula does not
-//! use is an error (a typo would otherwise go unnoticed), unless
-//! `--allow-extra-atoms` is given, which ignores such names so that one
-//! trace file can serve several formulas.
+//! `speed <= 50 Hz`; spacing does not matter). Names the formula does not
+//! use are ignored, as flloat and Spot do (the labelling of a real run
+//! carries many atoms); instead a formula atom that no step mentions gets
+//! a warning on stderr (the likelier typo), and `--deny-warnings` makes
+//! warnings errors (exit 2). A key given twice in a step object
+//! (`{"p": false, "p": true}`), or one atom under two spellings, is an
+//! error with its step and position, never "last wins"; so is a step that
+//! is neither an array of names nor an object.
 
-use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
+use panelshield_ltl::{self as ltl, Formula, Tri};
 use serde_json::{Value, json};
 
 use super::{CliError, Format, Status, print_json, read_input};
@@ -41,9 +45,10 @@ struct CheckArgs {
     /// The trace: a JSON file, or `-` for standard input.
     #[arg(long)]
     trace: String,
-    /// Ignore trace atoms the formula does not mention (default: error).
+    /// Make warnings (a formula atom that no trace step mentions) errors
+    /// (exit 2).
     #[arg(long)]
-    allow_extra_atoms: bool,
+    deny_warnings: bool,
 }
 
 /// Run `ltl`.
@@ -67,7 +72,16 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
     let f = ltl::parse(&a.formula)
         .map_err(|e| CliError(format!("formula: {e}\n{}", underline(&a.formula, &e.span))))?;
     let text = read_input(&a.trace)?;
-    let trace = parse_trace(&f, &text, a.allow_extra_atoms)?;
+    let (trace, warnings) = parse_trace(&f, &text)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if a.deny_warnings && !warnings.is_empty() {
+        return Err(CliError(format!(
+            "{} warning(s) and --deny-warnings was given",
+            warnings.len()
+        )));
+    }
     let r = ltl::check(&f, &trace).map_err(|e| CliError(format!("trace: {e}")))?;
     let rep = r.report;
     match format {
@@ -117,96 +131,176 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
     })
 }
 
-/// Parse the JSON trace into one valuation per step.
-fn parse_trace(f: &Formula, text: &str, allow_extra: bool) -> Result<Vec<Vec<Tri>>, CliError> {
-    let v: Value = serde_json::from_str(text).map_err(|e| {
-        CliError(format!(
-            "trace: invalid JSON at line {} column {}: {e}",
-            e.line(),
-            e.column()
-        ))
-    })?;
-    let Value::Array(steps) = v else {
-        return Err(CliError("trace: expected a JSON array of steps".into()));
-    };
-    let m = f.atoms().len();
-    let lookup = |i: usize, name: &str| -> Result<Option<AtomId>, CliError> {
-        match f.lookup_atom(name) {
-            Some(id) => Ok(Some(id)),
-            None if allow_extra => Ok(None),
-            None => Err(CliError(format!(
-                "trace step {i}: the formula has no atom `{name}` (atoms: {}; pass --allow-extra-atoms to ignore it)",
-                f.atoms()
-                    .iter()
-                    .map(|a| format!("`{a}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ))),
+/// One step as written: atom names as keys (object form) or as the list
+/// of atoms that are true (array form), each with its value.
+struct RawStep {
+    /// `(name, value)` in the order written.
+    atoms: Vec<(String, Tri)>,
+    /// The array form: atoms not listed are false.
+    listed: bool,
+}
+
+/// Reads the top-level array, numbering the steps for messages.
+struct TraceSeed;
+
+impl<'de> serde::de::DeserializeSeed<'de> for TraceSeed {
+    type Value = Vec<RawStep>;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for TraceSeed {
+    type Value = Vec<RawStep>;
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON array of steps")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        while let Some(s) = seq.next_element_seed(StepSeed(out.len()))? {
+            out.push(s);
         }
-    };
-    let mut out = Vec::with_capacity(steps.len());
-    for (i, step) in steps.iter().enumerate() {
-        let mut vals: Vec<Option<Tri>> = vec![None; m];
-        let mut set = |i: usize, name: &str, id: AtomId, t: Tri| -> Result<(), CliError> {
-            match vals[id.index()] {
-                Some(old) if old != t => Err(CliError(format!(
-                    "trace step {i}: atom `{name}` is given two different values"
-                ))),
-                _ => {
-                    vals[id.index()] = Some(t);
-                    Ok(())
-                }
-            }
-        };
-        match step {
-            Value::Array(names) => {
-                for n in names {
-                    let Value::String(name) = n else {
-                        return Err(CliError(format!(
-                            "trace step {i}: expected atom names (strings), found {n}"
-                        )));
-                    };
-                    if let Some(id) = lookup(i, name)? {
-                        set(i, name, id, Tri::True)?;
-                    }
-                }
-                out.push(vals.into_iter().map(|v| v.unwrap_or(Tri::False)).collect());
-            }
-            Value::Object(map) => {
-                for (name, val) in map {
-                    let t = match val {
-                        Value::Bool(b) => Tri::from(*b),
-                        Value::Null => Tri::Unknown,
-                        other => {
-                            return Err(CliError(format!(
-                                "trace step {i}: atom `{name}` must be true, false or null, found {other}"
-                            )));
-                        }
-                    };
-                    if let Some(id) = lookup(i, name)? {
-                        set(i, name, id, t)?;
-                    }
-                }
-                let mut row = Vec::with_capacity(m);
-                for (k, v) in vals.into_iter().enumerate() {
-                    match v {
-                        Some(t) => row.push(t),
-                        None => {
-                            return Err(CliError(format!(
-                                "trace step {i}: no value for atom `{}` (use null for unknown)",
-                                f.atoms()[k]
-                            )));
-                        }
-                    }
-                }
-                out.push(row);
-            }
-            other => {
-                return Err(CliError(format!(
-                    "trace step {i}: expected an array of atom names or an object of atom values, found {other}"
+        Ok(out)
+    }
+}
+
+/// Reads one step (`.0` is its index).
+struct StepSeed(usize);
+
+impl<'de> serde::de::DeserializeSeed<'de> for StepSeed {
+    type Value = RawStep;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for StepSeed {
+    type Value = RawStep;
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "step {} to be an array of atom names or an object of atom values",
+            self.0
+        )
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        use serde::de::Error;
+        let mut atoms: Vec<(String, Tri)> = Vec::new();
+        while let Some(v) = seq.next_element::<serde_json::Value>()? {
+            let Value::String(name) = v else {
+                return Err(A::Error::custom(format!(
+                    "trace step {}: expected atom names (strings) in an array step, found {v}",
+                    self.0
+                )));
+            };
+            if atoms.iter().any(|(n, _)| *n == name) {
+                return Err(A::Error::custom(format!(
+                    "trace step {}: atom `{name}` is listed twice",
+                    self.0
                 )));
             }
+            atoms.push((name, Tri::True));
         }
+        Ok(RawStep {
+            atoms,
+            listed: true,
+        })
     }
-    Ok(out)
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        use serde::de::Error;
+        let mut atoms: Vec<(String, Tri)> = Vec::new();
+        while let Some(name) = map.next_key::<String>()? {
+            if atoms.iter().any(|(n, _)| *n == name) {
+                return Err(A::Error::custom(format!(
+                    "trace step {}: duplicate key `{name}` (each atom is given once)",
+                    self.0
+                )));
+            }
+            let t = match map.next_value::<serde_json::Value>()? {
+                Value::Bool(b) => Tri::from(b),
+                Value::Null => Tri::Unknown,
+                other => {
+                    return Err(A::Error::custom(format!(
+                        "trace step {}: atom `{name}` must be true, false or null, found {other}",
+                        self.0
+                    )));
+                }
+            };
+            atoms.push((name, t));
+        }
+        Ok(RawStep {
+            atoms,
+            listed: false,
+        })
+    }
+}
+
+/// Parse the JSON trace into one valuation per step, and the warnings:
+/// formula atoms that no step mentions.
+///
+/// Trace atoms the formula does not use are ignored (a labelling of a real
+/// run has many). Within a step every atom is given at most once, whatever
+/// the spelling (`speed<=50` and `speed <= 50` are one atom).
+fn parse_trace(f: &Formula, text: &str) -> Result<(Vec<Vec<Tri>>, Vec<String>), CliError> {
+    use serde::de::DeserializeSeed;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let steps = TraceSeed
+        .deserialize(&mut de)
+        .and_then(|s| de.end().map(|()| s))
+        .map_err(|e| {
+            let msg = e.to_string();
+            if e.is_syntax() || e.is_eof() {
+                CliError(format!("trace: invalid JSON: {msg}"))
+            } else if msg.starts_with("trace step") {
+                CliError(msg)
+            } else {
+                CliError(format!("trace: {msg}"))
+            }
+        })?;
+    let m = f.atoms().len();
+    let mut mentioned = vec![false; m];
+    let mut out = Vec::with_capacity(steps.len());
+    for (i, step) in steps.iter().enumerate() {
+        let mut vals: Vec<Option<(Tri, &str)>> = vec![None; m];
+        for (name, t) in &step.atoms {
+            let Some(id) = f.lookup_atom(name) else {
+                continue;
+            };
+            if let Some((_, first)) = vals[id.index()] {
+                return Err(CliError(format!(
+                    "trace step {i}: atom `{}` is given twice (as `{first}` and `{name}`)",
+                    f.atoms()[id.index()]
+                )));
+            }
+            vals[id.index()] = Some((*t, name));
+            mentioned[id.index()] = true;
+        }
+        let mut row = Vec::with_capacity(m);
+        for (k, v) in vals.into_iter().enumerate() {
+            match v {
+                Some((t, _)) => row.push(t),
+                None if step.listed => row.push(Tri::False),
+                None => {
+                    return Err(CliError(format!(
+                        "trace step {i}: no value for atom `{}` (use null for unknown)",
+                        f.atoms()[k]
+                    )));
+                }
+            }
+        }
+        out.push(row);
+    }
+    let warnings = f
+        .atoms()
+        .iter()
+        .zip(&mentioned)
+        .filter(|&(_, &seen)| !seen)
+        .map(|(a, _)| {
+            format!(
+                "the formula's atom `{a}` (at {}..{}) appears in no step of the trace, so it is false throughout; a misspelt name?",
+                a.span.start, a.span.end
+            )
+        })
+        .collect();
+    Ok((out, warnings))
 }
