@@ -1,7 +1,9 @@
 //! panelshield-ltl benchmarks: a 50-rule panel rule base on a 50-state
 //! trace, one rule-step after warm-up, parse + compile of the rule base,
-//! and throughput on a 10^6-step trace. Numbers go in
-//! `panelshield-ltl/README.md`.
+//! throughput on a 10^6-step trace, and the scaling cases of issue 15
+//! (large bounds, many independent obligations), each *cold*: compile and
+//! a fresh cache per iteration, so building the states is measured.
+//! Numbers go in `panelshield-ltl/README.md`.
 
 use std::hint::black_box;
 
@@ -180,5 +182,71 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(ltl, benches);
+/// `len` steps, atom `k` true with probability `num[k] / den` (seeded).
+fn bernoulli(len: usize, num: &[u64], den: u64, seed: u64) -> Vec<Vec<Tri>> {
+    let mut x = seed;
+    (0..len)
+        .map(|_| {
+            num.iter()
+                .map(|&n| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    Tri::from((x >> 33) % den < n)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Compile `src` and monitor `trace` with a fresh cache.
+fn cold(src: &Formula, trace: &[Vec<Tri>]) -> Option<usize> {
+    let aut = Automaton::new(src).expect("compiles");
+    let mut cache = aut.create_cache();
+    aut.check(&mut cache, trace).ok()?.earliest_violation
+}
+
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("ltl/scaling");
+    g.sample_size(10);
+    let f = parse("G (p -> F[0,4096] q)").expect("parses");
+    // p and q at random (p 1/2, q 1/2), and q rare (1/1000): thousands of
+    // deadlines pending, up to 4096 steps.
+    for (name, q) in [("random", 500), ("q_rare", 1)] {
+        let t = bernoulli(10_000, &[500, q], 1000, 3);
+        g.bench_function(format!("bounded_response_4096_x_1e4_steps_{name}"), |b| {
+            b.iter(|| cold(black_box(&f), black_box(&t)))
+        });
+    }
+    let g_f = parse("G F[0,4096] p").expect("parses");
+    let t = bernoulli(10_000, &[10], 1000, 5);
+    g.bench_function("always_eventually_4096_x_1e4_steps", |b| {
+        b.iter(|| cold(black_box(&g_f), black_box(&t)))
+    });
+    let once = parse("O[0,20] p").expect("parses");
+    g.bench_function("once_20_one_step", |b| {
+        b.iter(|| cold(black_box(&once), black_box(&[vec![Tri::True]])))
+    });
+    let src = (0..20)
+        .map(|i| format!("G (p{i} -> F q{i})"))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    let resp = parse(&src).expect("parses");
+    let t = bernoulli(50, &[333; 40], 1000, 9);
+    g.bench_function("20_independent_responses_x_50_steps", |b| {
+        b.iter(|| cold(black_box(&resp), black_box(&t)))
+    });
+    let src = (0..10)
+        .map(|i| format!("G (a{i} -> F a{})", i + 1))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    let chain = parse(&src).expect("parses");
+    let t = bernoulli(50, &[250; 11], 1000, 13);
+    g.bench_function("chain_of_10_responses_x_50_steps", |b| {
+        b.iter(|| cold(black_box(&chain), black_box(&t)))
+    });
+    g.finish();
+}
+
+criterion_group!(ltl, benches, scaling);
 criterion_main!(ltl);

@@ -28,6 +28,14 @@
 //! **Invariant:** the evaluation never short-circuits, so the set of atoms a
 //! state's transition reads (its *support*) depends on the state only.
 //!
+//! **Bounded operators** are deadlines, not unrolled windows: a pending
+//! `F[lo,k] a` is one node whose bounds count down, and residuals are
+//! minimised with the implications between bounded nodes whose windows
+//! nest (see [`crate::residual`]), so `G(p -> F[0,B] q)` keeps only the
+//! earliest pending deadline. A bounded past node over a present-time
+//! child keeps `lo - 1` individual values and a last-seen counter
+//! ([`Counter`]) instead of a window of `hi` residuals.
+//!
 //! # Caching
 //!
 //! States and transitions are built on demand and kept in a [`Cache`], in
@@ -36,39 +44,59 @@
 //! (`3^m` entries per state, `m` atoms) when `m <= DENSE_MAX_ATOMS`, and a
 //! hash map keyed by `(state, letter)` otherwise. Per state the cache also
 //! keeps the verdict: whether a `t`-accepting state is reachable over
-//! two-valued letters (liveness, computed for a whole closure at once) and
-//! whether every continuation stays `t`-accepting.
+//! two-valued letters (liveness, decided lazily by a goal-directed search,
+//! see [`Cache::ensure_live`]) and whether every continuation stays
+//! `t`-accepting.
+//!
+//! **Invariant:** a state is marked dead only after the search from it
+//! explored its whole reachable closure; a state is marked live only on a
+//! path to a `t`-accepting state. So the first dead state is the smallest
+//! bad prefix, exactly.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::ast::{AtomId, Formula};
 use crate::pnode::{Arena, P, PK, translate};
-use crate::residual::{RFALSE, RTRUE, ResId, Residuals};
+use crate::residual::{FxMap, RFALSE, RTRUE, ResId, Residuals};
 use crate::semantics::TraceError;
 use crate::tri::Tri;
 
-/// Most atoms a compiled formula may have. The alphabet has `3^m` letters;
-/// liveness analysis enumerates up to `2^m` two-valued letters per state.
-pub const MAX_ATOMS: usize = 20;
+/// Most atoms a compiled formula may have (a state's support is a 64-bit
+/// set). The alphabet has `3^m` letters; no analysis enumerates it: see
+/// the liveness section of the module documentation.
+pub const MAX_ATOMS: usize = 64;
 
 /// Up to this many atoms the transition table is a dense array.
 const DENSE_MAX_ATOMS: usize = 6;
 
 const UNSET: u32 = u32::MAX;
 
+/// A letter code: `Σ v_k·3^k` over the atoms' [`Tri`] discriminants.
+/// `3^64 < 2^102`, so 64 atoms fit.
+type Code = u128;
+
 /// The formula cannot be compiled.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum CompileError {
     /// More atoms than [`MAX_ATOMS`].
-    #[error("the formula has {count} distinct atoms; the monitor supports at most {max}")]
+    #[error(
+        "the formula has {count} distinct atoms; the monitor supports at most {max} per formula \
+         (the first one over the limit, `{first_over}`, is at {}..{}); split the formula into \
+         several rules",
+        span.start, span.end
+    )]
     TooManyAtoms {
         /// Atoms in the formula.
         count: usize,
         /// [`MAX_ATOMS`].
         max: usize,
+        /// The first atom over the limit (atoms are numbered in order of
+        /// first occurrence), as written.
+        first_over: String,
+        /// Its byte span in the formula's source.
+        span: std::ops::Range<usize>,
     },
 }
 
@@ -194,6 +222,55 @@ struct Slot {
     base: u32,
     len: u32,
     init: ResId,
+    /// For `O[lo,hi] a` / `H[lo,hi] a` over a child without future
+    /// operators (whose value at a step is known at that step): the
+    /// number of individual slots (`lo - 1`, or 0), followed by one
+    /// last-seen counter instead of the rest of the window. `None`: the
+    /// whole window of `hi` residuals.
+    counter: Option<Counter>,
+}
+
+/// The compressed window of a bounded past node: slots `0 .. ind` are the
+/// child's values at distances `1 ..= ind` (not yet in the window), then a
+/// counter: the smallest group position `c` (distance `ind + 1 + c`,
+/// `c < glen`) at which the child was true (for `O`) or false (for `H`),
+/// or [`NONE`]. Only the nearest such step matters: it stays in the window
+/// longest, and the window's value is "some such step exists".
+#[derive(Clone, Copy, Debug)]
+struct Counter {
+    ind: u32,
+    glen: u32,
+    once: bool,
+}
+
+/// The empty counter (no such step in the window).
+const NONE: u32 = u32::MAX;
+
+/// Whether the value of `p` at a step is determined by the steps up to it
+/// (no future operator below): then its one-step residual is a constant.
+fn present(arena: &Arena, p: P, memo: &mut HashMap<P, bool>) -> bool {
+    if let Some(&b) = memo.get(&p) {
+        return b;
+    }
+    let k = arena.kind(p);
+    let b = match k {
+        PK::X(_)
+        | PK::WX(_)
+        | PK::F(_)
+        | PK::G(_)
+        | PK::U(..)
+        | PK::R(..)
+        | PK::FB(..)
+        | PK::GB(..)
+        | PK::UB(..)
+        | PK::RB(..) => false,
+        _ => {
+            let (a, c) = k.children();
+            a.is_none_or(|a| present(arena, a, memo)) && c.is_none_or(|c| present(arena, c, memo))
+        }
+    };
+    memo.insert(p, b);
+    b
 }
 
 /// A formula compiled for monitoring. Immutable (and `Sync`): the lazily
@@ -205,13 +282,13 @@ pub struct Automaton {
     arena: Arena,
     roots: [P; 2],
     slots: Vec<Slot>,
-    slot_of: HashMap<P, u32>,
+    slot_of: FxMap<P, u32>,
     slot_count: usize,
     atoms: usize,
     /// Dense stride `3^m`, or 0 for the sparse table.
     stride: usize,
     /// Letter code with every atom unknown.
-    unknown_code: u64,
+    unknown_code: Code,
 }
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -233,29 +310,6 @@ const ACC_F: u8 = 2;
 const START: u8 = 4;
 const VERDICT_UNSET: u8 = u8::MAX;
 
-/// FxHash-style hasher for the sparse transition map (keys are integers).
-#[derive(Default, Clone, Copy)]
-struct Fx(u64);
-
-impl Hasher for Fx {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(u64::from(i));
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
-type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<Fx>>;
-
 /// The mutable, lazily built part of an [`Automaton`]: states, transitions
 /// and per-state verdicts. Create one per automaton (and per thread) with
 /// [`Automaton::create_cache`] and reuse it across traces; it only grows,
@@ -266,11 +320,11 @@ pub struct Cache {
     arena: Arena,
     res: Residuals,
     states: Vec<Box<[u32]>>,
-    state_map: HashMap<Box<[u32]>, u32>,
+    state_map: FxMap<Box<[u32]>, u32>,
     info: Vec<Info>,
     verdict: Vec<u8>,
     dense: Vec<u32>,
-    sparse: FxMap<(u32, u64), u32>,
+    sparse: FxMap<(u32, Code), u32>,
 }
 
 impl Automaton {
@@ -281,10 +335,12 @@ impl Automaton {
     /// [`CompileError::TooManyAtoms`] beyond [`MAX_ATOMS`] atoms.
     pub fn new(f: &Formula) -> Result<Automaton, CompileError> {
         let m = f.atoms().len();
-        if m > MAX_ATOMS {
+        if let Some(a) = f.atoms().get(MAX_ATOMS) {
             return Err(CompileError::TooManyAtoms {
                 count: m,
                 max: MAX_ATOMS,
+                first_over: a.to_string(),
+                span: a.span.clone(),
             });
         }
         let mut arena = Arena::new();
@@ -307,14 +363,28 @@ impl Automaton {
         }
         past.sort_unstable();
         let mut slots = Vec::new();
-        let mut slot_of = HashMap::new();
+        let mut slot_of = FxMap::default();
         let mut base = 0u32;
+        let mut memo = HashMap::new();
         for p in past {
-            let (len, init) = match arena.kind(p) {
-                PK::Y(_) | PK::O(_) | PK::S(..) => (1, RFALSE),
-                PK::Z(_) | PK::H(_) | PK::T(..) => (1, RTRUE),
-                PK::OB(_, _, hi) => (hi, RFALSE),
-                PK::HB(_, _, hi) => (hi, RTRUE),
+            let (len, init, counter) = match arena.kind(p) {
+                PK::Y(_) | PK::O(_) | PK::S(..) => (1, RFALSE, None),
+                PK::Z(_) | PK::H(_) | PK::T(..) => (1, RTRUE, None),
+                PK::OB(a, lo, hi) | PK::HB(a, lo, hi) => {
+                    let once = matches!(arena.kind(p), PK::OB(..));
+                    let init = if once { RFALSE } else { RTRUE };
+                    if present(&arena, a, &mut memo) {
+                        let ind = lo.saturating_sub(1);
+                        let c = Counter {
+                            ind,
+                            glen: hi - ind,
+                            once,
+                        };
+                        (ind + 1, init, Some(c))
+                    } else {
+                        (hi, init, None)
+                    }
+                }
                 _ => continue,
             };
             slot_of.insert(p, slots.len() as u32);
@@ -323,6 +393,7 @@ impl Automaton {
                 base,
                 len,
                 init,
+                counter,
             });
             base += len;
         }
@@ -331,7 +402,7 @@ impl Automaton {
         } else {
             0
         };
-        let unknown_code = (0..m).fold(0u64, |c, _| c * 3 + 2);
+        let unknown_code = (0..m).fold(0 as Code, |c, _| c * 3 + 2);
         Ok(Automaton {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             arena,
@@ -359,7 +430,7 @@ impl Automaton {
             arena: self.arena.clone(),
             res: Residuals::new(),
             states: Vec::new(),
-            state_map: HashMap::new(),
+            state_map: FxMap::default(),
             info: Vec::new(),
             verdict: Vec::new(),
             dense: Vec::new(),
@@ -368,11 +439,15 @@ impl Automaton {
         let rt = obl(&mut c.arena, &mut c.res, self.roots[0]);
         let rf = obl(&mut c.arena, &mut c.res, self.roots[1]);
         let mut key = vec![u32::from(START), rt, rf];
-        key.extend(
-            self.slots
-                .iter()
-                .flat_map(|s| std::iter::repeat_n(s.init, s.len as usize)),
-        );
+        for s in &self.slots {
+            match s.counter {
+                Some(c) => {
+                    key.extend(std::iter::repeat_n(s.init, c.ind as usize));
+                    key.push(NONE);
+                }
+                None => key.extend(std::iter::repeat_n(s.init, s.len as usize)),
+            }
+        }
         c.intern_state(self, key.into_boxed_slice());
         c
     }
@@ -389,38 +464,34 @@ impl Automaton {
         StateId(0)
     }
 
-    /// The letter code of a valuation: `Σ v_k·3^k` (missing atoms unknown).
+    /// The letter code `Σ v_k·3^k` of the values `value(k)`, in 64-bit
+    /// arithmetic while `3^m` fits (up to 40 atoms).
     #[inline]
-    fn code(&self, valuation: &[Tri]) -> u64 {
-        let mut c = 0u64;
-        for k in (0..self.atoms).rev() {
-            let v = valuation.get(k).copied().unwrap_or(Tri::Unknown);
-            c = c * 3 + v as u64;
+    fn code_of(&self, mut value: impl FnMut(usize) -> Tri) -> Code {
+        if self.atoms <= 40 {
+            let mut c = 0u64;
+            for k in (0..self.atoms).rev() {
+                c = c * 3 + value(k) as u64;
+            }
+            Code::from(c)
+        } else {
+            let mut c: Code = 0;
+            for k in (0..self.atoms).rev() {
+                c = c * 3 + value(k) as Code;
+            }
+            c
         }
-        c
+    }
+
+    /// The letter code of a valuation (missing atoms unknown).
+    #[inline]
+    fn code(&self, valuation: &[Tri]) -> Code {
+        self.code_of(|k| valuation.get(k).copied().unwrap_or(Tri::Unknown))
     }
 
     #[inline]
-    fn code_with(&self, mut value: impl FnMut(AtomId) -> Tri) -> u64 {
-        let mut c = 0u64;
-        for k in (0..self.atoms).rev() {
-            c = c * 3 + value(AtomId::new(k as u32)) as u64;
-        }
-        c
-    }
-
-    #[inline]
-    fn code_mapped(&self, global: &[Tri], map: &[u32]) -> u64 {
-        let mut c = 0u64;
-        for k in (0..self.atoms).rev() {
-            let v = map
-                .get(k)
-                .and_then(|&g| global.get(g as usize))
-                .copied()
-                .unwrap_or(Tri::Unknown);
-            c = c * 3 + v as u64;
-        }
-        c
+    fn code_with(&self, mut value: impl FnMut(AtomId) -> Tri) -> Code {
+        self.code_of(|k| value(AtomId::new(k as u32)))
     }
 
     /// The state after reading `valuation` (one value per atom, in
@@ -477,7 +548,7 @@ impl Automaton {
             return None;
         }
         // Breadth-first search over two-valued letters.
-        let mut parent: HashMap<u32, (u32, u64)> = HashMap::new();
+        let mut parent: HashMap<u32, (u32, Code)> = HashMap::new();
         let mut queue = std::collections::VecDeque::from([s.0]);
         parent.insert(s.0, (u32::MAX, 0));
         let mut found = None;
@@ -514,7 +585,8 @@ impl Automaton {
     /// Monitor a whole trace.
     ///
     /// # Errors
-    /// [`TraceError::Empty`] for an empty trace.
+    /// [`TraceError::Empty`] for an empty trace, [`TraceError::ShortStep`]
+    /// for a row with fewer values than the formula has atoms.
     pub fn check<S: AsRef<[Tri]>>(
         &self,
         cache: &mut Cache,
@@ -540,22 +612,25 @@ impl Automaton {
 
 /// Letter codes of all two-valued letters over the atoms in `support`
 /// (other atoms false).
-fn two_valued_codes(support: u64, atoms: usize) -> Vec<u64> {
+fn two_valued_codes(support: u64, atoms: usize) -> impl Iterator<Item = Code> {
     let bits: Vec<usize> = (0..atoms).filter(|&k| support >> k & 1 == 1).collect();
-    let mut out = Vec::with_capacity(1 << bits.len());
-    for mask in 0u64..(1u64 << bits.len()) {
-        let mut code = 0u64;
-        for (i, &k) in bits.iter().enumerate() {
-            if mask >> i & 1 == 1 {
-                code += 3u64.pow(k as u32);
-            }
-        }
-        out.push(code);
-    }
-    out
+    let total: u128 = 1u128 << bits.len();
+    (0..total).map(move |mask| mask_code(&bits, mask))
 }
 
-fn decode(mut code: u64, atoms: usize) -> Vec<Tri> {
+/// The code of the two-valued letter with atom `bits[i]` true iff bit `i`
+/// of `mask` is set, every other atom false.
+fn mask_code(bits: &[usize], mask: u128) -> Code {
+    let mut code: Code = 0;
+    for (i, &k) in bits.iter().enumerate() {
+        if mask >> i & 1 == 1 {
+            code += (3 as Code).pow(k as u32);
+        }
+    }
+    code
+}
+
+fn decode(mut code: Code, atoms: usize) -> Vec<Tri> {
     let mut v = Vec::with_capacity(atoms);
     for _ in 0..atoms {
         v.push(match code % 3 {
@@ -576,14 +651,175 @@ fn obl(arena: &mut Arena, res: &mut Residuals, p: P) -> ResId {
         PK::And(a, b) => {
             let x = obl(arena, res, a);
             let y = obl(arena, res, b);
-            res.and(x, y)
+            res.and(arena, x, y)
         }
         PK::Or(a, b) => {
             let x = obl(arena, res, a);
             let y = obl(arena, res, b);
-            res.or(x, y)
+            res.or(arena, x, y)
         }
         _ => res.single(p),
+    }
+}
+
+/// Depth-first search for an assignment of `bits` under which the value-
+/// if-last of residual `r` is `True` (then `ev.asg` holds it, unassigned
+/// atoms counting as false). `budget` bounds the number of evaluations.
+fn dpll(ev: &mut LastValue<'_>, r: ResId, bits: &[usize], i: usize, budget: &mut u32) -> bool {
+    if *budget == 0 {
+        return false;
+    }
+    *budget -= 1;
+    ev.memo.clear();
+    match ev.res(r) {
+        Tri::True => return true,
+        Tri::False => return false,
+        Tri::Unknown => {}
+    }
+    let Some(&k) = bits.get(i) else {
+        return false;
+    };
+    for v in [Tri::True, Tri::False] {
+        ev.asg[k] = v;
+        if dpll(ev, r, bits, i + 1, budget) {
+            return true;
+        }
+    }
+    ev.asg[k] = Tri::Unknown;
+    false
+}
+
+/// The value-if-last (the `L` of [`Step::node_lp`]) of residuals and nodes
+/// in one state, under a partial assignment (`Unknown` = not assigned), in
+/// Kleene logic: sound for every completion of the assignment.
+struct LastValue<'a> {
+    aut: &'a Automaton,
+    arena: &'a Arena,
+    res: &'a Residuals,
+    slots: &'a [u32],
+    asg: Vec<Tri>,
+    memo: FxMap<P, Tri>,
+}
+
+impl LastValue<'_> {
+    fn res(&mut self, r: ResId) -> Tri {
+        let mut acc = Tri::False;
+        for term in self.res.terms(r) {
+            let mut t = Tri::True;
+            for &o in term.iter() {
+                t = t & self.node(o);
+                if t == Tri::False {
+                    break;
+                }
+            }
+            acc = acc | t;
+            if acc == Tri::True {
+                break;
+            }
+        }
+        acc
+    }
+
+    fn slot(&mut self, node: P, k: u32) -> Tri {
+        let s = self
+            .aut
+            .slot_of
+            .get(&node)
+            .map(|&i| &self.aut.slots[i as usize]);
+        let r = s
+            .and_then(|s| self.slots.get((s.base + k) as usize).copied())
+            .unwrap_or(RFALSE);
+        self.res(r)
+    }
+
+    fn counter(&self, node: P) -> Option<bool> {
+        let s = &self.aut.slots[*self.aut.slot_of.get(&node)? as usize];
+        let c = s.counter?;
+        Some(
+            self.slots
+                .get((s.base + c.ind) as usize)
+                .copied()
+                .unwrap_or(NONE)
+                != NONE,
+        )
+    }
+
+    fn node(&mut self, n: P) -> Tri {
+        if let Some(&v) = self.memo.get(&n) {
+            return v;
+        }
+        use PK::*;
+        let v = match self.arena.kind(n) {
+            False | NotLast | X(_) => Tri::False,
+            True | Last | WX(_) => Tri::True,
+            Lit(l) => {
+                let v = self
+                    .asg
+                    .get((l / 2) as usize)
+                    .copied()
+                    .unwrap_or(Tri::Unknown);
+                if l % 2 == 0 { v } else { !v }
+            }
+            And(a, b) => self.node(a) & self.node(b),
+            Or(a, b) => self.node(a) | self.node(b),
+            F(a) | G(a) => self.node(a),
+            U(_, b) | R(_, b) => self.node(b),
+            FB(a, lo, _) => {
+                if lo == 0 {
+                    self.node(a)
+                } else {
+                    Tri::False
+                }
+            }
+            GB(a, lo, _) => {
+                if lo == 0 {
+                    self.node(a)
+                } else {
+                    Tri::True
+                }
+            }
+            UB(_, b, lo, _) => {
+                if lo == 0 {
+                    self.node(b)
+                } else {
+                    Tri::False
+                }
+            }
+            RB(_, b, lo, _) => {
+                if lo == 0 {
+                    self.node(b)
+                } else {
+                    Tri::True
+                }
+            }
+            Y(_) | Z(_) => self.slot(n, 0),
+            O(a) => self.node(a) | self.slot(n, 0),
+            H(a) => self.node(a) & self.slot(n, 0),
+            S(a, b) => self.node(b) | (self.node(a) & self.slot(n, 0)),
+            T(a, b) => self.node(b) & (self.node(a) | self.slot(n, 0)),
+            OB(a, lo, hi) => match self.counter(n) {
+                Some(seen) => Tri::from(seen) | if lo == 0 { self.node(a) } else { Tri::False },
+                None => {
+                    let mut v = if lo == 0 { self.node(a) } else { Tri::False };
+                    for k in lo.max(1)..=hi {
+                        v = v | self.slot(n, k - 1);
+                    }
+                    v
+                }
+            },
+            HB(a, lo, hi) => match self.counter(n) {
+                Some(seen) => Tri::from(!seen) & if lo == 0 { self.node(a) } else { Tri::True },
+                None => {
+                    let mut v = if lo == 0 { self.node(a) } else { Tri::True };
+                    for k in lo.max(1)..=hi {
+                        v = v & self.slot(n, k - 1);
+                    }
+                    v
+                }
+            },
+        };
+        self.memo.insert(n, v);
+        v
     }
 }
 
@@ -594,8 +830,8 @@ struct Step<'a> {
     res: &'a mut Residuals,
     letter: &'a [Tri],
     slots: &'a [u32],
-    node_memo: HashMap<P, (bool, ResId)>,
-    res_memo: HashMap<ResId, (bool, ResId)>,
+    node_memo: FxMap<P, (bool, ResId)>,
+    res_memo: FxMap<ResId, (bool, ResId)>,
     reads: u64,
 }
 
@@ -607,6 +843,18 @@ impl Step<'_> {
     fn mk_obl(&mut self, k: PK) -> ResId {
         let p = self.arena.mk(k);
         self.obl(p)
+    }
+
+    /// The counter of a compressed bounded past node, and whether it is set.
+    fn counter(&self, node: P) -> Option<(Counter, bool)> {
+        let s = &self.aut.slots[*self.aut.slot_of.get(&node)? as usize];
+        let c = s.counter?;
+        let v = self
+            .slots
+            .get((s.base + c.ind) as usize)
+            .copied()
+            .unwrap_or(NONE);
+        Some((c, v != NONE))
     }
 
     fn slot_lp(&mut self, node: P, k: u32) -> (bool, ResId) {
@@ -635,10 +883,10 @@ impl Step<'_> {
             for &o in term.iter() {
                 let (lo, po) = self.node_lp(o);
                 lt &= lo;
-                pt = self.res.and(pt, po);
+                pt = self.res.and(self.arena, pt, po);
             }
             l |= lt;
-            p = self.res.or(p, pt);
+            p = self.res.or(self.arena, p, pt);
         }
         self.res_memo.insert(r, (l, p));
         (l, p)
@@ -670,38 +918,38 @@ impl Step<'_> {
             And(a, b) => {
                 let (la, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
-                (la && lb, self.res.and(pa, pb))
+                (la && lb, self.res.and(self.arena, pa, pb))
             }
             Or(a, b) => {
                 let (la, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
-                (la || lb, self.res.or(pa, pb))
+                (la || lb, self.res.or(self.arena, pa, pb))
             }
             X(a) => (false, self.obl(a)),
             WX(a) => (true, self.obl(a)),
             F(a) => {
                 let (la, pa) = self.node_lp(a);
                 let o = self.obl(n);
-                (la, self.res.or(pa, o))
+                (la, self.res.or(self.arena, pa, o))
             }
             G(a) => {
                 let (la, pa) = self.node_lp(a);
                 let o = self.obl(n);
-                (la, self.res.and(pa, o))
+                (la, self.res.and(self.arena, pa, o))
             }
             U(a, b) => {
                 let (_, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
                 let o = self.obl(n);
-                let keep = self.res.and(pa, o);
-                (lb, self.res.or(pb, keep))
+                let keep = self.res.and(self.arena, pa, o);
+                (lb, self.res.or(self.arena, pb, keep))
             }
             R(a, b) => {
                 let (_, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
                 let o = self.obl(n);
-                let keep = self.res.or(pa, o);
-                (lb, self.res.and(pb, keep))
+                let keep = self.res.or(self.arena, pa, o);
+                (lb, self.res.and(self.arena, pb, keep))
             }
             FB(a, lo, hi) => {
                 let (la, pa) = self.node_lp(a);
@@ -711,7 +959,7 @@ impl Step<'_> {
                     } else {
                         RFALSE
                     };
-                    (la, self.res.or(pa, nx))
+                    (la, self.res.or(self.arena, pa, nx))
                 } else {
                     (false, self.mk_obl(FB(a, lo - 1, hi - 1)))
                 }
@@ -724,7 +972,7 @@ impl Step<'_> {
                     } else {
                         RTRUE
                     };
-                    (la, self.res.and(pa, nx))
+                    (la, self.res.and(self.arena, pa, nx))
                 } else {
                     (true, self.mk_obl(GB(a, lo - 1, hi - 1)))
                 }
@@ -738,11 +986,11 @@ impl Step<'_> {
                     } else {
                         RFALSE
                     };
-                    let keep = self.res.and(pa, nx);
-                    (lb, self.res.or(pb, keep))
+                    let keep = self.res.and(self.arena, pa, nx);
+                    (lb, self.res.or(self.arena, pb, keep))
                 } else {
                     let nx = self.mk_obl(UB(a, b, lo - 1, hi - 1));
-                    (false, self.res.and(pa, nx))
+                    (false, self.res.and(self.arena, pa, nx))
                 }
             }
             RB(a, b, lo, hi) => {
@@ -754,11 +1002,11 @@ impl Step<'_> {
                     } else {
                         RTRUE
                     };
-                    let keep = self.res.or(pa, nx);
-                    (lb, self.res.and(pb, keep))
+                    let keep = self.res.or(self.arena, pa, nx);
+                    (lb, self.res.and(self.arena, pb, keep))
                 } else {
                     let nx = self.mk_obl(RB(a, b, lo - 1, hi - 1));
-                    (true, self.res.or(pa, nx))
+                    (true, self.res.or(self.arena, pa, nx))
                 }
             }
             Y(a) | Z(a) => {
@@ -768,26 +1016,37 @@ impl Step<'_> {
             O(a) => {
                 let (la, pa) = self.node_lp(a);
                 let (ls, ps) = self.slot_lp(n, 0);
-                (la || ls, self.res.or(pa, ps))
+                (la || ls, self.res.or(self.arena, pa, ps))
             }
             H(a) => {
                 let (la, pa) = self.node_lp(a);
                 let (ls, ps) = self.slot_lp(n, 0);
-                (la && ls, self.res.and(pa, ps))
+                (la && ls, self.res.and(self.arena, pa, ps))
             }
             S(a, b) => {
                 let (la, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
                 let (ls, ps) = self.slot_lp(n, 0);
-                let keep = self.res.and(pa, ps);
-                (lb || (la && ls), self.res.or(pb, keep))
+                let keep = self.res.and(self.arena, pa, ps);
+                (lb || (la && ls), self.res.or(self.arena, pb, keep))
             }
             T(a, b) => {
                 let (la, pa) = self.node_lp(a);
                 let (lb, pb) = self.node_lp(b);
                 let (ls, ps) = self.slot_lp(n, 0);
-                let keep = self.res.or(pa, ps);
-                (lb && (la || ls), self.res.and(pb, keep))
+                let keep = self.res.or(self.arena, pa, ps);
+                (lb && (la || ls), self.res.and(self.arena, pb, keep))
+            }
+            OB(a, lo, _) | HB(a, lo, _) if self.counter(n).is_some() => {
+                let (la, pa) = self.node_lp(a);
+                debug_assert!(pa == RTRUE || pa == RFALSE, "present child");
+                let (once, seen) = self.counter(n).map_or((true, false), |(c, v)| (c.once, v));
+                let (l, p) = if once {
+                    (lo == 0 && la || seen, lo == 0 && pa == RTRUE || seen)
+                } else {
+                    ((lo != 0 || la) && !seen, (lo != 0 || pa == RTRUE) && !seen)
+                };
+                (l, Residuals::constant(p))
             }
             OB(a, lo, hi) => {
                 let (la, pa) = self.node_lp(a);
@@ -795,7 +1054,7 @@ impl Step<'_> {
                 for k in lo.max(1)..=hi {
                     let (ls, ps) = self.slot_lp(n, k - 1);
                     l |= ls;
-                    p = self.res.or(p, ps);
+                    p = self.res.or(self.arena, p, ps);
                 }
                 (l, p)
             }
@@ -805,7 +1064,7 @@ impl Step<'_> {
                 for k in lo.max(1)..=hi {
                     let (ls, ps) = self.slot_lp(n, k - 1);
                     l &= ls;
-                    p = self.res.and(p, ps);
+                    p = self.res.and(self.arena, p, ps);
                 }
                 (l, p)
             }
@@ -837,7 +1096,7 @@ impl Cache {
 
     /// Transition on a letter code, cached.
     #[inline]
-    fn next_code(&mut self, aut: &Automaton, from: u32, code: u64) -> u32 {
+    fn next_code(&mut self, aut: &Automaton, from: u32, code: Code) -> u32 {
         let from = if (from as usize) < self.states.len() {
             from
         } else {
@@ -858,7 +1117,7 @@ impl Cache {
 
     /// Build the transition `from --code-->`; returns the target and the
     /// atoms read.
-    fn compute(&mut self, aut: &Automaton, from: u32, code: u64) -> (u32, u64) {
+    fn compute(&mut self, aut: &Automaton, from: u32, code: Code) -> (u32, u64) {
         let letter = decode(code, aut.atoms);
         let key = self.states[from as usize].clone();
         let mut st = Step {
@@ -867,8 +1126,8 @@ impl Cache {
             res: &mut self.res,
             letter: &letter,
             slots: key.get(3..).unwrap_or(&[]),
-            node_memo: HashMap::new(),
-            res_memo: HashMap::new(),
+            node_memo: FxMap::default(),
+            res_memo: FxMap::default(),
             reads: 0,
         };
         let (lt, pt) = st.res_lp(key[1]);
@@ -882,6 +1141,31 @@ impl Cache {
                 PK::Y(a) | PK::Z(a) => {
                     let (_, pa) = st.node_lp(a);
                     new_key.push(pa);
+                }
+                PK::OB(a, ..) | PK::HB(a, ..) if s.counter.is_some() => {
+                    let c = s.counter.unwrap_or(Counter {
+                        ind: 0,
+                        glen: 0,
+                        once: true,
+                    });
+                    let (_, pa) = st.node_lp(a);
+                    let old = |k: u32| st.slots.get((s.base + k) as usize).copied();
+                    let moving_in = if c.ind == 0 { Some(pa) } else { old(c.ind - 1) };
+                    let count = old(c.ind).unwrap_or(NONE);
+                    if c.ind > 0 {
+                        new_key.push(pa);
+                        for k in 1..c.ind {
+                            new_key.push(old(k - 1).unwrap_or(s.init));
+                        }
+                    }
+                    let hit = moving_in == Some(if c.once { RTRUE } else { RFALSE });
+                    new_key.push(if hit {
+                        0
+                    } else if count == NONE || count + 1 >= c.glen {
+                        NONE
+                    } else {
+                        count + 1
+                    });
                 }
                 PK::OB(a, ..) | PK::HB(a, ..) => {
                     let (_, pa) = st.node_lp(a);
@@ -923,66 +1207,135 @@ impl Cache {
         self.compute(aut, q, 0).1
     }
 
-    /// Compute liveness for `q` and every state in its two-valued closure.
+    /// Liveness of `q` when it is decided without a search: known already,
+    /// `t`-accepting (the empty continuation), or a `t` residual of false
+    /// (no continuation) or true (any one-step continuation).
+    fn quick_live(&self, q: u32) -> Option<bool> {
+        let info = self.info[q as usize];
+        match info.live {
+            1 => return Some(true),
+            2 => return Some(false),
+            _ => {}
+        }
+        if info.acc & (ACC_T | START) == ACC_T {
+            return Some(true);
+        }
+        match self.states[q as usize].get(1).copied() {
+            Some(RFALSE) => Some(false),
+            Some(RTRUE) => Some(true),
+            _ => None,
+        }
+    }
+
+    /// Decide whether a `t`-accepting state is reachable from `q` over
+    /// two-valued letters, lazily: a depth-first search that stops at the
+    /// first accepting state and at each state first tries a *goal letter*
+    /// (one that makes the `t` residual true if the trace ended right
+    /// after it, found by a small DPLL over the residual's value-if-last,
+    /// [`Self::goal_letter`]), and only then the other letters over the
+    /// state's support, in order. Live states are found after a few
+    /// transitions whatever the number of atoms; only a proof that `q` is
+    /// dead visits its whole reachable closure (deciding LTLf
+    /// satisfiability is PSPACE-complete, so some search is unavoidable).
+    /// Found live: the states on the search path are live. Not found:
+    /// every visited state is dead (its whole closure was explored).
     fn ensure_live(&mut self, aut: &Automaton, q: u32) {
-        if self.info[q as usize].live != 0 {
+        if let Some(b) = self.quick_live(q) {
+            self.info[q as usize].live = if b { 1 } else { 2 };
             return;
         }
-        let mut index: HashMap<u32, usize> = HashMap::new();
-        let mut order: Vec<u32> = Vec::new();
-        let mut edges: Vec<Vec<u32>> = Vec::new();
-        let mut stack = vec![q];
-        index.insert(q, 0);
-        order.push(q);
-        edges.push(Vec::new());
-        while let Some(s) = stack.pop() {
-            let supp = self.support(aut, s);
-            let si = index[&s];
-            for code in two_valued_codes(supp, aut.atoms) {
-                let t = self.next_code(aut, s, code);
-                edges[si].push(t);
-                if self.info[t as usize].live == 0 && !index.contains_key(&t) {
-                    index.insert(t, order.len());
-                    order.push(t);
-                    edges.push(Vec::new());
-                    stack.push(t);
-                }
-            }
+        struct Frame {
+            state: u32,
+            bits: Vec<usize>,
+            next: u128,
+            goal_tried: bool,
         }
-        // Backward propagation from accepting or already-live states.
-        let mut live = vec![false; order.len()];
-        let mut rev: Vec<Vec<usize>> = vec![Vec::new(); order.len()];
-        let mut work = Vec::new();
-        for (i, &s) in order.iter().enumerate() {
-            let info = self.info[s as usize];
-            if info.acc & (ACC_T | START) == ACC_T {
-                live[i] = true;
+        let frame = |c: &mut Cache, s: u32| {
+            let supp = c.support(aut, s);
+            Frame {
+                state: s,
+                bits: (0..aut.atoms).filter(|&k| supp >> k & 1 == 1).collect(),
+                next: 0,
+                goal_tried: false,
             }
-            for &t in &edges[i] {
-                match index.get(&t) {
-                    Some(&j) => rev[j].push(i),
-                    None => {
-                        if self.info[t as usize].live == 1 {
-                            live[i] = true;
-                        }
+        };
+        let mut visited: std::collections::HashSet<u32> = std::collections::HashSet::new();
+        visited.insert(q);
+        let mut stack = vec![frame(self, q)];
+        let mut found = false;
+        'search: while let Some(top) = stack.last_mut() {
+            let s = top.state;
+            let code = if !top.goal_tried {
+                top.goal_tried = true;
+                match self.goal_letter(aut, s) {
+                    Some(c) => c,
+                    None => continue,
+                }
+            } else if top.next < 1u128 << top.bits.len() {
+                let c = mask_code(&top.bits, top.next);
+                top.next += 1;
+                c
+            } else {
+                stack.pop();
+                continue;
+            };
+            let t = self.next_code(aut, s, code);
+            match self.quick_live(t) {
+                Some(true) => {
+                    self.info[t as usize].live = 1;
+                    found = true;
+                    break 'search;
+                }
+                Some(false) => {}
+                None => {
+                    if visited.insert(t) {
+                        let f = frame(self, t);
+                        stack.push(f);
                     }
                 }
             }
-            if live[i] {
-                work.push(i);
+        }
+        if found {
+            for f in &stack {
+                self.info[f.state as usize].live = 1;
+            }
+        } else {
+            for s in visited {
+                self.info[s as usize].live = 2;
             }
         }
-        while let Some(j) = work.pop() {
-            for &i in &rev[j] {
-                if !live[i] {
-                    live[i] = true;
-                    work.push(i);
-                }
-            }
-        }
-        for (i, &s) in order.iter().enumerate() {
-            self.info[s as usize].live = if live[i] { 1 } else { 2 };
-        }
+    }
+
+    /// A two-valued letter after which, from `q`, the formula would be true
+    /// if the trace ended there, or `None` if there is none (or the DPLL
+    /// budget ran out; the caller then enumerates letters). The value-if-
+    /// last of `q`'s `t` residual is a positive function of the letter's
+    /// literals, evaluated in Kleene logic under a partial assignment:
+    /// `True` means every completion makes it true.
+    fn goal_letter(&mut self, aut: &Automaton, q: u32) -> Option<Code> {
+        let supp = self.support(aut, q);
+        let bits: Vec<usize> = (0..aut.atoms).filter(|&k| supp >> k & 1 == 1).collect();
+        let key = &self.states[q as usize];
+        let mut ev = LastValue {
+            aut,
+            arena: &self.arena,
+            res: &self.res,
+            slots: key.get(3..).unwrap_or(&[]),
+            asg: vec![Tri::Unknown; aut.atoms],
+            memo: FxMap::default(),
+        };
+        let root = key[1];
+        let mut budget = 1u32 << 14;
+        let ok = dpll(&mut ev, root, &bits, 0, &mut budget);
+        ok.then(|| {
+            ev.asg
+                .iter()
+                .enumerate()
+                .rev()
+                .fold(0 as Code, |c, (_, &v)| {
+                    c * 3 + if v == Tri::True { 1 } else { 0 }
+                })
+        })
     }
 
     /// Whether every continuation keeps `t` accepting. By monotonicity of
@@ -1068,6 +1421,18 @@ pub struct MonitorState {
     steps: usize,
     first_dead: Option<usize>,
     last: Option<PrefixVerdict>,
+    /// The first short row read: `(step, values found)`.
+    short: Option<(usize, usize)>,
+}
+
+impl MonitorState {
+    const START: MonitorState = MonitorState {
+        state: StateId(0),
+        steps: 0,
+        first_dead: None,
+        last: None,
+        short: None,
+    };
 }
 
 /// Reads one trace step by step. Borrows the automaton and a cache, so one
@@ -1090,23 +1455,13 @@ impl<'a> Monitor<'a> {
         Monitor {
             aut,
             cache,
-            st: MonitorState {
-                state: StateId(0),
-                steps: 0,
-                first_dead: None,
-                last: None,
-            },
+            st: MonitorState::START,
         }
     }
 
     /// Back to the start of a (new) trace.
     pub fn reset(&mut self) {
-        self.st = MonitorState {
-            state: StateId(0),
-            steps: 0,
-            first_dead: None,
-            last: None,
-        };
+        self.st = MonitorState::START;
     }
 
     /// The current position.
@@ -1122,7 +1477,7 @@ impl<'a> Monitor<'a> {
     }
 
     #[inline]
-    fn advance(&mut self, code: u64) -> PrefixVerdict {
+    fn advance(&mut self, code: Code) -> PrefixVerdict {
         let next = self.cache.next_code(self.aut, self.st.state.0, code);
         self.st.state = StateId(next);
         self.st.steps += 1;
@@ -1134,12 +1489,48 @@ impl<'a> Monitor<'a> {
         v
     }
 
-    /// Read one step: one value per atom in `formula.atoms()` order
-    /// (missing values count as unknown; extra values are ignored).
+    /// Record a short row (the first one) for [`finish`](Monitor::finish).
+    #[inline]
+    fn note_short(&mut self, found: usize) {
+        if self.st.short.is_none() {
+            self.st.short = Some((self.st.steps, found));
+        }
+    }
+
+    /// Read one step: one value per atom in `formula.atoms()` order (extra
+    /// values are ignored).
+    ///
+    /// **Short rows.** A row with fewer values than the formula has atoms
+    /// is an error, on every path: [`try_step`](Monitor::try_step) returns
+    /// it at once; `step` (which cannot fail, for the hot path) reads the
+    /// missing values as unknown — so the row can never help approve — and
+    /// records the error, which [`finish`](Monitor::finish) then returns;
+    /// [`Automaton::check`], [`crate::check`] and [`crate::holds`] reject
+    /// the trace.
     #[inline]
     pub fn step(&mut self, valuation: &[Tri]) -> PrefixVerdict {
+        if valuation.len() < self.aut.atoms {
+            self.note_short(valuation.len());
+        }
         let code = self.aut.code(valuation);
         self.advance(code)
+    }
+
+    /// [`step`](Monitor::step), but a short row is an error here and now
+    /// (the monitor does not move).
+    ///
+    /// # Errors
+    /// [`TraceError::ShortStep`] for a row with fewer values than atoms.
+    #[inline]
+    pub fn try_step(&mut self, valuation: &[Tri]) -> Result<PrefixVerdict, TraceError> {
+        if valuation.len() < self.aut.atoms {
+            return Err(TraceError::ShortStep {
+                step: self.st.steps,
+                found: valuation.len(),
+                expected: self.aut.atoms,
+            });
+        }
+        Ok(self.step(valuation))
     }
 
     /// Read one step, asking `value` for each atom.
@@ -1150,10 +1541,24 @@ impl<'a> Monitor<'a> {
     }
 
     /// Read one step from a global valuation: atom `k` of this formula has
-    /// the value `global[map[k]]` (missing entries count as unknown).
+    /// the value `global[map[k]]`. A missing entry (a short `map`, or an
+    /// index past `global`) is a short row: read as unknown and reported
+    /// by [`finish`](Monitor::finish), as for [`step`](Monitor::step).
     #[inline]
     pub fn step_mapped(&mut self, global: &[Tri], map: &[u32]) -> PrefixVerdict {
-        let code = self.aut.code_mapped(global, map);
+        let mut found = self.aut.atoms;
+        let code = self
+            .aut
+            .code_of(|k| match map.get(k).and_then(|&g| global.get(g as usize)) {
+                Some(&v) => v,
+                None => {
+                    found = found.min(k);
+                    Tri::Unknown
+                }
+            });
+        if found < self.aut.atoms {
+            self.note_short(found);
+        }
         self.advance(code)
     }
 
@@ -1186,38 +1591,169 @@ impl<'a> Monitor<'a> {
     /// # Errors
     /// [`TraceError::Empty`] if no step was read.
     pub fn finish(&self) -> Result<FinalReport, TraceError> {
-        if self.st.steps == 0 {
-            return Err(TraceError::Empty);
+        finish(self.aut, self.cache, &self.st)
+    }
+}
+
+/// The final report of a monitor at `st`.
+fn finish(aut: &Automaton, cache: &Cache, st: &MonitorState) -> Result<FinalReport, TraceError> {
+    if st.steps == 0 {
+        return Err(TraceError::Empty);
+    }
+    if let Some((step, found)) = st.short {
+        return Err(TraceError::ShortStep {
+            step,
+            found,
+            expected: aut.atoms,
+        });
+    }
+    let acc = cache.info.get(st.state.0 as usize).map_or(0, |i| i.acc);
+    let value = if acc & ACC_T != 0 {
+        Tri::True
+    } else if acc & ACC_F != 0 {
+        Tri::False
+    } else {
+        Tri::Unknown
+    };
+    let last = st.steps - 1;
+    let (earliest, kind) = match value {
+        Tri::True => (None, None),
+        Tri::False => match st.first_dead {
+            Some(i) => (Some(i), Some(ViolationKind::Prefix)),
+            None => (Some(last), Some(ViolationKind::End)),
+        },
+        Tri::Unknown => (
+            Some(st.first_dead.unwrap_or(last)),
+            Some(ViolationKind::Ambiguous),
+        ),
+    };
+    Ok(FinalReport {
+        verdict: Verdict::from_tri(value),
+        earliest_violation: earliest,
+        kind,
+        steps: st.steps,
+    })
+}
+
+/// A monitor that owns its cache and shares its automaton through an
+/// [`Arc`](std::sync::Arc), so it can live in a struct (a robot
+/// controller's state, a streaming session) without borrowing: feed it one
+/// state valuation at a time with [`step`](StreamMonitor::step).
+///
+/// Short rows follow the one rule of [`Monitor::step`]: here `step`
+/// returns the error at once (the monitor does not move).
+///
+/// ```
+/// use std::sync::Arc;
+/// use panelshield_ltl::{parse, Automaton, PrefixVerdict, StreamMonitor, Tri};
+///
+/// struct Controller {
+///     rule: StreamMonitor,
+/// }
+/// let f = parse("G (start -> O ready)")?;
+/// let aut = Arc::new(Automaton::new(&f)?);
+/// let mut c = Controller { rule: StreamMonitor::new(aut) };
+/// // atoms in f.atoms() order: start, ready
+/// assert_eq!(c.rule.step(&[Tri::False, Tri::False])?, PrefixVerdict::PresumablyTrue);
+/// assert_eq!(c.rule.step(&[Tri::False, Tri::True])?, PrefixVerdict::SatisfiedForGood);
+/// assert!(c.rule.step(&[Tri::True]).is_err()); // a short row
+/// assert_eq!(c.rule.finish()?.verdict, panelshield_ltl::Verdict::Satisfied);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct StreamMonitor {
+    aut: std::sync::Arc<Automaton>,
+    cache: Cache,
+    st: MonitorState,
+}
+
+impl StreamMonitor {
+    /// A monitor at the start of a trace, with a fresh cache.
+    #[must_use]
+    pub fn new(aut: std::sync::Arc<Automaton>) -> StreamMonitor {
+        let cache = aut.create_cache();
+        StreamMonitor {
+            aut,
+            cache,
+            st: MonitorState::START,
         }
-        let acc = self
-            .cache
-            .info
-            .get(self.st.state.0 as usize)
-            .map_or(0, |i| i.acc);
-        let value = if acc & ACC_T != 0 {
-            Tri::True
-        } else if acc & ACC_F != 0 {
-            Tri::False
-        } else {
-            Tri::Unknown
+    }
+
+    /// A monitor reusing `cache` (one built for another automaton is
+    /// replaced by a fresh one).
+    #[must_use]
+    pub fn with_cache(aut: std::sync::Arc<Automaton>, mut cache: Cache) -> StreamMonitor {
+        aut.prepare(&mut cache);
+        StreamMonitor {
+            aut,
+            cache,
+            st: MonitorState::START,
+        }
+    }
+
+    fn with<R>(&mut self, f: impl FnOnce(&mut Monitor<'_>) -> R) -> R {
+        let mut m = Monitor {
+            aut: &self.aut,
+            cache: &mut self.cache,
+            st: self.st,
         };
-        let last = self.st.steps - 1;
-        let (earliest, kind) = match value {
-            Tri::True => (None, None),
-            Tri::False => match self.st.first_dead {
-                Some(i) => (Some(i), Some(ViolationKind::Prefix)),
-                None => (Some(last), Some(ViolationKind::End)),
-            },
-            Tri::Unknown => (
-                Some(self.st.first_dead.unwrap_or(last)),
-                Some(ViolationKind::Ambiguous),
-            ),
-        };
-        Ok(FinalReport {
-            verdict: Verdict::from_tri(value),
-            earliest_violation: earliest,
-            kind,
-            steps: self.st.steps,
-        })
+        let r = f(&mut m);
+        self.st = m.st;
+        r
+    }
+
+    /// Read one step (one value per atom, in `formula.atoms()` order).
+    ///
+    /// # Errors
+    /// [`TraceError::ShortStep`] for a row with fewer values than atoms.
+    pub fn step(&mut self, valuation: &[Tri]) -> Result<PrefixVerdict, TraceError> {
+        self.with(|m| m.try_step(valuation))
+    }
+
+    /// Read one step, asking `value` for each atom.
+    pub fn step_with(&mut self, value: impl FnMut(AtomId) -> Tri) -> PrefixVerdict {
+        self.with(|m| m.step_with(value))
+    }
+
+    /// The final report for the trace read so far.
+    ///
+    /// # Errors
+    /// [`TraceError::Empty`] if no step was read.
+    pub fn finish(&self) -> Result<FinalReport, TraceError> {
+        finish(&self.aut, &self.cache, &self.st)
+    }
+
+    /// Back to the start of a (new) trace; the cache is kept.
+    pub fn reset(&mut self) {
+        self.st = MonitorState::START;
+    }
+
+    /// Steps read so far.
+    #[must_use]
+    pub fn steps(&self) -> usize {
+        self.st.steps
+    }
+
+    /// The verdict after the last step (`None` before the first).
+    #[must_use]
+    pub fn verdict(&self) -> Option<PrefixVerdict> {
+        self.st.last
+    }
+
+    /// The value at step 0 if the trace ended now (`None` before the first step).
+    pub fn value_if_ended(&mut self) -> Option<Tri> {
+        self.with(|m| m.value_if_ended())
+    }
+
+    /// The automaton.
+    #[must_use]
+    pub fn automaton(&self) -> &std::sync::Arc<Automaton> {
+        &self.aut
+    }
+
+    /// Give back the cache (to reuse it for another monitor).
+    #[must_use]
+    pub fn into_cache(self) -> Cache {
+        self.cache
     }
 }

@@ -86,7 +86,29 @@ pub fn explain<S: AsRef<[Tri]>>(
         return Ok(None);
     }
     let w = Walker { f, ev: &ev };
-    let e = w.not_true(f.root(), 0);
+    // The walk recurses once per level of the tree it descends, with a
+    // large frame; a formula deeper than a typical stack allows (up to
+    // MAX_TREE_DEPTH, from a long chain `a | b | …`) is walked on a
+    // thread of its own with a stack sized for it, so no caller's stack
+    // can overflow.
+    let depth = f.depth();
+    let e = if depth <= SHALLOW {
+        w.not_true(f.root(), 0)
+    } else {
+        std::thread::scope(|s| {
+            std::thread::Builder::new()
+                .stack_size(depth.saturating_mul(FRAME_BYTES) + (1 << 20))
+                .spawn_scoped(s, || w.not_true(f.root(), 0))
+                .ok()
+                .and_then(|h| h.join().ok())
+        })
+        .unwrap_or_else(|| E {
+            node: f.root(),
+            step: 0,
+            cause: "the formula is not true at step 0 (it is too deep to explain further)"
+                .to_owned(),
+        })
+    };
     Ok(Some(Explanation {
         node: e.node,
         span: f.node(e.node).span.clone(),
@@ -95,6 +117,11 @@ pub fn explain<S: AsRef<[Tri]>>(
         cause: e.cause,
     }))
 }
+
+/// Trees up to this depth are walked on the caller's stack.
+const SHALLOW: usize = 64;
+/// A generous bound on one level of the walk's recursion (debug builds).
+const FRAME_BYTES: usize = 16 << 10;
 
 struct E {
     node: NodeId,

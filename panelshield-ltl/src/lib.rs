@@ -18,7 +18,8 @@
 //!   allocation (a counting-allocator test checks this).
 //! * **No panics, bounded recursion.** Every input is either accepted or
 //!   rejected with an error carrying a byte span; nesting deeper than
-//!   [`MAX_DEPTH`] is an error, not a stack overflow. Empty traces are an
+//!   [`MAX_DEPTH`] (or a tree deeper than [`MAX_TREE_DEPTH`]) is an error,
+//!   not a stack overflow. Empty traces are an
 //!   error ([`TraceError::Empty`]).
 //! * **Round trip.** `parse(&f.to_string())` equals `f` (modulo spans) for
 //!   every formula (property test and fuzz target).
@@ -111,8 +112,11 @@
 //! * Comparisons are opaque propositions: the crate does not know that
 //!   `speed <= 50` implies `speed <= 60`. Satisfiability and implication
 //!   ([`is_satisfiable`], [`implies`]) treat every atom as independent.
-//! * [`MAX_DEPTH`] (256) bounds the nesting depth; [`MAX_BOUND`] (4096) the
-//!   bounds.
+//! * [`MAX_DEPTH`] (256) bounds the nesting depth (parentheses, unary and
+//!   right-associative operators); the operands of a left-associative
+//!   chain such as `a | b | c` do not nest, and [`MAX_TREE_DEPTH`] (1024)
+//!   bounds the depth of the tree they build. [`MAX_BOUND`] (4096) bounds
+//!   the bounds.
 //!
 //! # Semantics
 //!
@@ -204,18 +208,26 @@
 //! `and` over steps). A DFA state is a pair of canonical residual
 //! obligations plus the memory of the past operators; states and
 //! transitions are built lazily and cached in a [`Cache`], in the spirit of
-//! regex-automata's hybrid engine. Each cached state also records whether
-//! a true-accepting state is still reachable (computed once for a whole
-//! closure of states), so a verdict is a table lookup. One [`Automaton`]
-//! is immutable and can be shared; a [`Cache`] is per thread and reused
-//! across traces. See the `automaton` module source for the construction's
-//! invariants.
+//! regex-automata's hybrid engine. Bounded operators are not unrolled into
+//! states: a pending `F[0,k] φ` is one deadline (nested deadlines of one
+//! operator are merged, keeping the earliest), and a bounded past window
+//! over a present-time child is a last-seen counter. Whether a
+//! true-accepting state is still reachable is decided per state on demand
+//! by a goal-directed search (a letter that would make the formula true if
+//! the trace stopped, found by a small DPLL, is tried first), never by
+//! enumerating the alphabet; the verdict is then a table lookup. One
+//! [`Automaton`] is immutable and can be shared; a [`Cache`] is per thread
+//! and reused across traces; a [`StreamMonitor`] owns its cache and an
+//! `Arc` of the automaton, for streaming use. See the `automaton` module
+//! source and the crate README for the construction's invariants and why
+//! the earliest index stays exact.
 //!
-//! Limits: at most [`MAX_ATOMS`] atoms per compiled formula; liveness
-//! analysis enumerates the two-valued letters over the atoms a state reads,
-//! so its cost grows as `2^atoms` per state. Translating LTLf to a DFA is
-//! doubly exponential in the worst case; rule formulas of the usual shapes
-//! have a handful of states.
+//! Limits: at most [`MAX_ATOMS`] (64) atoms per compiled formula. Deciding
+//! that a prefix is bad is PSPACE-hard in general, so proving a state dead
+//! explores its reachable closure; translating LTLf to a DFA is doubly
+//! exponential in the worst case, and bounded windows with a lower bound
+//! `lo > 0` cost `2^lo` states. Rule formulas of the usual shapes have a
+//! handful of states, and bounds up to [`MAX_BOUND`] are linear.
 //!
 //! Explanations ([`explain`]) are computed from the formula's structure and
 //! the reference values on the trace, independently of the automaton.
@@ -229,6 +241,7 @@ mod pnode;
 mod print;
 mod residual;
 mod sat;
+pub mod selfcheck;
 mod semantics;
 mod tri;
 
@@ -237,10 +250,10 @@ pub use ast::{
 };
 pub use automaton::{
     Automaton, Cache, CompileError, FinalReport, MAX_ATOMS, Monitor, MonitorState, PrefixVerdict,
-    StateId, Verdict, ViolationKind,
+    StateId, StreamMonitor, Verdict, ViolationKind,
 };
 pub use explain::{CheckError, Explanation, Report, check, explain};
-pub use parse::{MAX_BOUND, MAX_DEPTH, ParseError, parse};
+pub use parse::{MAX_BOUND, MAX_DEPTH, MAX_TREE_DEPTH, ParseError, parse};
 pub use print::{binary_symbol, unary_symbol};
 pub use sat::{are_disjoint, equivalent, find_model, implies, is_satisfiable, jointly_satisfiable};
 pub use semantics::{Evaluation, TraceError, evaluate, holds};

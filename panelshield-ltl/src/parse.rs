@@ -1,10 +1,14 @@
 //! Hand-written lexer and precedence-climbing parser.
 //!
 //! The parser is a plain recursive descent over a token vector. Recursion is
-//! guarded by [`MAX_DEPTH`]: both the nesting of the source (parentheses,
-//! unary chains, right-associative chains) and the depth of the resulting
-//! tree are limited, so every later pass (printer, translation) recurses at
-//! most `MAX_DEPTH` levels and no input can overflow the stack.
+//! guarded by [`MAX_DEPTH`], the nesting of the source (parentheses, unary
+//! chains, right-associative chains: what the parser recurses on). A
+//! left-associative chain `a | b | c | …` is read by a loop, not by
+//! recursion, so it does not count as nesting; it still builds a tree one
+//! level deeper per operand, and that depth is bounded separately by
+//! [`MAX_TREE_DEPTH`], so every later pass (printer, translation,
+//! explanation) recurses at most that many levels and no input can
+//! overflow the stack.
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -13,10 +17,18 @@ use crate::ast::{
     Atom, AtomId, AtomValue, BinaryOp, Bounds, CmpOp, Formula, Node, NodeId, NodeKind, UnaryOp,
 };
 
-/// Maximum nesting depth of a formula (tree depth, and nesting of
-/// parentheses and operators in the source). Deeper input is a
-/// [`ParseError`], never a stack overflow.
+/// Maximum nesting depth of a formula: parentheses, unary operators and
+/// right-associative operators (`U W S R M T`) inside one another. The
+/// operands of a left-associative chain (`a & b & c`, `a | b | c`,
+/// `a -> b -> c`) do not nest. Deeper input is a [`ParseError`], never a
+/// stack overflow.
 pub const MAX_DEPTH: usize = 256;
+
+/// Maximum depth of the syntax tree. A left-associative chain of `k`
+/// operands is a tree `k` levels deep (`((a | b) | c) | …`), so this bounds
+/// chains (about a thousand operands; parenthesise longer ones into
+/// groups) and keeps every recursive pass within a small stack.
+pub const MAX_TREE_DEPTH: usize = 1024;
 
 /// Largest bound accepted in `F[a,b]`, `G[a,b]`, `O[a,b]`, `H[a,b]`,
 /// `U[a,b]`. Bounds are steps; the monitor's state grows with them.
@@ -341,10 +353,14 @@ impl<'s> Parser<'s> {
             NodeKind::Binary(_, a, b) => self.depth[a.index()].max(self.depth[b.index()]),
             _ => 0,
         };
-        if usize::from(d) > MAX_DEPTH {
+        if usize::from(d) > MAX_TREE_DEPTH {
             return Err(ParseError::new(
                 span,
-                format!("formula nested deeper than {MAX_DEPTH} levels"),
+                format!(
+                    "formula too deep: its syntax tree has more than {MAX_TREE_DEPTH} levels \
+                     (each operand of a chain such as `a | b | c` adds one; group a long \
+                     chain with parentheses)"
+                ),
             ));
         }
         self.nodes.push(Node { kind, span });

@@ -10,8 +10,6 @@
 //! ("atom p is false"). The automaton works on those two formulas with
 //! ordinary two-valued reasoning.
 
-use std::collections::HashMap;
-
 use crate::ast::{BinaryOp, Formula, NodeKind, UnaryOp};
 
 /// Id of a positive node.
@@ -105,14 +103,14 @@ impl PK {
 #[derive(Clone, Debug)]
 pub(crate) struct Arena {
     pub(crate) nodes: Vec<PK>,
-    map: HashMap<PK, P>,
+    map: crate::residual::FxMap<PK, P>,
 }
 
 impl Arena {
     pub(crate) fn new() -> Arena {
         let mut a = Arena {
             nodes: Vec::new(),
-            map: HashMap::new(),
+            map: crate::residual::FxMap::default(),
         };
         a.intern(PK::False);
         a.intern(PK::True);

@@ -5,13 +5,59 @@
 //! terms, each term a set of positive nodes that must all hold at the
 //! current step. Every positive formula built by progression is monotone
 //! (negation-free), and a monotone Boolean function has exactly one
-//! antichain of minimal terms, so this representation is canonical: two
-//! residuals are equal as functions iff their ids are equal. That makes
-//! the set of DFA states finite and small.
+//! antichain of minimal terms, so this representation is canonical for
+//! the nodes taken as independent variables.
+//!
+//! Nodes are not always independent: `F[0,3] q` implies `F[0,5] q`, and a
+//! monitor of `G(p -> F[0,B] q)` collects one such deadline per trigger.
+//! So absorption also uses the implications between bounded nodes of the
+//! same operator and operands whose windows nest ([`implies`]): inside a
+//! term the weaker obligation is dropped (`F[0,3] q ∧ F[0,5] q` is
+//! `F[0,3] q`, the earliest pending deadline), and a term that implies
+//! another term is dropped from the disjunction. Both rewrites are
+//! equivalences, so every residual still denotes exactly the function it
+//! was built as; they keep the number of residuals linear in the bound
+//! where it was exponential.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::pnode::P;
+use crate::pnode::{Arena, P, PK};
+
+/// FxHash-style hasher for the crate's integer-keyed maps (transition
+/// table, interning, memos): much cheaper than SipHash, and the keys are
+/// not attacker-chosen hash-flooding material (ids the crate assigns).
+#[derive(Default, Clone, Copy)]
+pub(crate) struct Fx(u64);
+
+impl Hasher for Fx {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(c);
+            self.write_u64(u64::from_le_bytes(w));
+        }
+        for &b in chunks.remainder() {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(u64::from(i));
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_u128(&mut self, i: u128) {
+        self.write_u64(i as u64);
+        self.write_u64((i >> 64) as u64);
+    }
+}
+
+pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<Fx>>;
 
 /// Id of an interned residual.
 pub(crate) type ResId = u32;
@@ -26,18 +72,18 @@ type Dnf = Box<[Term]>;
 #[derive(Clone, Debug)]
 pub(crate) struct Residuals {
     list: Vec<Dnf>,
-    map: HashMap<Dnf, ResId>,
-    and_memo: HashMap<(ResId, ResId), ResId>,
-    or_memo: HashMap<(ResId, ResId), ResId>,
+    map: FxMap<Dnf, ResId>,
+    and_memo: FxMap<(ResId, ResId), ResId>,
+    or_memo: FxMap<(ResId, ResId), ResId>,
 }
 
 impl Residuals {
     pub(crate) fn new() -> Residuals {
         let mut r = Residuals {
             list: Vec::new(),
-            map: HashMap::new(),
-            and_memo: HashMap::new(),
-            or_memo: HashMap::new(),
+            map: FxMap::default(),
+            and_memo: FxMap::default(),
+            or_memo: FxMap::default(),
         };
         r.intern(Vec::new());
         r.intern(vec![Vec::new()]);
@@ -73,7 +119,7 @@ impl Residuals {
         self.intern(vec![vec![p]])
     }
 
-    pub(crate) fn or(&mut self, a: ResId, b: ResId) -> ResId {
+    pub(crate) fn or(&mut self, ar: &Arena, a: ResId, b: ResId) -> ResId {
         if a == RTRUE || b == RTRUE {
             return RTRUE;
         }
@@ -89,12 +135,12 @@ impl Residuals {
         }
         let mut terms: Vec<Vec<P>> = self.terms(a).iter().map(|t| t.to_vec()).collect();
         terms.extend(self.terms(b).iter().map(|t| t.to_vec()));
-        let r = self.intern(minimize(terms));
+        let r = self.intern(minimize(ar, terms));
         self.or_memo.insert(key, r);
         r
     }
 
-    pub(crate) fn and(&mut self, a: ResId, b: ResId) -> ResId {
+    pub(crate) fn and(&mut self, ar: &Arena, a: ResId, b: ResId) -> ResId {
         if a == RFALSE || b == RFALSE {
             return RFALSE;
         }
@@ -114,7 +160,7 @@ impl Residuals {
                 terms.push(union(x, y));
             }
         }
-        let r = self.intern(minimize(terms));
+        let r = self.intern(minimize(ar, terms));
         self.and_memo.insert(key, r);
         r
     }
@@ -146,6 +192,28 @@ fn union(x: &[P], y: &[P]) -> Vec<P> {
     out
 }
 
+/// Whether node `a` implies node `b` at every step of every finite trace,
+/// by a syntactic rule: equal nodes, or bounded nodes of one operator over
+/// the same operands whose windows nest (the existential ones `F[..]`,
+/// `U[..]` get weaker with a wider window, the universal ones `G[..]`,
+/// `R[..]` stronger), or a bounded node against its unbounded form.
+/// Sound, not complete: `false` only means "not known".
+pub(crate) fn implies(ar: &Arena, a: P, b: P) -> bool {
+    use PK::*;
+    if a == b {
+        return true;
+    }
+    match (ar.kind(a), ar.kind(b)) {
+        (FB(x, l1, h1), FB(y, l2, h2)) => x == y && l2 <= l1 && h1 <= h2,
+        (GB(x, l1, h1), GB(y, l2, h2)) => x == y && l1 <= l2 && h2 <= h1,
+        (UB(x, u, l1, h1), UB(y, v, l2, h2)) => x == y && u == v && l2 <= l1 && h1 <= h2,
+        (RB(x, u, l1, h1), RB(y, v, l2, h2)) => x == y && u == v && l1 <= l2 && h2 <= h1,
+        (FB(x, ..), F(y)) | (G(x), GB(y, ..)) => x == y,
+        (UB(x, u, ..), U(y, v)) | (R(x, u), RB(y, v, ..)) => x == y && u == v,
+        _ => false,
+    }
+}
+
 /// Whether sorted `small` is a subset of sorted `big`.
 fn subset(small: &[P], big: &[P]) -> bool {
     let mut j = 0;
@@ -161,16 +229,81 @@ fn subset(small: &[P], big: &[P]) -> bool {
     true
 }
 
-/// Sort, deduplicate and drop every term that contains another (absorption).
-fn minimize(mut terms: Vec<Vec<P>>) -> Vec<Vec<P>> {
+/// Whether the conjunction `t` implies the conjunction `k`: every node of
+/// `k` is implied by some node of `t` (the subset test when no bounded
+/// nodes are involved).
+fn term_implies(ar: &Arena, t: &[P], k: &[P]) -> bool {
+    k.iter().all(|&o| t.iter().any(|&s| implies(ar, s, o)))
+}
+
+/// Drop every node of a sorted term that another node of it implies.
+fn reduce_term(ar: &Arena, t: &mut Vec<P>) {
+    if t.len() < 2 {
+        return;
+    }
+    let keep: Vec<bool> = t
+        .iter()
+        .enumerate()
+        .map(|(i, &o)| {
+            !t.iter()
+                .enumerate()
+                .any(|(j, &s)| j != i && implies(ar, s, o) && (!implies(ar, o, s) || j < i))
+        })
+        .collect();
+    let mut i = 0;
+    t.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
+}
+
+/// Reduce every term, sort, deduplicate and drop every term that implies
+/// another one (absorption: `x ∨ (x ∧ y)` is `x`).
+fn minimize(ar: &Arena, mut terms: Vec<Vec<P>>) -> Vec<Vec<P>> {
+    let bounded = terms.iter().flatten().any(|&o| {
+        matches!(
+            ar.kind(o),
+            PK::FB(..) | PK::GB(..) | PK::UB(..) | PK::RB(..)
+        )
+    });
+    if !bounded {
+        // Without bounded nodes `implies` is equality: plain absorption,
+        // shorter terms first (only a shorter term can be a subset).
+        terms.sort_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
+        terms.dedup();
+        let mut kept: Vec<Vec<P>> = Vec::with_capacity(terms.len());
+        for t in terms {
+            if !kept.iter().any(|k| subset(k, &t)) {
+                kept.push(t);
+            }
+        }
+        kept.sort();
+        return kept;
+    }
+    for t in &mut terms {
+        reduce_term(ar, t);
+    }
     terms.sort_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
     terms.dedup();
-    let mut kept: Vec<Vec<P>> = Vec::with_capacity(terms.len());
-    for t in terms {
-        if !kept.iter().any(|k| subset(k, &t)) {
-            kept.push(t);
+    let n = terms.len();
+    let mut dropped = vec![false; n];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j
+                && !dropped[j]
+                && term_implies(ar, &terms[i], &terms[j])
+                && (!term_implies(ar, &terms[j], &terms[i]) || j < i)
+            {
+                dropped[i] = true;
+                break;
+            }
         }
     }
+    let mut kept: Vec<Vec<P>> = terms
+        .into_iter()
+        .zip(dropped)
+        .filter_map(|(t, d)| (!d).then_some(t))
+        .collect();
     kept.sort();
     kept
 }
@@ -181,19 +314,21 @@ mod tests {
 
     #[test]
     fn absorption_and_canonical_form() {
+        let ar = Arena::new();
+        let ar = &ar;
         let mut r = Residuals::new();
         let a = r.single(10);
         let b = r.single(11);
-        let ab = r.and(a, b);
+        let ab = r.and(ar, a, b);
         // a ∨ (a ∧ b) = a
-        assert_eq!(r.or(a, ab), a);
+        assert_eq!(r.or(ar, a, ab), a);
         // (a ∨ b) ∧ a = a
-        let a_or_b = r.or(a, b);
-        assert_eq!(r.and(a_or_b, a), a);
+        let a_or_b = r.or(ar, a, b);
+        assert_eq!(r.and(ar, a_or_b, a), a);
         // commutativity gives the same id
-        assert_eq!(r.or(b, a), a_or_b);
-        assert_eq!(r.and(RTRUE, a), a);
-        assert_eq!(r.or(RFALSE, b), b);
-        assert_eq!(r.and(RFALSE, b), RFALSE);
+        assert_eq!(r.or(ar, b, a), a_or_b);
+        assert_eq!(r.and(ar, RTRUE, a), a);
+        assert_eq!(r.or(ar, RFALSE, b), b);
+        assert_eq!(r.and(ar, RFALSE, b), RFALSE);
     }
 }

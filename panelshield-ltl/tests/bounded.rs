@@ -294,7 +294,8 @@ fn q() -> Box<N> {
 /// Every bounded operator form with bounds `lo..=hi`, as the root, negated
 /// and under `G`/`F` with a trigger.
 fn bounded_forms(lo: i64, hi: i64) -> Vec<N> {
-    let unary: [fn(i64, i64, Box<N>) -> N; 4] = [N::FB, N::GB, N::OB, N::HB];
+    type Make = fn(i64, i64, Box<N>) -> N;
+    let unary: [Make; 4] = [N::FB, N::GB, N::OB, N::HB];
     let mut out = Vec::new();
     for mk in unary {
         out.push(mk(lo, hi, p()));

@@ -1,6 +1,6 @@
 //! Parser: errors with spans, depth limit, precedence, atoms, printing.
 
-use panelshield_ltl::{AtomValue, CmpOp, MAX_DEPTH, parse};
+use panelshield_ltl::{AtomValue, CmpOp, MAX_DEPTH, MAX_TREE_DEPTH, parse};
 
 fn err(src: &str) -> (String, std::ops::Range<usize>) {
     match parse(src) {
@@ -104,12 +104,63 @@ fn depth_limit_is_an_error_not_a_stack_overflow() {
         format!("{}a", "!".repeat(MAX_DEPTH)),
         format!("{}a", "X ".repeat(100_000)),
         format!("{}a{}", "(".repeat(100_000), ")".repeat(100_000)),
-        format!("a{}", " & a".repeat(100_000)),
         format!("a{}", " U a".repeat(100_000)),
-        format!("a{}", " -> a".repeat(300)),
     ] {
         let (m, _) = err(&src);
         assert!(m.contains("nested deeper than 256 levels"), "{m}");
+    }
+    // Chain operands do not nest: a flat disjunction of 257 (or 1000)
+    // atoms parses; only a chain deeper than MAX_TREE_DEPTH is refused,
+    // and the message says what counts.
+    for k in [257, 300, MAX_TREE_DEPTH - 1] {
+        let flat = (0..k)
+            .map(|i| format!("a{i}"))
+            .collect::<Vec<_>>()
+            .join(" | ");
+        let f = parse(&flat).unwrap_or_else(|e| panic!("{k} operands: {e}"));
+        assert_eq!(f.atoms().len(), k);
+        let implications = format!("a{}", " -> a".repeat(k - 1));
+        parse(&implications).unwrap();
+    }
+    for src in [
+        format!("a{}", " & a".repeat(100_000)),
+        format!("a{}", " | b".repeat(MAX_TREE_DEPTH)),
+    ] {
+        let (m, span) = err(&src);
+        assert!(
+            m.contains("formula too deep: its syntax tree has more than 1024 levels")
+                && m.contains("each operand of a chain"),
+            "{m}"
+        );
+        assert!(span.end <= src.len());
+    }
+}
+
+/// The deepest formulas the parser accepts go through every recursive pass
+/// (printer, monitor, explanation, satisfiability) on a test thread's
+/// stack.
+#[test]
+fn deepest_accepted_formulas_do_not_overflow_the_stack() {
+    use panelshield_ltl::Tri;
+    let chain = format!("a{}", " | a".repeat(MAX_TREE_DEPTH - 1));
+    let nested = format!("{}a", "!".repeat(MAX_DEPTH - 1));
+    let mixed = format!(
+        "G ({})",
+        (0..MAX_TREE_DEPTH - 2)
+            .map(|i| format!("p{}", i % 60))
+            .collect::<Vec<_>>()
+            .join(" & ")
+    );
+    for src in [chain, nested, mixed] {
+        let f = parse(&src).unwrap();
+        assert_eq!(parse(&f.to_string()).unwrap(), f);
+        let trace = vec![vec![Tri::False; f.atoms().len()]; 3];
+        let r = panelshield_ltl::check(&f, &trace).unwrap();
+        assert_eq!(
+            r.explanation.is_some(),
+            r.report.verdict != panelshield_ltl::Verdict::Satisfied
+        );
+        panelshield_ltl::is_satisfiable(&f).unwrap();
     }
 }
 

@@ -131,14 +131,26 @@ fn implication_and_consistency() {
 
 #[test]
 fn too_many_atoms_is_an_error() {
-    let src = (0..21)
+    // 64 atoms compile (and a conjunction of them is decided at once).
+    let src = (0..64)
+        .map(|i| format!("a{i}"))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    assert!(is_satisfiable(&p(&src)).unwrap());
+    let src = (0..66)
         .map(|i| format!("a{i}"))
         .collect::<Vec<_>>()
         .join(" & ");
     let f = p(&src);
     let e = is_satisfiable(&f).unwrap_err();
+    let at = src.find("a64").unwrap();
     assert_eq!(
         e.to_string(),
-        "the formula has 21 distinct atoms; the monitor supports at most 20"
+        format!(
+            "the formula has 66 distinct atoms; the monitor supports at most 64 per formula \
+             (the first one over the limit, `a64`, is at {at}..{}); split the formula into \
+             several rules",
+            at + 3
+        )
     );
 }
