@@ -876,7 +876,7 @@ impl Step<'_> {
         }
         let terms: Vec<Box<[P]>> = self.res.terms(r).to_vec();
         let mut l = false;
-        let mut p = RFALSE;
+        let mut ps = Vec::with_capacity(terms.len());
         for term in terms {
             let mut lt = true;
             let mut pt = RTRUE;
@@ -886,8 +886,9 @@ impl Step<'_> {
                 pt = self.res.and(self.arena, pt, po);
             }
             l |= lt;
-            p = self.res.or(self.arena, p, pt);
+            ps.push(pt);
         }
+        let p = self.res.or_many(self.arena, &ps);
         self.res_memo.insert(r, (l, p));
         (l, p)
     }
@@ -920,10 +921,28 @@ impl Step<'_> {
                 let (lb, pb) = self.node_lp(b);
                 (la && lb, self.res.and(self.arena, pa, pb))
             }
-            Or(a, b) => {
-                let (la, pa) = self.node_lp(a);
-                let (lb, pb) = self.node_lp(b);
-                (la || lb, self.res.or(self.arena, pa, pb))
+            Or(..) => {
+                // A chain of `Or` nodes (the `f` rail of a conjunction of
+                // rules) is one n-ary disjunction: interned once.
+                let mut leaves = Vec::new();
+                let mut stack = vec![n];
+                while let Some(x) = stack.pop() {
+                    match self.arena.kind(x) {
+                        Or(a, b) => {
+                            stack.push(b);
+                            stack.push(a);
+                        }
+                        _ => leaves.push(x),
+                    }
+                }
+                let mut l = false;
+                let mut ps = Vec::with_capacity(leaves.len());
+                for x in leaves {
+                    let (lx, px) = self.node_lp(x);
+                    l |= lx;
+                    ps.push(px);
+                }
+                (l, self.res.or_many(self.arena, &ps))
             }
             X(a) => (false, self.obl(a)),
             WX(a) => (true, self.obl(a)),

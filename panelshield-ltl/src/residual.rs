@@ -133,11 +133,67 @@ impl Residuals {
         if let Some(&r) = self.or_memo.get(&key) {
             return r;
         }
-        let mut terms: Vec<Vec<P>> = self.terms(a).iter().map(|t| t.to_vec()).collect();
-        terms.extend(self.terms(b).iter().map(|t| t.to_vec()));
-        let r = self.intern(minimize(ar, terms));
+        let r = if self.has_bounded(ar, a) || self.has_bounded(ar, b) {
+            let mut terms: Vec<Vec<P>> = self.terms(a).iter().map(|t| t.to_vec()).collect();
+            terms.extend(self.terms(b).iter().map(|t| t.to_vec()));
+            self.intern(minimize(ar, terms))
+        } else {
+            // Both sides are antichains already: only a term of one side
+            // can absorb a term of the other (|a|·|b| subset tests, not a
+            // re-minimisation of the union). An equal term is kept once.
+            let (ta, tb) = (self.terms(a), self.terms(b));
+            let mut terms: Vec<Vec<P>> = Vec::with_capacity(ta.len() + tb.len());
+            for x in ta {
+                if !tb.iter().any(|y| y[..] != x[..] && subset(y, x)) {
+                    terms.push(x.to_vec());
+                }
+            }
+            for y in tb {
+                if !ta.iter().any(|x| subset(x, y)) {
+                    terms.push(y.to_vec());
+                }
+            }
+            terms.sort();
+            self.intern(terms)
+        };
         self.or_memo.insert(key, r);
         r
+    }
+
+    /// The disjunction of all of `rs`, interned once (a chain of binary
+    /// `or`s would intern every intermediate residual).
+    pub(crate) fn or_many(&mut self, ar: &Arena, rs: &[ResId]) -> ResId {
+        let mut live: Vec<ResId> = Vec::with_capacity(rs.len());
+        for &r in rs {
+            if r == RTRUE {
+                return RTRUE;
+            }
+            if r != RFALSE && !live.contains(&r) {
+                live.push(r);
+            }
+        }
+        match live.len() {
+            0 => return RFALSE,
+            1 => return live[0],
+            2 => return self.or(ar, live[0], live[1]),
+            _ => {}
+        }
+        let mut terms: Vec<Vec<P>> = Vec::new();
+        for &r in &live {
+            terms.extend(self.terms(r).iter().map(|t| t.to_vec()));
+        }
+        self.intern(minimize(ar, terms))
+    }
+
+    /// Whether a node of residual `r` is a bounded one (for which
+    /// absorption needs the implication rules, not only subsets).
+    fn has_bounded(&self, ar: &Arena, r: ResId) -> bool {
+        self.terms(r).iter().flatten().any(|&o| {
+            matches!(
+                ar.kind(o),
+                PK::FB(..) | PK::GB(..) | PK::UB(..) | PK::RB(..)
+            )
+        })
     }
 
     pub(crate) fn and(&mut self, ar: &Arena, a: ResId, b: ResId) -> ResId {

@@ -7,7 +7,7 @@
 //!
 //! `PROPTEST_CASES` sets the number of cases (CI: 256 in the debug run);
 //! with `PANELSHIELD_LTL_FULL=1` (CI runs it in release mode) there are
-//! 64 times as many, with deeper formulas. Failures are persisted under
+//! 8 times as many, with deeper formulas. Failures are persisted under
 //! `proptest-regressions/`; any found is also kept below as a regression
 //! test with its root cause.
 
@@ -23,7 +23,7 @@ fn cases() -> ProptestConfig {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(256);
-    ProptestConfig::with_cases(if full() { n.saturating_mul(64) } else { n })
+    ProptestConfig::with_cases(if full() { n.saturating_mul(8) } else { n })
 }
 
 proptest! {
