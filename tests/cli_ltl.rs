@@ -197,7 +197,21 @@ fn bad_input_exits_2_with_position() {
             "trace: invalid JSON: trailing characters",
         ),
     ];
-    for (formula, trace, msg) in cases {
+    let many = (0..65)
+        .map(|i| format!("a{i}"))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    let at = many.find("a64").unwrap();
+    let too_many = format!(
+        "formula: the formula has 65 distinct atoms; the monitor supports at most 64 per formula (the first one over the limit, `a64`, is at {at}..{})",
+        at + 3
+    );
+    let cases: Vec<(&str, &str, &str)> = cases
+        .iter()
+        .copied()
+        .chain([(many.as_str(), "[[]]", too_many.as_str())])
+        .collect();
+    for (formula, trace, msg) in &cases {
         let (code, out, err) = run(
             &["ltl", "check", "--formula", formula, "--trace", "-"],
             trace,

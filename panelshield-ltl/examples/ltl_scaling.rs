@@ -27,6 +27,13 @@ impl Rng {
 }
 
 fn case(name: &str, src: &str, trace: &[Vec<Tri>]) {
+    // `ltl_scaling NAME` runs only the cases whose name contains NAME (to
+    // measure one case's CPU time, e.g. with `perf stat`).
+    if let Some(only) = std::env::args().nth(1)
+        && !name.contains(&only)
+    {
+        return;
+    }
     let f = parse(src).expect("formula");
     let start = Instant::now();
     let aut = Automaton::new(&f).expect("compile");
@@ -56,24 +63,6 @@ fn random(rng: &mut Rng, len: usize, p: &[(u64, u64)]) -> Vec<Vec<Tri>> {
 }
 
 fn main() {
-    if let Some(k) = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse::<usize>().ok())
-    {
-        // Only the k-responses case (for profiling).
-        let mut rng = Rng(7);
-        let src = (0..k)
-            .map(|i| format!("G (p{i} -> F q{i})"))
-            .collect::<Vec<_>>()
-            .join(" & ");
-        let probs: Vec<(u64, u64)> = (0..2 * k).map(|_| (1, 3)).collect();
-        case(
-            &format!("{k} x G(p_i -> F q_i), 50 steps"),
-            &src,
-            &random(&mut rng, 50, &probs),
-        );
-        return;
-    }
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     // G(p -> F[0,B] q): atoms in order p, q.
     for b in [16, 20, 32, 256, 4096] {

@@ -82,7 +82,13 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
             warnings.len()
         )));
     }
-    let r = ltl::check(&f, &trace).map_err(|e| CliError(format!("trace: {e}")))?;
+    let r = ltl::check(&f, &trace).map_err(|e| match e {
+        ltl::CheckError::Compile(ltl::CompileError::TooManyAtoms { ref span, .. }) => {
+            CliError(format!("formula: {e}\n{}", underline(&a.formula, span)))
+        }
+        ltl::CheckError::Compile(e) => CliError(format!("formula: {e}")),
+        e => CliError(format!("trace: {e}")),
+    })?;
     let rep = r.report;
     match format {
         Format::Json => print_json(&json!({
