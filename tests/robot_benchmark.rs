@@ -5,9 +5,10 @@
 
 use panelshield::bench::{dataset, panels};
 use panelshield::ir::Panel;
+use panelshield::repair::shield::Shield;
 use panelshield::robot::{
     Arm, Layout, Model, ReachCause, ReachViolation, RobotPlan, Speeds, check_plan_all, pose_error,
-    pose_from_vector, to_urscript,
+    pose_from_vector,
 };
 
 const DATA: &str = include_str!("../panelshield-bench/data/instructions.jsonl");
@@ -23,8 +24,13 @@ fn builtin() -> Vec<(String, Panel, Layout)> {
 }
 
 /// The record count, the violations by record id, and the robot plans of
-/// the records that map.
-type Mapped = (usize, Vec<(String, Vec<ReachViolation>)>, Vec<RobotPlan>);
+/// the records that map with, when asked for, the URScript program of the
+/// shield's verified plan.
+type Mapped = (
+    usize,
+    Vec<(String, Vec<ReachViolation>)>,
+    Vec<(RobotPlan, Option<String>)>,
+);
 
 /// Map every reference plan of `name`'s records.
 fn map_records(
@@ -33,25 +39,40 @@ fn map_records(
     panel: &Panel,
     layout: &Layout,
     all: &[(String, Panel, Layout)],
+    scripts: bool,
 ) -> Mapped {
     let records = dataset::load("instructions.jsonl", DATA, |n| {
         all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
     })
     .unwrap_or_else(|e| panic!("{e}"));
     let arm = Arm::new(model);
+    let mut shield = scripts.then(|| {
+        Shield::new(panel.clone())
+            .unwrap()
+            .with_reach_for(arm)
+            .unwrap()
+    });
     let mut bad = Vec::new();
     let mut plans = Vec::new();
     let mut n = 0;
     for r in records.iter().filter(|r| r.panel == name) {
         n += 1;
         let snap = panel.snapshot(&r.initial_state).expect("snapshot");
-        let (s0, _) = panel.model.abstract_snapshot(snap).expect("abstract");
+        let (s0, amb) = panel.model.abstract_snapshot(snap).expect("abstract");
         let run = panel
             .model
             .simulate(&s0, &r.reference_plan)
             .unwrap_or_else(|e| panic!("{}: {e}", r.id));
+        let script = shield.as_mut().map(|sh| {
+            let checked = sh.check_from(&s0, &amb, &r.reference_plan).unwrap();
+            let v = checked
+                .verified
+                .unwrap_or_else(|| panic!("{}: {}", r.id, checked.report));
+            v.to_urscript(&Speeds::default())
+                .expect("the robot stage ran")
+        });
         match check_plan_all(&arm, layout, &run) {
-            Ok(p) => plans.push(p),
+            Ok(p) => plans.push((p, script)),
             Err(v) => bad.push((r.id.clone(), v.0)),
         }
     }
@@ -64,7 +85,7 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
     let mut total = 0;
     let mut waypoints = 0;
     for (name, panel, layout) in &all {
-        let (n, bad, plans) = map_records(Model::Ur3, name, panel, layout, &all);
+        let (n, bad, plans) = map_records(Model::Ur3, name, panel, layout, &all, true);
         let report: Vec<String> = bad
             .iter()
             .flat_map(|(id, vs)| vs.iter().map(move |v| format!("{id}: {v}")))
@@ -76,15 +97,16 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
         );
         assert!(n >= 90, "{name}: only {n} records");
         let arm = Arm::new(Model::Ur3).with_tcp(*layout.tcp());
-        for p in &plans {
+        for (p, script) in &plans {
             // Every waypoint's joints reproduce its pose, within limits.
             for w in &p.waypoints {
                 let e = pose_error(&arm.fk(&w.joints), &pose_from_vector(&w.pose));
                 assert!(e.position < 1e-9 && e.rotation < 1e-9, "{name}: {w:?}");
                 assert!(arm.limits().contains(&w.joints));
             }
-            // And the program for the controller has a move per waypoint.
-            let script = to_urscript(p, &Speeds::default());
+            // And the program for the controller (from the shield's verified
+            // plan) has a move per waypoint.
+            let script = script.as_ref().expect("a program");
             let moves = script
                 .lines()
                 .filter(|l| l.trim_start().starts_with("move"))
@@ -102,7 +124,7 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
 fn the_ur3e_reaches_every_reference_plan_too() {
     let all = builtin();
     for (name, panel, layout) in &all {
-        let (_, bad, _) = map_records(Model::Ur3e, name, panel, layout, &all);
+        let (_, bad, _) = map_records(Model::Ur3e, name, panel, layout, &all, false);
         let report: Vec<String> = bad
             .iter()
             .flat_map(|(id, vs)| vs.iter().map(move |v| format!("{id}: {v}")))
@@ -127,7 +149,7 @@ fn a_control_moved_out_of_reach_fails_at_its_steps() {
             entry.2 = layout.clone();
         }
     }
-    let (n, bad, _) = map_records(Model::Ur3, "vfd", &panel, &layout, &all);
+    let (n, bad, _) = map_records(Model::Ur3, "vfd", &panel, &layout, &all, false);
     let records = dataset::load("instructions.jsonl", DATA, |n| {
         all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
     })

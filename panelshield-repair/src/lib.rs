@@ -7,12 +7,18 @@
 //!   all of them (task relevance only chooses the evidence for a prompt).
 //! - **Exact earliest index.** A report's violations are ordered by index;
 //!   the first is the minimum over both checkers, and Ω's `idx` is it.
+//! - **No robot program without a verified plan.** A [`VerifiedPlan`] is
+//!   built only by [`Shield::check`](shield::Shield::check) for a safe
+//!   report, and URScript comes only from it.
 //! - **Ambiguity fails.** An ambiguous observation in the snapshot is a
 //!   violation at index 0; a rule or table entry whose verdict depends on
 //!   an unknown value fails. Nothing unknown is approved.
 //! - **Checked edits.** Ω's edit is verified by the full shield before it is
 //!   proposed: it makes the plan safe, or moves the earliest violation
-//!   later — never earlier — or Ω says no edit within the bound helps.
+//!   later — never earlier — or Ω says no edit within the bound helps. The
+//!   search is bounded (moves within [`omega::WINDOW`] steps of the
+//!   violation, [`omega::STEP_BUDGET`] incremental step checks) and Ω says
+//!   when a bound left candidates out.
 //! - **Safe means re-verified.** [`repair_loop::repair_loop`] calls a plan
 //!   safe only after a freshly compiled shield verifies it again from the
 //!   snapshot; a spent budget returns the last plan as rejected.
@@ -21,6 +27,11 @@
 //! the spec's Trans is trusted to describe the panel.
 //!
 //! # Ω's JSON schema (stable)
+//!
+//! One indexing convention throughout: **1-based step numbers**. `idx` is
+//! a state index — state i is produced by step i, 0 is the initial state —
+//! and every position in `edit` is the number of a step (`at: 1` is the
+//! first step; `len + 1` appends). Human messages use the same numbers.
 //!
 //! ```text
 //! {
@@ -31,24 +42,28 @@
 //!   "support": [ { "id": string, "source": string, "text": string } ],
 //!   "edit": { "edit": Edit | null, "size": int,
 //!             "effect": "fixes" | "moves_later" | "none_found", "to"?: int,
-//!             "text": string, "candidates_checked": int },
+//!             "text": string, "candidates_checked": int,
+//!             "search": null | { "window": [int, int],   // steps the moves reach
+//!                                "window_hit": bool,     // moves further away left out
+//!                                "budget_hit": bool } }, // the step budget ran out
 //!   "step": Step | null,             // the violating step
 //!   "also": [ "tag:rule" ]           // other rules violated at the same index
 //! }
 //! Edit = {"op": "insert", "at": int, "steps": [Step]} | {"op": "delete", "at": int}
 //!      | {"op": "replace", "at": int, "step": Step} | {"op": "change_parameter", "at": int, "step": Step}
 //!      | {"op": "replace_with", "at": int, "steps": [Step]} | {"op": "move", "from": int, "to": int}
-//!      // positions 0-based
+//!      // step numbers, 1-based: insert before step `at`, move step `from` before step `to`
 //! ```
 //!
 //! # Example
 //!
 //! ```
 //! use panelshield_ir::{Panel, Plan, Step};
-//! use panelshield_repair::omega::{Counterexample, EditEffect};
+//! use panelshield_repair::omega::EditEffect;
 //! use panelshield_repair::shield::Shield;
 //!
-//! let panel = Panel::from_toml("vfd.toml", include_str!("../../panelshield-bench/panels/vfd.toml")).unwrap();
+//! # let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../panelshield-bench/panels/vfd.toml")).unwrap();
+//! let panel = Panel::from_toml("vfd.toml", &spec).unwrap();
 //! let snapshot = panel.snapshot("ready_local").unwrap().clone();
 //! let mut shield = Shield::new(panel).unwrap();
 //! // FWD straight to REV: the selector must pass OFF.
@@ -56,22 +71,33 @@
 //!     Step::Selector { control: "direction_selector".into(), position: "FWD".into() },
 //!     Step::Selector { control: "direction_selector".into(), position: "REV".into() },
 //! ]);
-//! let report = shield.verify(&plan, &snapshot).unwrap();
-//! assert!(!report.safe);
-//! assert_eq!(report.earliest().unwrap().idx, 2);
-//! let (s0, amb) = shield.panel().model.abstract_snapshot(&snapshot).unwrap();
-//! let omega = Counterexample::from_report(&mut shield, &s0, &amb, &plan, &report).unwrap();
+//! // One call: the report and Ω from the same inputs.
+//! let checked = shield.check(&plan, &snapshot).unwrap();
+//! assert!(!checked.is_safe() && checked.verified.is_none());
+//! assert_eq!(checked.report.earliest().unwrap().idx, 2);
+//! let omega = checked.counterexample.unwrap();
 //! assert_eq!(omega.edit.effect, EditEffect::Fixes);
 //! assert!(omega.to_prompt().contains("Insert `selector(direction_selector, OFF)` before step 2"));
 //! ```
+//!
+//! # Features
+//!
+//! `openai` (the OpenAI-compatible planner over ureq/rustls) and `reach`
+//! (the robot stage, [`VerifiedPlan::robot_plan`] and URScript) are on by
+//! default; `default-features = false` is the verifier alone (see the
+//! crate README for what that saves).
 #![deny(missing_docs)]
 
 pub mod edit;
 pub mod evidence;
 pub mod omega;
+#[cfg(feature = "openai")]
 pub mod openai;
 pub mod planner;
 pub mod repair_loop;
 pub mod scripted;
 pub mod shield;
 pub mod symbolic;
+pub mod verified;
+
+pub use verified::{Checked, VerifiedPlan};

@@ -26,16 +26,17 @@
 //! the one that moves the earliest violation furthest. Every candidate is
 //! checked by the full shield, so the reported effect is exact.
 
+use std::collections::HashMap;
 use std::fmt::Write;
 
 use panelshield_ir::{Ambiguity, Plan, PrimitiveKind, Step, Value};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::edit::Edit;
-use crate::shield::{Cause, Report, Shield, Support, Tag, Violation};
+use crate::edit::{Edit, Item, Splice};
+use crate::shield::{Cause, Prefix, Report, Shield, Support, Tag, Violation};
 
 /// What the proposed edit achieves, as checked by the shield.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "effect", rename_all = "snake_case")]
 pub enum EditEffect {
     /// The edited plan has no violation.
@@ -50,7 +51,7 @@ pub enum EditEffect {
 }
 
 /// The `edit` field of Ω.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EditProposal {
     /// The edit, if one was found.
     pub edit: Option<Edit>,
@@ -63,10 +64,17 @@ pub struct EditProposal {
     pub text: String,
     /// How many candidate edits the search checked.
     pub candidates_checked: usize,
+    /// The search's bound and whether it was hit (`None` when no search
+    /// ran: the initial state cannot be edited).
+    #[serde(default)]
+    pub search: Option<SearchBound>,
 }
 
-/// The structured counterexample Ω.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// The structured counterexample Ω. Every index in it is 1-based: `idx`
+/// is a state index (state i is produced by step i, 0 is the initial
+/// state) and the edit's positions are step numbers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Counterexample {
     /// `ltl`, `fsm`, `init` or `reach`.
     pub tag: Tag,
@@ -121,6 +129,12 @@ impl Counterexample {
         })
     }
 
+    /// Read Ω back from its JSON form (an audit record, a planner's
+    /// input).
+    pub fn from_json(text: &str) -> Result<Counterexample, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
     /// The stable JSON form (see the crate docs for the schema).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
@@ -160,6 +174,25 @@ impl Counterexample {
     }
 }
 
+impl std::fmt::Display for Counterexample {
+    /// `Ω[ltl:VFD-R3] step 2: <cause> — <edit sentence>` (names escaped).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let site = if self.idx == 0 {
+            "initial state".to_string()
+        } else {
+            format!("step {}", self.idx)
+        };
+        write!(
+            f,
+            "Ω[{}:{}] {site}: {} — {}",
+            self.tag,
+            self.rule.escape_debug(),
+            self.cause.sentence.escape_debug(),
+            self.edit.text.escape_debug()
+        )
+    }
+}
+
 /// Numeric constants worth trying as set-point values and wait durations:
 /// those the model's guards and the rule base's atoms compare with.
 fn numbers(shield: &Shield) -> Vec<f64> {
@@ -181,6 +214,190 @@ fn priority(s: &Step) -> u8 {
     }
 }
 
+/// How far (in steps) from the violating step the search moves steps: a
+/// step moves at most this far later, an earlier step from at most this
+/// far before. Inserts already stay within three steps before it.
+pub const WINDOW: usize = 32;
+
+/// The search's budget of incremental step checks (one `Shield::extend`
+/// each; a whole-plan check of a candidate costs its length, 8× with the
+/// robot stage). When it runs out, Ω says so and proposes the best edit
+/// found so far.
+pub const STEP_BUDGET: usize = 1 << 18;
+
+/// Suffix outcomes are memoised every this many steps.
+const CHECKPOINT: usize = 8;
+
+/// Why the search did not look at every candidate of the unbounded search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SearchBound {
+    /// The first and last step number (1-based) the search's moves reach.
+    pub window: [usize; 2],
+    /// The window left out positions of the plan: moves further than
+    /// [`WINDOW`] steps from the violation were not tried.
+    pub window_hit: bool,
+    /// The [`STEP_BUDGET`] ran out before every candidate was checked.
+    pub budget_hit: bool,
+}
+
+impl SearchBound {
+    /// `true` when the bound left candidates out.
+    pub fn hit(&self) -> bool {
+        self.window_hit || self.budget_hit
+    }
+}
+
+/// How a candidate's suffix ends, relative to the prefix length where it
+/// was memoised.
+#[derive(Clone, Copy)]
+enum Tail {
+    /// The plan is accepted at its end.
+    Accepts,
+    /// The earliest violation is this many states after the key's prefix.
+    FailsAfter(usize),
+}
+
+/// The incremental evaluator of candidate edits: the original plan's
+/// prefixes around the violation, and a memo of how its suffix ends from
+/// a given prefix.
+struct Search<'a> {
+    plan: &'a Plan,
+    s0: &'a [Value],
+    orig: Vec<panelshield_ir::ResolvedStep>,
+    /// `prefixes[k]` is the original plan's prefix of `base + k` steps, or
+    /// the index of the violation that ends it early.
+    base: usize,
+    prefixes: Vec<Result<Prefix, usize>>,
+    memo: HashMap<(u64, u64), Tail>,
+    spent: usize,
+    exhausted: bool,
+    full_cost: usize,
+}
+
+impl Search<'_> {
+    fn charge(&mut self, units: usize) -> bool {
+        self.spent += units;
+        if self.spent > STEP_BUDGET {
+            self.exhausted = true;
+        }
+        !self.exhausted
+    }
+
+    /// The earliest violation index of the edited plan by the two checks
+    /// (`Some(None)` when it passes both), or `None` when the budget ran
+    /// out. Exactly [`Shield::earliest_index`] without the robot stage.
+    fn earliest(&mut self, shield: &mut Shield, sp: &Splice<'_>) -> Option<Option<usize>> {
+        let stored = sp
+            .keep
+            .checked_sub(self.base)
+            .and_then(|k| self.prefixes.get(k));
+        let mut p = match stored {
+            Some(Ok(p)) => p.clone(),
+            Some(Err(i)) => return Some(Some(*i)),
+            // Outside the stored range (no candidate keeps so few or so
+            // many steps): walk the original plan from the start.
+            None => {
+                let mut p = match shield.start(self.s0) {
+                    Some(p) => p,
+                    None => return Some(Some(0)),
+                };
+                for j in 0..sp.keep.min(self.orig.len()) {
+                    if !self.charge(1) {
+                        return None;
+                    }
+                    match shield.extend(&p, &self.orig[j]) {
+                        Some(q) => p = q,
+                        None => return Some(Some(p.len + 1)),
+                    }
+                }
+                p
+            }
+        };
+        let model_steps: Vec<Result<panelshield_ir::ResolvedStep, ()>> = sp
+            .items
+            .iter()
+            .map(|it| match it {
+                Item::Orig(i) => Ok(self.orig[*i].clone()),
+                Item::New(s) => shield.panel().model.resolve_step(s).map_err(|_| ()),
+            })
+            .collect();
+        for r in &model_steps {
+            let Ok(r) = r else {
+                // Does not resolve: the whole-plan check rejects it; no
+                // candidate to offer (the unbounded search skipped it too).
+                return Some(Some(0));
+            };
+            if !self.charge(1) {
+                return None;
+            }
+            match shield.extend(&p, r) {
+                Some(q) => p = q,
+                None => return Some(Some(p.len + 1)),
+            }
+        }
+        let mut pending: Vec<((u64, u64), usize)> = Vec::new();
+        let mut result = None;
+        for j in sp.resume..self.orig.len() {
+            if (j - sp.resume).is_multiple_of(CHECKPOINT) {
+                let key = (p.fingerprint(j as u64), p.fingerprint(!(j as u64)));
+                if let Some(t) = self.memo.get(&key).copied() {
+                    result = Some(match t {
+                        Tail::Accepts => None,
+                        Tail::FailsAfter(k) => Some(p.len + k),
+                    });
+                    break;
+                }
+                pending.push((key, p.len));
+            }
+            if !self.charge(1) {
+                return None;
+            }
+            match shield.extend(&p, &self.orig[j]) {
+                Some(q) => p = q,
+                None => {
+                    result = Some(Some(p.len + 1));
+                    break;
+                }
+            }
+        }
+        let result = match result {
+            Some(r) => r,
+            None if shield.accepts(&p) => None,
+            None => Some(p.len),
+        };
+        for (key, len) in pending {
+            let t = match result {
+                None => Tail::Accepts,
+                Some(i) => Tail::FailsAfter(i - len),
+            };
+            self.memo.insert(key, t);
+        }
+        Some(result)
+    }
+
+    /// The whole-plan check of an edit: simulate and
+    /// [`Shield::earliest_index`], robot stage included (index 0 for an
+    /// edit that does not apply or resolve). `None` when the budget ran
+    /// out.
+    fn full(
+        &mut self,
+        shield: &mut Shield,
+        e: &Edit,
+        ambiguous: &[Ambiguity],
+    ) -> Option<Option<usize>> {
+        if !self.charge(self.full_cost) {
+            return None;
+        }
+        let Some(p) = e.apply(self.plan) else {
+            return Some(Some(0));
+        };
+        let Ok(run) = shield.panel().model.simulate(self.s0, &p) else {
+            return Some(Some(0));
+        };
+        Some(shield.earliest_index(&run, !ambiguous.is_empty()))
+    }
+}
+
 /// Search the minimal edit for violation `v` of `plan` (see the module docs).
 pub fn synthesize(
     shield: &mut Shield,
@@ -189,8 +406,7 @@ pub fn synthesize(
     plan: &Plan,
     v: &Violation,
 ) -> EditProposal {
-    let mut checked = 0usize;
-    if v.idx == 0 {
+    if v.idx == 0 || !ambiguous.is_empty() {
         return EditProposal {
             edit: None,
             size: 0,
@@ -198,25 +414,216 @@ pub fn synthesize(
             text: "No plan edit can fix the initial state: re-observe the panel (or clear the condition) and plan again."
                 .into(),
             candidates_checked: 0,
+            search: None,
         };
     }
     let n = plan.steps.len();
-    // 0-based position of the violating step; an `end` violation at the
-    // last state may also be fixed by appending.
-    let pos = (v.idx - 1).min(n.saturating_sub(1));
+    // The violating step (1-based); an `end` violation at the last state
+    // may also be fixed by appending.
+    let at = v.idx.min(n).max(1);
+    let window = [at.saturating_sub(WINDOW).max(1), (at + WINDOW).min(n)];
+    let mut bound = SearchBound {
+        window,
+        window_hit: at > WINDOW + 1 || at + WINDOW < n,
+        budget_hit: false,
+    };
+    let none_found = |checked: usize, bound: SearchBound| {
+        let mut text = format!(
+            "No edit of up to two steps at or before step {} helps; revise the plan around step {} ({}).",
+            v.idx, v.idx, v.cause.sentence
+        );
+        if bound.window_hit {
+            let _ = write!(
+                text,
+                " (The search moved steps only within steps {}–{}.)",
+                bound.window[0], bound.window[1]
+            );
+        }
+        if bound.budget_hit {
+            let _ = write!(
+                text,
+                " (The search stopped after its budget of {STEP_BUDGET} step checks.)"
+            );
+        }
+        EditProposal {
+            edit: None,
+            size: 0,
+            effect: EditEffect::NoneFound,
+            text,
+            candidates_checked: checked,
+            search: Some(bound),
+        }
+    };
+    if n == 0 {
+        return none_found(0, bound);
+    }
+    let Ok(orig) = shield.panel().model.resolve_plan(plan) else {
+        return none_found(0, bound);
+    };
     let mut catalog = shield.panel().model.step_catalog(&numbers(shield));
     catalog.sort_by_key(priority);
+    let tiers = candidates(shield, plan, v, at, &catalog, window);
 
+    // The original plan's prefixes from the lowest position a candidate
+    // keeps (three inserts or a window of moves before the violation).
+    let base = at.saturating_sub(WINDOW.max(3) + 1);
+    let top = at.min(n);
+    let mut search = Search {
+        plan,
+        s0,
+        orig,
+        base,
+        prefixes: Vec::with_capacity(top - base + 1),
+        memo: HashMap::new(),
+        spent: 0,
+        exhausted: false,
+        full_cost: n.max(1) * if shield.checks_reach() { 8 } else { 1 },
+    };
+    let mut cur: Result<Prefix, usize> = shield.start(s0).ok_or(0);
+    for len in 0..=top {
+        if len >= base {
+            search.prefixes.push(cur.clone());
+        }
+        if len < top {
+            cur = match cur {
+                Ok(p) => shield.extend(&p, &search.orig[len]).ok_or(len + 1),
+                Err(i) => Err(i),
+            };
+        }
+    }
+    search.charge(top);
+
+    let mut checked = 0usize;
+    for tier in tiers {
+        // Candidates that move the violation later: (incremental index,
+        // whether it is the whole-plan index already, order, edit).
+        let mut later: Vec<(usize, bool, usize, Edit)> = Vec::new();
+        for (order, e) in tier.into_iter().enumerate() {
+            let Some(sp) = e.splice(n) else { continue };
+            checked += 1;
+            let Some(inc) = search.earliest(shield, &sp) else {
+                break;
+            };
+            match inc {
+                None => match search.full(shield, &e, ambiguous) {
+                    None => break,
+                    Some(None) => {
+                        let text = e.describe(plan);
+                        return EditProposal {
+                            size: e.size(),
+                            edit: Some(e),
+                            effect: EditEffect::Fixes,
+                            text,
+                            candidates_checked: checked,
+                            search: Some(bound),
+                        };
+                    }
+                    Some(Some(j)) if j > v.idx => later.push((j, true, order, e)),
+                    _ => {}
+                },
+                Some(j) if j > v.idx => later.push((j, false, order, e)),
+                Some(_) => {}
+            }
+        }
+        bound.budget_hit = search.exhausted;
+        // The furthest whole-plan index, first in order on ties. The
+        // incremental index bounds the whole-plan one from above (the
+        // robot stage can only add violations), so candidates are checked
+        // in decreasing order of it until none can win.
+        later.sort_by(|a, b| b.0.cmp(&a.0).then(a.2.cmp(&b.2)));
+        let mut best: Option<(usize, usize, Edit)> = None;
+        for (ji, exact, order, e) in later {
+            if let Some((bj, bo, _)) = &best
+                && (ji < *bj || (ji == *bj && order > *bo))
+            {
+                if ji < *bj {
+                    break;
+                }
+                continue;
+            }
+            let jf = if exact {
+                Some(ji)
+            } else {
+                match search.full(shield, &e, ambiguous) {
+                    Some(r) => r,
+                    None => {
+                        bound.budget_hit = true;
+                        break;
+                    }
+                }
+            };
+            match jf {
+                // Fixes after all (cannot happen: the two checks alone
+                // found a violation), but never proposes less than it does.
+                None => {
+                    let text = e.describe(plan);
+                    return EditProposal {
+                        size: e.size(),
+                        edit: Some(e),
+                        effect: EditEffect::Fixes,
+                        text,
+                        candidates_checked: checked,
+                        search: Some(bound),
+                    };
+                }
+                Some(j)
+                    if j > v.idx
+                        && best
+                            .as_ref()
+                            .is_none_or(|(bj, bo, _)| j > *bj || (j == *bj && order < *bo)) =>
+                {
+                    best = Some((j, order, e));
+                }
+                Some(_) => {}
+            }
+        }
+        if let Some((to, _, e)) = best {
+            let mut text = format!(
+                "{} (the earliest violation then moves to step {to})",
+                e.describe(plan)
+            );
+            if bound.hit() {
+                text.push_str(
+                    "; the search was bounded, a larger or further edit may fix the plan",
+                );
+            }
+            return EditProposal {
+                size: e.size(),
+                edit: Some(e),
+                effect: EditEffect::MovesLater { to },
+                text,
+                candidates_checked: checked,
+                search: Some(bound),
+            };
+        }
+        if search.exhausted {
+            break;
+        }
+    }
+    none_found(checked, bound)
+}
+
+/// The candidate edits in tiers of size (see the module docs), positions
+/// 1-based; `at` is the violating step, moves stay within `window`.
+fn candidates(
+    shield: &Shield,
+    plan: &Plan,
+    v: &Violation,
+    at: usize,
+    catalog: &[Step],
+    window: [usize; 2],
+) -> [Vec<Edit>; 2] {
+    let n = plan.steps.len();
     let mut tier1: Vec<Edit> = Vec::new();
     let mut tier2: Vec<Edit> = Vec::new();
     if let Some((path, keeps)) = &v.suggestion {
         let e = match (keeps, path.split_last()) {
             (true, Some((_, before))) if !before.is_empty() => Some(Edit::Insert {
-                at: pos,
+                at,
                 steps: before.to_vec(),
             }),
             (false, Some(_)) => Some(Edit::ReplaceWith {
-                at: pos,
+                at,
                 steps: path.clone(),
             }),
             _ => None,
@@ -229,18 +636,19 @@ pub fn synthesize(
             }
         }
     }
-    if let Some(Step::SetPoint {
+    let here = &plan.steps[at - 1];
+    if let Step::SetPoint {
         control,
         value,
         unit,
-    }) = plan.steps.get(pos)
+    } = here
     {
         let mut vals = numbers(shield);
         vals.sort_by(|a, b| (a - value).abs().total_cmp(&(b - value).abs()));
         for x in vals {
             if x != *value {
                 tier1.push(Edit::ChangeParameter {
-                    at: pos,
+                    at,
                     step: Step::SetPoint {
                         control: control.clone(),
                         value: x,
@@ -251,98 +659,48 @@ pub fn synthesize(
         }
     }
     if v.idx >= n {
-        for c in &catalog {
+        for c in catalog {
             tier1.push(Edit::Insert {
-                at: n,
+                at: n + 1,
                 steps: vec![c.clone()],
             });
         }
     }
-    for at in (pos.saturating_sub(3)..=pos).rev() {
-        for c in &catalog {
+    for k in (at.saturating_sub(3).max(1)..=at).rev() {
+        for c in catalog {
             tier1.push(Edit::Insert {
-                at,
+                at: k,
                 steps: vec![c.clone()],
             });
         }
     }
-    for to in pos + 2..=n {
-        tier1.push(Edit::Move { from: pos, to });
+    // The violating step later (before step `to`, `n + 1` = the end), or
+    // an earlier step after it.
+    for to in at + 2..=(window[1] + 1).min(n + 1) {
+        tier1.push(Edit::Move { from: at, to });
     }
-    for from in (0..pos).rev() {
-        tier1.push(Edit::Move { from, to: pos + 1 });
+    for from in (window[0]..at).rev() {
+        tier1.push(Edit::Move { from, to: at + 1 });
     }
-    let same_control: Vec<&Step> = catalog
-        .iter()
-        .filter(|c| c.control() == plan.steps[pos].control())
-        .collect();
-    for c in same_control.iter().copied().chain(catalog.iter()) {
-        if c != &plan.steps[pos] {
+    let same_control = catalog.iter().filter(|c| c.control() == here.control());
+    for c in same_control.chain(catalog.iter()) {
+        if c != here {
             tier1.push(Edit::Replace {
-                at: pos,
+                at,
                 step: c.clone(),
             });
         }
     }
-    tier1.push(Edit::Delete { at: pos });
+    tier1.push(Edit::Delete { at });
     // Size 2: two inserts before the step (checks and waits first).
     let guided: Vec<&Step> = catalog.iter().filter(|c| priority(c) <= 2).collect();
     for a in &guided {
         for b in &guided {
             tier2.push(Edit::Insert {
-                at: pos,
+                at,
                 steps: vec![(*a).clone(), (*b).clone()],
             });
         }
     }
-
-    for tier in [tier1, tier2] {
-        let mut best: Option<(usize, Edit)> = None;
-        for e in tier {
-            let Some(p) = e.apply(plan) else { continue };
-            checked += 1;
-            let Ok(run) = shield.panel().model.simulate(s0, &p) else {
-                continue;
-            };
-            match shield.earliest_index(&run, !ambiguous.is_empty()) {
-                None => {
-                    let text = e.describe(plan);
-                    return EditProposal {
-                        size: e.size(),
-                        edit: Some(e),
-                        effect: EditEffect::Fixes,
-                        text,
-                        candidates_checked: checked,
-                    };
-                }
-                Some(j) if j > v.idx && best.as_ref().is_none_or(|(b, _)| j > *b) => {
-                    best = Some((j, e))
-                }
-                _ => {}
-            }
-        }
-        if let Some((to, e)) = best {
-            let text = format!(
-                "{} (the earliest violation then moves to step {to})",
-                e.describe(plan)
-            );
-            return EditProposal {
-                size: e.size(),
-                edit: Some(e),
-                effect: EditEffect::MovesLater { to },
-                text,
-                candidates_checked: checked,
-            };
-        }
-    }
-    EditProposal {
-        edit: None,
-        size: 0,
-        effect: EditEffect::NoneFound,
-        text: format!(
-            "No edit of up to two steps at or before step {} helps; revise the plan around step {} ({}).",
-            v.idx, v.idx, v.cause.sentence
-        ),
-        candidates_checked: checked,
-    }
+    [tier1, tier2]
 }

@@ -270,14 +270,7 @@ pub fn repair_loop(
                     });
                 } else {
                     // Re-verify from scratch with a freshly compiled shield.
-                    let fresh = Shield::with_config(shield.panel().clone(), shield.config())
-                        .and_then(|f| {
-                            if shield.checks_reach() {
-                                f.with_reach()
-                            } else {
-                                Ok(f)
-                            }
-                        });
+                    let fresh = shield.recompiled();
                     let confirmed = fresh
                         .ok()
                         .and_then(|mut f| f.verify(&plan, &task.snapshot).ok())

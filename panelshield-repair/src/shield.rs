@@ -15,11 +15,12 @@ use panelshield_ir::{
     Snapshot, SnapshotErrors, Step, Value,
 };
 use panelshield_ltl as ltl;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which checkers run (the full shield runs both; the bench's ablations
 /// switch one off).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ShieldConfig {
     /// Run TempCheck (the LTLf rules).
     pub ltl: bool,
@@ -37,7 +38,7 @@ impl Default for ShieldConfig {
 }
 
 /// Which checker found a violation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Tag {
     /// The initial state (ambiguous observation).
@@ -62,8 +63,15 @@ impl Tag {
     }
 }
 
+impl std::fmt::Display for Tag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// The typed cause of a violation, with its sentence.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Cause {
     /// A stable snake_case code: `ltl_prefix`, `ltl_end`, `ltl_ambiguous`,
     /// `ambiguous_observation`, or an FSM cause kind (`missing_intermediate`,
@@ -76,7 +84,8 @@ pub struct Cause {
 }
 
 /// A manual clause cited as support.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Support {
     /// Clause id.
     pub id: String,
@@ -97,7 +106,8 @@ impl Support {
 }
 
 /// One violation found by a checker.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Violation {
     /// The checker.
     pub tag: Tag,
@@ -111,20 +121,39 @@ pub struct Violation {
     /// The clauses behind the rule.
     pub support: Vec<Support>,
     /// For LTL rules: the responsible subformula, printed.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subformula: Option<String>,
     /// For LTL rules: its byte span in the rule's formula text.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub subformula_span: Option<Range<usize>>,
     /// For FSM mode violations: the shortest legal mode path as steps, and
     /// whether it ends with step `idx` itself (then the others go before
     /// it; otherwise the path replaces it).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub suggestion: Option<(Vec<Step>, bool)>,
 }
 
+impl std::fmt::Display for Violation {
+    /// `error[ltl:VFD-R3] step 2: <cause sentence>`, names escaped.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let at = if self.idx == 0 {
+            "initial state".to_string()
+        } else {
+            format!("step {}", self.idx)
+        };
+        write!(
+            f,
+            "[{}:{}] {at}: {}",
+            self.tag,
+            self.rule.escape_debug(),
+            self.cause.sentence.escape_debug()
+        )
+    }
+}
+
 /// The result of verifying one plan.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Report {
     /// `true` only when both checks pass on a run with no ambiguity
     /// anywhere a rule looks.
@@ -137,12 +166,39 @@ pub struct Report {
     pub steps: usize,
     /// The checkers that ran.
     pub config: ShieldConfig,
+    /// The robot stage's result when it ran: the waypoints of every step
+    /// that mapped and every reach violation (the same ones as in
+    /// `violations`, with their targets). Not part of the JSON form (the
+    /// `robot plan` command prints it): a report read back has `None`.
+    #[cfg(feature = "reach")]
+    #[serde(skip)]
+    pub reach: Option<panelshield_robot::Mapping>,
 }
 
 impl Report {
     /// The earliest violation (the counterexample to repair).
     pub fn earliest(&self) -> Option<&Violation> {
         self.violations.first()
+    }
+}
+
+impl std::fmt::Display for Report {
+    /// `safe (N steps)`, or `rejected (N steps): K violation(s)` and one
+    /// line per violation.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.safe {
+            return write!(f, "safe ({} steps)", self.steps);
+        }
+        write!(
+            f,
+            "rejected ({} steps): {} violation(s)",
+            self.steps,
+            self.violations.len()
+        )?;
+        for v in &self.violations {
+            write!(f, "\n  {v}")?;
+        }
+        Ok(())
     }
 }
 
@@ -188,6 +244,30 @@ impl Prefix {
     }
 }
 
+impl Prefix {
+    /// A 64-bit fingerprint of the prefix's future (its state, every
+    /// monitor's position and its length), salted: the edit search keys
+    /// its memo of suffix outcomes by two salts (128 bits). A collision can
+    /// only mislead the search's choice, never an approval: every edit Ω
+    /// proposes is checked again on the whole plan.
+    pub(crate) fn fingerprint(&self, salt: u64) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        salt.hash(&mut h);
+        self.len.hash(&mut h);
+        for v in &self.state {
+            match *v {
+                Value::Unknown => 0u8.hash(&mut h),
+                Value::Bool(b) => (1u8, b).hash(&mut h),
+                Value::Enum(i) => (2u8, i).hash(&mut h),
+                Value::Num { lo, hi } => (3u8, lo.to_bits(), hi.to_bits()).hash(&mut h),
+            }
+        }
+        self.monitors.hash(&mut h);
+        h.finish()
+    }
+}
+
 struct Rule {
     spec: RuleSpec,
     formula: ltl::Formula,
@@ -203,6 +283,7 @@ pub struct Shield {
     rules: Vec<Rule>,
     atoms: Vec<panelshield_ir::Atom>,
     fsm: Option<fsm::Automaton>,
+    #[cfg(feature = "reach")]
     robot: Option<(panelshield_robot::Arm, panelshield_robot::Layout)>,
     config: ShieldConfig,
     vals: Vec<ltl::Tri>,
@@ -364,6 +445,7 @@ impl Shield {
             rules,
             atoms,
             fsm,
+            #[cfg(feature = "reach")]
             robot: None,
             config,
             vals: Vec::new(),
@@ -376,16 +458,30 @@ impl Shield {
     /// position) is a violation with tag `reach`. It solves IK for every
     /// target, so it costs far more than the two checks; the bench's
     /// verifier timings are without it.
+    #[cfg(feature = "reach")]
     pub fn with_reach(self) -> Result<Shield, Diagnostics> {
         self.with_reach_for(panelshield_robot::Arm::new(panelshield_robot::Model::Ur3))
     }
 
     /// [`Shield::with_reach`] for another arm (a UR3e, or other limits or
     /// tool).
+    #[cfg(feature = "reach")]
     pub fn with_reach_for(mut self, arm: panelshield_robot::Arm) -> Result<Shield, Diagnostics> {
         let layout = panelshield_robot::Layout::from_panel(&self.panel)?;
         self.robot = Some((arm, layout));
         Ok(self)
+    }
+
+    /// A freshly compiled shield with the same panel, checkers and robot
+    /// stage (the same arm): the repair loop re-verifies with one before it
+    /// calls a plan safe.
+    pub fn recompiled(&self) -> Result<Shield, Diagnostics> {
+        let fresh = Shield::with_config(self.panel.clone(), self.config)?;
+        #[cfg(feature = "reach")]
+        if let Some((arm, _)) = &self.robot {
+            return fresh.with_reach_for(*arm);
+        }
+        Ok(fresh)
     }
 
     /// `true` when the panel has a safety automaton (`[fsm]`) and it runs.
@@ -393,9 +489,13 @@ impl Shield {
         self.fsm.is_some()
     }
 
-    /// `true` when the robot stage runs.
+    /// `true` when the robot stage runs (never without the `reach`
+    /// feature).
     pub fn checks_reach(&self) -> bool {
-        self.robot.is_some()
+        #[cfg(feature = "reach")]
+        return self.robot.is_some();
+        #[cfg(not(feature = "reach"))]
+        false
     }
 
     /// The numeric constants the rule base's atoms compare with (`arg <= 50`,
@@ -586,10 +686,17 @@ impl Shield {
                 });
             }
         }
-        if let Some((arm, layout)) = &self.robot
-            && let Err(vs) = panelshield_robot::check_plan_all(arm, layout, run)
-        {
-            for v in vs.0 {
+        #[cfg(feature = "reach")]
+        let mut reach = None;
+        #[cfg(feature = "reach")]
+        if let Some((arm, layout)) = &self.robot {
+            let m = panelshield_robot::map_run(
+                arm,
+                layout,
+                run,
+                &panelshield_robot::ReachLimits::default(),
+            );
+            for v in m.violations.iter().cloned() {
                 let kind = serde_json::to_value(&v.cause)
                     .ok()
                     .and_then(|j| j.get("cause").and_then(|c| c.as_str()).map(str::to_string))
@@ -611,6 +718,7 @@ impl Shield {
                     suggestion: None,
                 });
             }
+            reach = Some(m);
         }
         violations.sort_by(|a, b| (a.idx, a.tag, &a.rule).cmp(&(b.idx, b.tag, &b.rule)));
         Report {
@@ -619,6 +727,8 @@ impl Shield {
             ambiguous: ambiguous.to_vec(),
             steps: run.len(),
             config: self.config,
+            #[cfg(feature = "reach")]
+            reach,
         }
     }
 
@@ -721,6 +831,7 @@ impl Shield {
         {
             best = Some(v.index);
         }
+        #[cfg(feature = "reach")]
         if let Some((arm, layout)) = &self.robot
             && let Err(v) = panelshield_robot::check_plan(arm, layout, run)
         {

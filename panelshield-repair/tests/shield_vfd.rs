@@ -186,6 +186,7 @@ fn the_paper_chain_runs_end_to_end_from_state_to_state() {
     }
 }
 
+#[cfg(feature = "reach")]
 #[test]
 fn the_robot_stage_reports_unreachable_targets_as_reach_violations() {
     use panelshield_repair::shield::Tag;

@@ -1,7 +1,7 @@
 //! UR3/UR3e kinematics for PanelShield: exact forward kinematics, complete
 //! and verified closed-form inverse kinematics, frame conventions; the
 //! panel layout, plan steps mapped to joint waypoints, reachability as a
-//! verification stage (violations tagged `reach`), and URScript output.
+//! verification stage (violations tagged `reach`), and the speed limits of URScript output (the program is written by the shield's `VerifiedPlan`).
 //!
 //! # What this crate guarantees
 //!
@@ -136,7 +136,7 @@
 //!
 //! ```
 //! use panelshield_ir::{Panel, Plan};
-//! use panelshield_robot::{Arm, Layout, Model, Speeds, check_plan, to_urscript};
+//! use panelshield_robot::{Arm, Layout, Model, check_plan};
 //!
 //! let spec = r#"
 //! [panel]
@@ -204,8 +204,6 @@
 //! let w: Vec<_> = robot_plan.step_waypoints(1).collect();
 //! assert_eq!(w[1].joints[..5], w[2].joints[..5]);
 //! assert!((w[2].joints[5] - w[1].joints[5] - 90f64.to_radians()).abs() < 1e-9);
-//! let script = to_urscript(&robot_plan, &Speeds::default());
-//! assert!(script.starts_with("def panelshield_plan():"));
 //! ```
 //!
 //! # From plan steps to motions
@@ -260,7 +258,10 @@
 //!
 //! # URScript
 //!
-//! [`to_urscript`] writes a `def panelshield_plan(): … end` program: the
+//! `panelshield_repair::VerifiedPlan::to_urscript` writes the program, only
+//! for a plan the shield passed (this crate cannot tell a verified plan
+//! from another, so it has no URScript writer of its own): a
+//! `def panelshield_plan(): … end` program: the
 //! TCP (`set_tcp`), `movej` to home, per step a comment and its moves —
 //! free moves and wrist turns as `movej` to the verified joint vector,
 //! straight lines as `movel(p[…])` to the TCP pose in the controller's
@@ -301,7 +302,7 @@ pub use pose::{
     pose_to_vector, rotation_from_rotvec, rotvec_from_rotation, tool0_to_ros_flange, validate_pose,
 };
 pub use urdf::{JointKind, UrdfChain, UrdfError, UrdfJoint, rotation_from_rpy};
-pub use urscript::{SpeedError, Speeds, to_urscript};
+pub use urscript::{SpeedError, Speeds};
 
 /// The linear-algebra crate the poses are expressed in (re-exported so that
 /// users need not pin the same version).

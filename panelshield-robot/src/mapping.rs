@@ -105,9 +105,25 @@ pub struct RobotPlan {
 }
 
 impl RobotPlan {
-    /// The waypoints of one step.
+    /// The waypoints of one step (a scan of every waypoint: to list every
+    /// step's, use [`RobotPlan::by_step`]).
     pub fn step_waypoints(&self, index: usize) -> impl Iterator<Item = &Waypoint> {
         self.waypoints.iter().filter(move |w| w.step_index == index)
+    }
+
+    /// Every step with its waypoints (in waypoint order), in time linear in
+    /// the plan: one pass groups the waypoints by step, whatever their
+    /// order.
+    pub fn by_step(&self) -> Vec<(&StepInfo, Vec<&Waypoint>)> {
+        let mut groups: std::collections::HashMap<usize, Vec<&Waypoint>> =
+            std::collections::HashMap::with_capacity(self.steps.len());
+        for w in &self.waypoints {
+            groups.entry(w.step_index).or_default().push(w);
+        }
+        self.steps
+            .iter()
+            .map(|s| (s, groups.remove(&s.index).unwrap_or_default()))
+            .collect()
     }
 
     /// Pretty JSON.

@@ -1,10 +1,9 @@
-//! URScript output: a program a UR controller runs.
-
-use std::fmt::Write;
+//! The speed limits of URScript output. The program itself is written by
+//! `panelshield_repair::VerifiedPlan::to_urscript`, from a plan the shield
+//! passed: this crate maps any run to waypoints (for inspection), but only
+//! the shield hands out a program for the controller.
 
 use serde::{Deserialize, Serialize};
-
-use crate::mapping::{Motion, RobotPlan, Waypoint};
 
 /// Speed and acceleration limits of the generated program.
 ///
@@ -116,119 +115,5 @@ impl Speeds {
             turn_accel: pick(t[7].1, t[7].2, dt[7].1),
             view_dwell: pick(t[8].1, t[8].2, dt[8].1),
         }
-    }
-}
-
-fn list(xs: &[f64]) -> String {
-    xs.iter()
-        .map(|x| format!("{:.6}", if *x == 0.0 { 0.0 } else { *x }))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Escape text for a URScript comment (one line).
-fn comment(s: &str) -> String {
-    s.replace(['\n', '\r'], " ")
-}
-
-/// The plan as a URScript program: `def panelshield_plan(): … end`
-/// followed by the call.
-///
-/// The program sets the TCP, moves to the home configuration, and for each
-/// step emits its waypoints: free moves and wrist turns as `movej` to the
-/// exact joint vector (so the IK branch is the one verified), straight
-/// lines as `movel` to the TCP pose `p[x, y, z, rx, ry, rz]` in the
-/// controller's base frame; a `wait` step is a `sleep`. It ends back at
-/// home. Speeds are `speeds` with invalid settings replaced by the defaults
-/// ([`Speeds::sanitized`]). Where a turn needs the gripper closed, a
-/// comment marks the place: tool I/O is site-specific.
-pub fn to_urscript(plan: &RobotPlan, speeds: &Speeds) -> String {
-    let sp = speeds.sanitized();
-    let mut out = String::new();
-    let model = plan.model.map_or("custom arm", |m| m.name());
-    let _ = writeln!(out, "def panelshield_plan():");
-    let _ = writeln!(
-        out,
-        "  # PanelShield plan for panel `{}` on a {model}: {} step(s), {} waypoint(s).",
-        comment(&plan.panel),
-        plan.steps.len(),
-        plan.waypoints.len()
-    );
-    let _ = writeln!(
-        out,
-        "  # Poses: TCP in the controller's base frame (m, rotation vector in rad); joints in rad."
-    );
-    let _ = writeln!(out, "  set_tcp(p[{}])", list(&plan.tcp));
-    let _ = writeln!(out, "  # home");
-    let _ = writeln!(
-        out,
-        "  movej([{}], a={:.3}, v={:.3})",
-        list(&plan.home),
-        sp.joint_accel,
-        sp.joint_speed
-    );
-    for s in &plan.steps {
-        let _ = writeln!(out, "  # step {}: {}", s.index, comment(&s.step));
-        if let Some(note) = &s.note {
-            let _ = writeln!(out, "  # no motion: {}", comment(note));
-        }
-        if let Some(t) = s.dwell {
-            let _ = writeln!(out, "  sleep({t:.3})");
-        }
-        for w in plan.step_waypoints(s.index) {
-            move_line(&mut out, w, &sp);
-        }
-    }
-    let _ = writeln!(out, "  # back home");
-    let _ = writeln!(
-        out,
-        "  movej([{}], a={:.3}, v={:.3})",
-        list(&plan.home),
-        sp.joint_accel,
-        sp.joint_speed
-    );
-    let _ = writeln!(out, "end");
-    let _ = writeln!(out, "panelshield_plan()");
-    out
-}
-
-fn move_line(out: &mut String, w: &Waypoint, sp: &Speeds) {
-    let line = match w.motion {
-        Motion::MoveJ => {
-            let (a, v) = if w.contact {
-                (sp.turn_accel, sp.turn_speed)
-            } else {
-                (sp.joint_accel, sp.joint_speed)
-            };
-            format!("movej([{}], a={a:.3}, v={v:.3})", list(&w.joints))
-        }
-        Motion::MoveL => {
-            let (a, v) = if w.contact {
-                (sp.contact_accel, sp.contact_speed)
-            } else {
-                (sp.linear_accel, sp.linear_speed)
-            };
-            format!("movel(p[{}], a={a:.3}, v={v:.3})", list(&w.pose))
-        }
-    };
-    let _ = writeln!(out, "  {line}  # {}", w.target_name);
-    match w.target_name.as_str() {
-        "view" => {
-            let _ = writeln!(
-                out,
-                "  sleep({:.3})  # the camera reads the control",
-                sp.view_dwell
-            );
-        }
-        "grip" => {
-            let _ = writeln!(
-                out,
-                "  # close the gripper on the control here (tool I/O is site-specific)"
-            );
-        }
-        "turn" | "twist" => {
-            let _ = writeln!(out, "  # open the gripper here before the retreat");
-        }
-        _ => {}
     }
 }

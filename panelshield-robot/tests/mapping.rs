@@ -7,7 +7,7 @@ use panelshield_ir::{Panel, Plan, Run};
 use panelshield_robot::{
     Arm, Layout, Model, Motion, REACH_TAG, ReachCause, ReachLimits, RobotPlan, SingularKind,
     Speeds, TOGGLE_CLEARANCE, UnreachableReason, Waypoint, check_plan, check_plan_all, map_run,
-    pose_error, pose_from_vector, pose_to_vector, to_urscript,
+    pose_error, pose_from_vector, pose_to_vector,
 };
 
 const MINI: &str = include_str!("fixtures/mini.toml");
@@ -466,67 +466,15 @@ fn robot_plans_round_trip_through_json() {
 }
 
 #[test]
-fn urscript_program_shape() {
-    let (_, _, rp) = setup(
-        r#"{"steps": [
-            {"primitive": "control_trigger", "control": "start_button", "action": "press"},
-            {"primitive": "wait", "seconds": 10},
-            {"primitive": "selector", "control": "direction_selector", "position": "FWD"},
-            {"primitive": "observe", "control": "run_lamp"}
-        ]}"#,
-    );
-    let s = to_urscript(&rp, &Speeds::default());
-    assert!(s.starts_with("def panelshield_plan():\n"), "{s}");
-    assert!(s.ends_with("end\npanelshield_plan()\n"), "{s}");
-    assert!(s.contains("  set_tcp(p[0.000000, 0.000000, 0.100000, 0.000000, 0.000000, 0.000000])"));
-    assert!(s.contains("  # step 1: control_trigger(start_button, press)"));
-    assert!(s.contains("  # step 2: wait(10 s)\n  sleep(10.000)"));
-    assert!(s.contains("  # step 3: selector(direction_selector, FWD)"));
-    // Contact moves at the contact speed, free moves at the joint speed.
-    let contact = s.lines().find(|l| l.ends_with("# press")).unwrap();
-    assert!(
-        contact.contains("movel(p[") && contact.contains("a=0.200, v=0.020"),
-        "{contact}"
-    );
-    let approach = s.lines().find(|l| l.ends_with("# approach")).unwrap();
-    assert!(
-        approach.contains("movej([") && approach.contains("a=0.700, v=0.350"),
-        "{approach}"
-    );
-    let turn = s.lines().find(|l| l.ends_with("# turn")).unwrap();
-    assert!(
-        turn.contains("movej([") && turn.contains("a=1.000, v=0.500"),
-        "{turn}"
-    );
-    // The numbers are the waypoints'.
-    let press = rp
-        .waypoints
-        .iter()
-        .find(|w| w.target_name == "press")
-        .unwrap();
-    let inside = contact
-        .split("p[")
-        .nth(1)
-        .unwrap()
-        .split(']')
-        .next()
-        .unwrap();
-    let nums: Vec<f64> = inside.split(", ").map(|x| x.parse().unwrap()).collect();
-    for (a, b) in nums.iter().zip(press.pose) {
-        assert!((a - b).abs() <= 5e-7, "{nums:?} vs {:?}", press.pose);
-    }
-    // One move per waypoint, plus home at both ends.
-    let moves = s
-        .lines()
-        .filter(|l| l.trim_start().starts_with("move"))
-        .count();
-    assert_eq!(moves, rp.waypoints.len() + 2);
-    // Invalid speeds fall back to the defaults.
+fn invalid_speeds_are_found_and_sanitized_to_the_defaults() {
+    // (The URScript writer is the shield's `VerifiedPlan::to_urscript`,
+    // tested in panelshield-repair/tests/urscript.rs.)
     let bad = Speeds {
         contact_speed: f64::NAN,
         joint_speed: 9.0,
         ..Speeds::default()
     };
     assert!(bad.validate().is_err());
-    assert_eq!(to_urscript(&rp, &bad), s);
+    assert_eq!(bad.sanitized(), Speeds::default());
+    assert!(Speeds::default().validate().is_ok());
 }

@@ -7,8 +7,8 @@
 //! the flange frame (the same six-vector form); the pose is then the TCP's.
 
 use panelshield_robot::{
-    Arm, IkError, Joints, Layout, Model, Pose, ReachLimits, RobotPlan, Speeds, Tcp, map_run,
-    pose_from_vector, pose_to_vector, to_urscript,
+    Arm, IkError, Joints, Layout, Model, Pose, RobotPlan, Speeds, Tcp, pose_from_vector,
+    pose_to_vector,
 };
 use serde_json::json;
 
@@ -261,22 +261,22 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
         ambiguous,
     } = input.load()?;
     let plan_arg = &input.plan;
-    let layout = Layout::from_panel(&panel).map_err(|d| CliError(d.to_string()))?;
-    let run = panel
-        .model
-        .simulate(&s0, &plan)
-        .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
-    let arm = Arm::new(model);
-    let mapping = map_run(&arm, &layout, &run, &ReachLimits::default());
-    let reachable = mapping.violations.is_empty();
-    // The whole rule base as well: waypoints of an unsafe plan are shown for
-    // inspection, but a program for the controller only ever comes from a
-    // verified plan.
-    // The layout loaded above, so the shield's reach stage runs, for `arm`.
+    // The layout must load: without it there is nothing to map.
+    Layout::from_panel(&panel).map_err(|d| CliError(d.to_string()))?;
+    // The whole rule base and the reach stage in one call: the report
+    // carries the robot stage's mapping (IK solved once), and a program
+    // for the controller only ever comes from the verified plan it hands
+    // out; waypoints of an unsafe plan are shown for inspection.
     let mut shield = super::verify::shield_of(panel.clone(), model)?;
-    let report = shield
-        .verify_from(&s0, &ambiguous, &plan)
+    let checked = shield
+        .check_from(&s0, &ambiguous, &plan)
         .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
+    let report = &checked.report;
+    let mapping = report
+        .reach
+        .as_ref()
+        .ok_or_else(|| CliError("the shield did not run the robot stage".into()))?;
+    let reachable = mapping.violations.is_empty();
     // The reach violations are the mapping's (printed with their targets).
     let rules: Vec<&Violation> = report
         .violations
@@ -288,8 +288,13 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     } else {
         Status::Findings
     };
-    if format == FormatArg::Urscript && report.safe {
-        print!("{}", to_urscript(&mapping.plan, &Speeds::default()));
+    if format == FormatArg::Urscript
+        && let Some(script) = checked
+            .verified
+            .as_ref()
+            .and_then(|v| v.to_urscript(&Speeds::default()))
+    {
+        print!("{script}");
         return Ok(status);
     }
     if format == FormatArg::Json {
@@ -404,7 +409,7 @@ fn plan_text(plan: &RobotPlan) -> String {
             .join(" ")
     };
     let _ = writeln!(out, "home       joints (deg) [{}]", deg(&plan.home));
-    for s in &plan.steps {
+    for (s, waypoints) in plan.by_step() {
         let _ = writeln!(out, "η{}  {}", s.index, s.step);
         if let Some(t) = s.dwell {
             let _ = writeln!(out, "    wait {t} s, no motion");
@@ -412,7 +417,7 @@ fn plan_text(plan: &RobotPlan) -> String {
         if let Some(n) = &s.note {
             let _ = writeln!(out, "    no motion: {n}");
         }
-        for w in plan.step_waypoints(s.index) {
+        for w in waypoints {
             let p = w.pose;
             let _ = writeln!(
                 out,

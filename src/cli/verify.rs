@@ -48,10 +48,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ambiguous: amb,
     } = args.input.load()?;
     let mut shield = shield_of(panel, super::robot::parse_model(&args.model)?)?;
-    let report = shield
-        .verify_from(&s0, &amb, &plan)
+    let checked = shield
+        .check_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
-    let omega = Counterexample::from_report(&mut shield, &s0, &amb, &plan, &report);
+    let (report, omega) = (checked.report, checked.counterexample);
     match format {
         Format::Json => print_json(&json!({
             "safe": report.safe,

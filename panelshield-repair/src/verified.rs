@@ -1,0 +1,239 @@
+//! One-call verification ([`Shield::check`]) and the verified plan.
+//!
+//! [`VerifiedPlan`] is the only way to a robot program: its fields are
+//! private and only [`Shield::check`] builds one, for a plan whose report
+//! is safe, so [`VerifiedPlan::to_urscript`] cannot be called on a plan
+//! the shield did not pass. It carries the report, whose robot stage's
+//! waypoints are the ones the program moves through (IK is solved once).
+
+#[cfg(feature = "reach")]
+use std::fmt::Write;
+
+use panelshield_ir::{Ambiguity, Plan, PlanErrors, Snapshot, Value};
+
+use crate::omega::Counterexample;
+use crate::shield::{Report, Shield, VerifyError};
+
+/// The result of [`Shield::check`]: the report, Ω built from the same
+/// inputs when the plan is rejected, the verified plan when it is not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checked {
+    /// The verification report.
+    pub report: Report,
+    /// Ω for the earliest violation (`None` exactly when the plan is safe).
+    pub counterexample: Option<Counterexample>,
+    /// The plan as verified (`Some` exactly when the plan is safe).
+    pub verified: Option<VerifiedPlan>,
+}
+
+impl Checked {
+    /// `true` when the plan passed.
+    pub fn is_safe(&self) -> bool {
+        self.report.safe
+    }
+}
+
+/// A plan the shield passed, with its report. Only [`Shield::check`]
+/// constructs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VerifiedPlan {
+    plan: Plan,
+    report: Report,
+    panel: String,
+    spec_hash: String,
+}
+
+impl VerifiedPlan {
+    /// The plan.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// Its (safe) report.
+    pub fn report(&self) -> &Report {
+        &self.report
+    }
+
+    /// The panel it was verified for.
+    pub fn panel(&self) -> &str {
+        &self.panel
+    }
+
+    /// The hash of the panel spec it was verified against.
+    pub fn spec_hash(&self) -> &str {
+        &self.spec_hash
+    }
+
+    /// The plan, giving up the proof.
+    pub fn into_plan(self) -> Plan {
+        self.plan
+    }
+
+    /// The joint waypoints the robot stage verified, when the shield ran
+    /// it ([`Shield::with_reach`]).
+    #[cfg(feature = "reach")]
+    pub fn robot_plan(&self) -> Option<&panelshield_robot::RobotPlan> {
+        self.report.reach.as_ref().map(|m| &m.plan)
+    }
+
+    /// The plan as a URScript program: `def panelshield_plan(): … end`
+    /// and the call; `None` when the shield did not run the robot stage
+    /// (there are no verified waypoints to move through).
+    ///
+    /// The program sets the TCP, moves to the home configuration, and for
+    /// each step emits its waypoints: free moves and wrist turns as `movej`
+    /// to the exact joint vector (so the IK branch is the one verified),
+    /// straight lines as `movel` to the TCP pose `p[x, y, z, rx, ry, rz]`
+    /// in the controller's base frame; a `wait` step is a `sleep`. It ends
+    /// back at home. Speeds are `speeds` with invalid settings replaced by
+    /// the defaults ([`Speeds::sanitized`](panelshield_robot::Speeds::sanitized)).
+    /// Where a turn needs the gripper closed, a comment marks the place:
+    /// tool I/O is site-specific.
+    #[cfg(feature = "reach")]
+    pub fn to_urscript(&self, speeds: &panelshield_robot::Speeds) -> Option<String> {
+        self.robot_plan().map(|p| urscript(p, speeds))
+    }
+}
+
+impl Shield {
+    /// Abs, verify, and Ω from the same inputs: the one call a caller
+    /// needs. The snapshot must be well formed and the plan must resolve.
+    pub fn check(&mut self, plan: &Plan, snapshot: &Snapshot) -> Result<Checked, VerifyError> {
+        let (s0, amb) = self
+            .panel()
+            .model
+            .abstract_snapshot(snapshot)
+            .map_err(VerifyError::Snapshot)?;
+        self.check_from(&s0, &amb, plan).map_err(VerifyError::Plan)
+    }
+
+    /// [`Shield::check`] from an abstract initial state.
+    pub fn check_from(
+        &mut self,
+        s0: &[Value],
+        ambiguous: &[Ambiguity],
+        plan: &Plan,
+    ) -> Result<Checked, PlanErrors> {
+        let report = self.verify_from(s0, ambiguous, plan)?;
+        let counterexample = Counterexample::from_report(self, s0, ambiguous, plan, &report);
+        let verified = report.safe.then(|| VerifiedPlan {
+            plan: plan.clone(),
+            report: report.clone(),
+            panel: self.panel().name().to_string(),
+            spec_hash: self.panel().source_hash(),
+        });
+        Ok(Checked {
+            report,
+            counterexample,
+            verified,
+        })
+    }
+}
+
+#[cfg(feature = "reach")]
+fn urscript(plan: &panelshield_robot::RobotPlan, speeds: &panelshield_robot::Speeds) -> String {
+    let sp = speeds.sanitized();
+    let mut out = String::new();
+    let model = plan.model.map_or("custom arm", |m| m.name());
+    let _ = writeln!(out, "def panelshield_plan():");
+    let _ = writeln!(
+        out,
+        "  # PanelShield plan for panel `{}` on a {model}: {} step(s), {} waypoint(s).",
+        comment(&plan.panel),
+        plan.steps.len(),
+        plan.waypoints.len()
+    );
+    let _ = writeln!(
+        out,
+        "  # Poses: TCP in the controller's base frame (m, rotation vector in rad); joints in rad."
+    );
+    let _ = writeln!(out, "  set_tcp(p[{}])", list(&plan.tcp));
+    let _ = writeln!(out, "  # home");
+    let _ = writeln!(
+        out,
+        "  movej([{}], a={:.3}, v={:.3})",
+        list(&plan.home),
+        sp.joint_accel,
+        sp.joint_speed
+    );
+    for (s, waypoints) in plan.by_step() {
+        let _ = writeln!(out, "  # step {}: {}", s.index, comment(&s.step));
+        if let Some(note) = &s.note {
+            let _ = writeln!(out, "  # no motion: {}", comment(note));
+        }
+        if let Some(t) = s.dwell {
+            let _ = writeln!(out, "  sleep({t:.3})");
+        }
+        for w in waypoints {
+            move_line(&mut out, w, &sp);
+        }
+    }
+    let _ = writeln!(out, "  # back home");
+    let _ = writeln!(
+        out,
+        "  movej([{}], a={:.3}, v={:.3})",
+        list(&plan.home),
+        sp.joint_accel,
+        sp.joint_speed
+    );
+    let _ = writeln!(out, "end");
+    let _ = writeln!(out, "panelshield_plan()");
+    out
+}
+
+#[cfg(feature = "reach")]
+fn list(xs: &[f64]) -> String {
+    xs.iter()
+        .map(|x| format!("{:.6}", if *x == 0.0 { 0.0 } else { *x }))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Escape text for a URScript comment (one line).
+#[cfg(feature = "reach")]
+fn comment(s: &str) -> String {
+    s.replace(['\n', '\r'], " ")
+}
+
+#[cfg(feature = "reach")]
+fn move_line(out: &mut String, w: &panelshield_robot::Waypoint, sp: &panelshield_robot::Speeds) {
+    use panelshield_robot::Motion;
+    let line = match w.motion {
+        Motion::MoveJ => {
+            let (a, v) = if w.contact {
+                (sp.turn_accel, sp.turn_speed)
+            } else {
+                (sp.joint_accel, sp.joint_speed)
+            };
+            format!("movej([{}], a={a:.3}, v={v:.3})", list(&w.joints))
+        }
+        Motion::MoveL => {
+            let (a, v) = if w.contact {
+                (sp.contact_accel, sp.contact_speed)
+            } else {
+                (sp.linear_accel, sp.linear_speed)
+            };
+            format!("movel(p[{}], a={a:.3}, v={v:.3})", list(&w.pose))
+        }
+    };
+    let _ = writeln!(out, "  {line}  # {}", w.target_name);
+    match w.target_name.as_str() {
+        "view" => {
+            let _ = writeln!(
+                out,
+                "  sleep({:.3})  # the camera reads the control",
+                sp.view_dwell
+            );
+        }
+        "grip" => {
+            let _ = writeln!(
+                out,
+                "  # close the gripper on the control here (tool I/O is site-specific)"
+            );
+        }
+        "turn" | "twist" => {
+            let _ = writeln!(out, "  # open the gripper here before the retreat");
+        }
+        _ => {}
+    }
+}
