@@ -1,7 +1,7 @@
 //! Criterion bench `shield`: the dual check on a 50-step VFD plan, edit
 //! synthesis for one counterexample, and a full symbolic repair.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use panelshield::bench::case_study;
 
 use panelshield::repair::omega::Counterexample;
@@ -60,5 +60,47 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// A plan of `len` steps violating at step 1 (START pressed from READY with
+/// the direction selector at OFF), then safe run cycles: verify + Ω must
+/// stay linear in the plan (issue 15 C; the exhaustive search took 8.3 s
+/// at 401 steps, 52 s at 1001).
+fn long_plan(len: usize) -> panelshield::ir::Plan {
+    use panelshield::bench::steps::press;
+    let cycle = panelshield::bench::case_study::fifty_step_plan().steps;
+    let mut v = vec![press("start_button")];
+    v.extend(cycle.iter().cycle().take(len - 1).cloned());
+    panelshield::ir::Plan::new(v)
+}
+
+fn scaling(c: &mut Criterion) {
+    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let ready = panel.snapshot("ready_local").unwrap().clone();
+    let mut g = c.benchmark_group("shield/verify_with_omega_violating_at_1");
+    g.sample_size(10);
+    for reach in [false, true] {
+        let mut shield = Shield::new(panel.clone()).unwrap();
+        if reach {
+            shield = shield.with_reach().unwrap();
+        }
+        for len in [101, 1001, 10_001] {
+            let plan = long_plan(len);
+            let checked = shield.check(&plan, &ready).unwrap();
+            let omega = checked.counterexample.as_ref().expect("violates");
+            assert_eq!(omega.idx, 1);
+            assert_eq!(
+                omega.edit.effect,
+                panelshield::repair::omega::EditEffect::Fixes,
+                "{}",
+                omega.edit.text
+            );
+            let name = if reach { "with_reach" } else { "two_checks" };
+            g.bench_with_input(BenchmarkId::new(name, len), &plan, |b, plan| {
+                b.iter(|| black_box(shield.check(black_box(plan), &ready).unwrap()))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, scaling);
 criterion_main!(benches);

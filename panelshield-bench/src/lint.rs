@@ -45,6 +45,27 @@
 //! contradiction that needs three conjuncts at once is missed). The
 //! conjunction of the whole rule base is not checked for the same reason;
 //! skipped checks are counted in [`LintStats::skipped`].
+//!
+//! Three things keep the linter near-linear on real rule bases without
+//! changing any finding:
+//!
+//! - **Classes.** Rules whose formulas print the same are one class: each
+//!   check runs once per class, and a class is one finding listing its
+//!   members (500 copies of a rule: one `equivalent` finding, not 125 250
+//!   lines). Rules found equivalent by the pair checks join one class too,
+//!   and an implication or contradiction between two classes is reported
+//!   once.
+//! - **Screening by trace.** Before a satisfiability check, the rules are
+//!   evaluated (reference semantics) on 64 short pseudo-random traces
+//!   whose letters satisfy the same domain constraints: a trace satisfying
+//!   both rules refutes a contradiction, one satisfying A and falsifying B
+//!   refutes "A implies B" (and likewise "unsatisfiable" and "tautology"
+//!   for one rule). A refutation is a concrete counter-model, so only the
+//!   checks that could come out true still run. Checks are memoised by
+//!   their formulas.
+//! - **A cap.** At most [`LintConfig::max_pair_findings`] findings of each
+//!   pairwise kind are listed; the others are counted exactly in
+//!   [`LintReport::omitted`].
 
 use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use std::time::Instant;
@@ -62,6 +83,9 @@ pub struct LintConfig {
     pub max_states: usize,
     /// Longest step sequence explored.
     pub max_depth: usize,
+    /// Most findings listed per pairwise kind (contradiction, equivalent,
+    /// implied); the rest are counted in [`LintReport::omitted`].
+    pub max_pair_findings: usize,
 }
 
 impl Default for LintConfig {
@@ -69,6 +93,7 @@ impl Default for LintConfig {
         LintConfig {
             max_states: 20_000,
             max_depth: 16,
+            max_pair_findings: 25,
         }
     }
 }
@@ -135,6 +160,18 @@ pub struct LintStats {
     pub rules: usize,
     /// Satisfiability checks run.
     pub sat_checks: usize,
+    /// Satisfiability checks answered from the memo (the same formulas
+    /// checked before).
+    pub sat_memo_hits: usize,
+    /// Rule pairs a concrete short trace already decided (a trace that
+    /// satisfies both rules refutes a contradiction; one that satisfies A
+    /// and falsifies B refutes "A implies B"), so no satisfiability check
+    /// was needed. (Single rules are screened the same way for the
+    /// unsatisfiable and tautology checks.)
+    pub pairs_refuted_by_trace: usize,
+    /// Rules whose formula prints the same as an earlier rule's: checked
+    /// once, as one class.
+    pub duplicate_rules: usize,
     /// Checks skipped (too many atoms or a compile error), with the reason.
     pub skipped: Vec<String>,
     /// Domain-constraint formulas added over all checks.
@@ -160,12 +197,16 @@ pub struct LintReport {
     pub notes: Vec<String>,
     /// What was checked.
     pub stats: LintStats,
+    /// Pairwise findings left out of `findings` by
+    /// [`LintConfig::max_pair_findings`], counted per kind (every one
+    /// counted was found exactly as the listed ones).
+    pub omitted: Vec<(FindingKind, usize)>,
 }
 
 impl LintReport {
     /// `true` when there is no finding.
     pub fn is_clean(&self) -> bool {
-        self.findings.is_empty()
+        self.findings.is_empty() && self.omitted.is_empty()
     }
 }
 
@@ -419,6 +460,8 @@ struct Linter<'p> {
     domain: Domain,
     /// Valuations per (sorted) atom group.
     cache: HashMap<Vec<usize>, Option<HashSet<Vec<bool>>>>,
+    /// Satisfiability per sorted list of formula texts.
+    sat_memo: HashMap<Vec<String>, Option<bool>>,
     stats: LintStats,
 }
 
@@ -511,9 +554,130 @@ impl Linter<'_> {
         out
     }
 
+    /// The groups of `atoms` that share state, each with the valuations
+    /// the domain allows (`None`: too many points to enumerate; the
+    /// satisfiability check then adds no constraint for the group either).
+    fn groups(&mut self, atoms: &[usize]) -> Vec<Group> {
+        let mut groups: Vec<(BTreeSet<Key>, Vec<usize>)> = Vec::new();
+        for &a in atoms {
+            let ks = self.table.keys[a].clone();
+            let mut merged = (ks, vec![a]);
+            let mut rest = Vec::new();
+            for g in groups.drain(..) {
+                if g.0.intersection(&merged.0).next().is_some() {
+                    merged.0.extend(g.0);
+                    merged.1.extend(g.1);
+                } else {
+                    rest.push(g);
+                }
+            }
+            rest.push(merged);
+            groups = rest;
+        }
+        let derived = self.panel.model.derived();
+        groups
+            .into_iter()
+            .map(|(_, mut g)| {
+                g.sort_unstable();
+                let vals = match self.cache.get(&g) {
+                    Some(v) => v.clone(),
+                    None => {
+                        let v = self.domain.valuations(&self.table, &g, derived);
+                        self.cache.insert(g.clone(), v.clone());
+                        v
+                    }
+                };
+                let vals = vals.map(|v| {
+                    let mut v: Vec<Vec<bool>> = v.into_iter().collect();
+                    v.sort();
+                    v
+                });
+                (g, vals)
+            })
+            .collect()
+    }
+
+    /// Evaluate two rules on [`WITNESS_TRACES`] short pseudo-random traces
+    /// (one to four steps) whose letters the domain constraints allow —
+    /// exactly the traces the satisfiability checks range over. Only
+    /// refutes: a trace satisfying both rules means they do not
+    /// contradict, one satisfying A and falsifying B means A does not
+    /// imply B.
+    fn witness(&mut self, a: &Formula, b: &Formula, seed: u64) -> Seen {
+        let mut seen = Seen::default();
+        let idx = |f: &Formula, t: &AtomTable| -> Option<Vec<usize>> {
+            f.atoms()
+                .iter()
+                .map(|x| t.index.get(&x.to_string()).copied())
+                .collect()
+        };
+        let (Some(ia), Some(ib)) = (idx(a, &self.table), idx(b, &self.table)) else {
+            return seen;
+        };
+        let mut atoms: Vec<usize> = ia.iter().chain(&ib).copied().collect();
+        atoms.sort_unstable();
+        atoms.dedup();
+        let groups = self.groups(&atoms);
+        let mut rng = seed ^ 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let mut letter = vec![false; self.table.text.len()];
+        for t in 0..WITNESS_TRACES {
+            let len = 1 + t % 4;
+            let mut ta: Vec<Vec<ltl::Tri>> = Vec::with_capacity(len);
+            let mut tb: Vec<Vec<ltl::Tri>> = Vec::with_capacity(len);
+            for _ in 0..len {
+                for (g, vals) in &groups {
+                    match vals {
+                        Some(v) if !v.is_empty() => {
+                            let pick = &v[(next() % v.len() as u64) as usize];
+                            for (k, &x) in g.iter().zip(pick) {
+                                letter[*k] = x;
+                            }
+                        }
+                        _ => {
+                            for k in g {
+                                letter[*k] = next() & 1 == 1;
+                            }
+                        }
+                    }
+                }
+                ta.push(ia.iter().map(|&k| ltl::Tri::from(letter[k])).collect());
+                tb.push(ib.iter().map(|&k| ltl::Tri::from(letter[k])).collect());
+            }
+            let (Ok(va), Ok(vb)) = (ltl::holds(a, &ta, 0), ltl::holds(b, &tb, 0)) else {
+                return Seen::default();
+            };
+            seen.both |= va == ltl::Tri::True && vb == ltl::Tri::True;
+            seen.a_not_b |= va == ltl::Tri::True && vb == ltl::Tri::False;
+            seen.b_not_a |= vb == ltl::Tri::True && va == ltl::Tri::False;
+            if seen.both && seen.a_not_b && seen.b_not_a {
+                break;
+            }
+        }
+        seen
+    }
+
     /// Whether `formulas` plus their constraints are jointly satisfiable
     /// (`None`: skipped).
     fn satisfiable(&mut self, formulas: &[&Formula], what: &str) -> Option<bool> {
+        let mut key: Vec<String> = formulas.iter().map(|f| f.to_string()).collect();
+        key.sort_unstable();
+        key.dedup();
+        if let Some(r) = self.sat_memo.get(&key) {
+            self.stats.sat_memo_hits += 1;
+            return *r;
+        }
+        let r = self.satisfiable_uncached(formulas, what);
+        self.sat_memo.insert(key, r);
+        r
+    }
+
+    fn satisfiable_uncached(&mut self, formulas: &[&Formula], what: &str) -> Option<bool> {
         let atoms: HashSet<String> = formulas
             .iter()
             .flat_map(|f| f.atoms().iter().map(|a| a.to_string()))
@@ -543,6 +707,24 @@ impl Linter<'_> {
 /// analysis enumerates `2^m` letters per automaton state, so larger checks
 /// are split into conjuncts (see [`Linter::disjoint`], [`Linter::implies`]).
 pub const MAX_CHECK_ATOMS: usize = 10;
+
+/// What short concrete traces showed about a pair of rules.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    /// A trace satisfies both.
+    both: bool,
+    /// A trace satisfies the first and falsifies the second.
+    a_not_b: bool,
+    /// A trace satisfies the second and falsifies the first.
+    b_not_a: bool,
+}
+
+/// A group of atoms (table indices) that share state, with the valuations
+/// the domain allows (`None`: not enumerated).
+type Group = (Vec<usize>, Option<Vec<Vec<bool>>>);
+
+/// Concrete traces tried per pair before a satisfiability check.
+const WITNESS_TRACES: usize = 64;
 
 /// A formula with what the checks need to know about it.
 struct Part {
@@ -824,9 +1006,13 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         table,
         domain,
         cache: HashMap::new(),
+        sat_memo: HashMap::new(),
         stats: LintStats {
             rules: panel.rules.len(),
             sat_checks: 0,
+            sat_memo_hits: 0,
+            pairs_refuted_by_trace: 0,
+            duplicate_rules: 0,
             skipped: vec![],
             constraints: 0,
             explored_states: 0,
@@ -842,10 +1028,55 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         .collect();
     let whole: Vec<Part> = parsed.iter().map(|(_, f, _)| lt.part(f.clone())).collect();
 
+    // Rules whose formulas print the same are one class, checked once
+    // (a rule base with 500 copies of a rule is 1 check, not 125 250).
+    let mut rep_of: Vec<usize> = Vec::with_capacity(parsed.len());
+    {
+        let mut first: HashMap<String, usize> = HashMap::new();
+        for (i, (_, f, _)) in parsed.iter().enumerate() {
+            let r = *first.entry(f.to_string()).or_insert(i);
+            if r != i {
+                lt.stats.duplicate_rules += 1;
+            }
+            rep_of.push(r);
+        }
+    }
+    let members = |r: usize| -> Vec<String> {
+        (0..parsed.len())
+            .filter(|&i| rep_of[i] == r)
+            .map(|i| parsed[i].0.clone())
+            .collect()
+    };
+    let reps: Vec<usize> = (0..parsed.len()).filter(|&i| rep_of[i] == i).collect();
+    // "rule X" or "rules X, Y and Z" (at most eight names).
+    let name_of = |ids: &[String]| -> String {
+        let shown: Vec<&str> = ids.iter().take(8).map(String::as_str).collect();
+        match ids.len() {
+            0 => String::new(),
+            1 => format!("rule {}", ids[0]),
+            n if n <= 8 => format!("rules {}", shown.join(", ")),
+            n => format!("rules {}, … ({n} in all)", shown.join(", ")),
+        }
+    };
+
     // Unsatisfiable rules: the whole rule when small enough, else each
     // conjunct (a conjunct that is unsatisfiable makes the rule so).
     let mut unsat: HashSet<usize> = HashSet::new();
-    for (i, (id, _, _)) in parsed.iter().enumerate() {
+    // A trace satisfying a rule shows it satisfiable, one falsifying it
+    // that it is no tautology (its first and second flag against the
+    // rule's negation).
+    let single: HashMap<usize, Seen> = reps
+        .iter()
+        .map(|&i| {
+            let neg = whole[i].f.negated();
+            (i, lt.witness(&whole[i].f, &neg, i as u64))
+        })
+        .collect();
+    for &i in &reps {
+        let id = &parsed[i].0;
+        if single[&i].a_not_b {
+            continue;
+        }
         let bad = if whole[i].atoms <= MAX_CHECK_ATOMS {
             lt.satisfiable(&[&whole[i].f], id) == Some(false)
         } else {
@@ -855,95 +1086,199 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         };
         if bad {
             unsat.insert(i);
+            let m = members(i);
             findings.push(Finding {
                 kind: FindingKind::Unsatisfiable,
-                subjects: vec![id.clone()],
                 message: format!(
-                    "rule {id} is unsatisfiable: no plan of any length can satisfy it"
+                    "{} unsatisfiable: no plan of any length can satisfy it",
+                    if m.len() == 1 {
+                        format!("{} is", name_of(&m))
+                    } else {
+                        format!("{} (the same formula) are", name_of(&m))
+                    }
                 ),
+                subjects: m,
             });
         }
     }
     // Tautologies: every conjunct's negation is unsatisfiable. Every rule
     // implies a tautology, so tautologies are left out of the pairs.
-    for (i, (id, _, _)) in parsed.iter().enumerate() {
-        if unsat.contains(&i) {
+    for &i in &reps {
+        if unsat.contains(&i) || single[&i].b_not_a {
             continue;
         }
+        let id = &parsed[i].0;
         let valid = parts[i].iter().all(|p| {
             let n = p.f.negated();
             lt.satisfiable(&[&n], id) == Some(false)
         });
         if valid {
             unsat.insert(i);
+            let m = members(i);
             findings.push(Finding {
                 kind: FindingKind::Tautology,
-                subjects: vec![id.clone()],
-                message: format!("rule {id} holds on every plan: it constrains nothing (given what its atoms can be)"),
+                message: format!(
+                    "{} on every plan: it constrains nothing (given what its atoms can be)",
+                    if m.len() == 1 {
+                        format!("{} holds", name_of(&m))
+                    } else {
+                        format!("{} (the same formula) hold", name_of(&m))
+                    }
+                ),
+                subjects: m,
             });
         }
     }
-    // Pairs: contradiction, equivalence, implication.
-    for i in 0..parsed.len() {
-        for j in i + 1..parsed.len() {
-            if unsat.contains(&i) || unsat.contains(&j) {
-                continue;
-            }
+    // Pairs of classes: contradiction, equivalence, implication. A short
+    // concrete trace decides most pairs without a satisfiability check.
+    let mut uf: Vec<usize> = (0..parsed.len()).collect();
+    fn find(uf: &mut [usize], x: usize) -> usize {
+        let mut r = x;
+        while uf[r] != r {
+            r = uf[r];
+        }
+        let mut y = x;
+        while uf[y] != r {
+            let next = uf[y];
+            uf[y] = r;
+            y = next;
+        }
+        r
+    }
+    let mut contradictions: Vec<(usize, usize)> = Vec::new();
+    let mut implied: Vec<(usize, usize)> = Vec::new(); // (weaker, stronger)
+    let live: Vec<usize> = reps
+        .iter()
+        .copied()
+        .filter(|i| !unsat.contains(i))
+        .collect();
+    for (x, &i) in live.iter().enumerate() {
+        for &j in &live[x + 1..] {
             // Rules over unrelated state cannot constrain each other.
             if whole[i].keys.intersection(&whole[j].keys).next().is_none() {
                 continue;
             }
             let (a, b) = (&parsed[i].0, &parsed[j].0);
-            if lt.disjoint(
-                &whole[i],
-                &whole[j],
-                &parts[i],
-                &parts[j],
-                &format!("{a} and {b}"),
-            ) {
-                findings.push(Finding {
-                    kind: FindingKind::Contradiction,
-                    subjects: vec![a.clone(), b.clone()],
-                    message: format!(
-                        "rules {a} and {b} contradict each other: no plan satisfies both"
-                    ),
-                });
+            let seen = lt.witness(&whole[i].f, &whole[j].f, (i as u64) << 32 | j as u64);
+            if seen.both && seen.a_not_b && seen.b_not_a {
+                lt.stats.pairs_refuted_by_trace += 1;
                 continue;
             }
-            let a_implies_b =
-                lt.implies(&whole[i], &parts[i], &parts[j], &format!("{a} implies {b}"));
-            let b_implies_a =
-                lt.implies(&whole[j], &parts[j], &parts[i], &format!("{b} implies {a}"));
+            if !seen.both
+                && lt.disjoint(
+                    &whole[i],
+                    &whole[j],
+                    &parts[i],
+                    &parts[j],
+                    &format!("{a} and {b}"),
+                )
+            {
+                contradictions.push((i, j));
+                continue;
+            }
+            let a_implies_b = !seen.a_not_b
+                && lt.implies(&whole[i], &parts[i], &parts[j], &format!("{a} implies {b}"));
+            let b_implies_a = !seen.b_not_a
+                && lt.implies(&whole[j], &parts[j], &parts[i], &format!("{b} implies {a}"));
             match (a_implies_b, b_implies_a) {
-                (true, true) => findings.push(Finding {
-                    kind: FindingKind::Equivalent,
-                    subjects: vec![a.clone(), b.clone()],
-                    message: format!("rules {a} and {b} are equivalent: one of them is redundant"),
-                }),
-                (true, false) => findings.push(Finding {
-                    kind: FindingKind::Implied,
-                    subjects: vec![b.clone(), a.clone()],
-                    message: format!(
-                        "rule {b} is implied by rule {a}: every plan satisfying {a} satisfies {b}"
-                    ),
-                }),
-                (false, true) => findings.push(Finding {
-                    kind: FindingKind::Implied,
-                    subjects: vec![a.clone(), b.clone()],
-                    message: format!(
-                        "rule {a} is implied by rule {b}: every plan satisfying {b} satisfies {a}"
-                    ),
-                }),
+                (true, true) => {
+                    let (ri, rj) = (find(&mut uf, i), find(&mut uf, j));
+                    uf[ri.max(rj)] = ri.min(rj);
+                }
+                (true, false) => implied.push((j, i)),
+                (false, true) => implied.push((i, j)),
                 (false, false) => {}
             }
         }
     }
+    // Equivalence classes: the same formula, or mutual implication.
+    let class_of: Vec<usize> = (0..parsed.len())
+        .map(|i| find(&mut uf, rep_of[i]))
+        .collect();
+    let mut pair_findings: Vec<Finding> = Vec::new();
+    let mut classes: Vec<usize> = class_of.clone();
+    classes.sort_unstable();
+    classes.dedup();
+    for &c in &classes {
+        let m: Vec<String> = (0..parsed.len())
+            .filter(|&i| class_of[i] == c)
+            .map(|i| parsed[i].0.clone())
+            .collect();
+        if m.len() < 2 {
+            continue;
+        }
+        let same_text = (0..parsed.len())
+            .filter(|&i| class_of[i] == c)
+            .all(|i| rep_of[i] == rep_of[c]);
+        pair_findings.push(Finding {
+            kind: FindingKind::Equivalent,
+            message: format!(
+                "{} are equivalent{}: all but one of them are redundant",
+                name_of(&m),
+                if same_text { " (the same formula)" } else { "" }
+            ),
+            subjects: m,
+        });
+    }
+    let class_name = |i: usize| -> String {
+        let n = class_of.iter().filter(|&&c| c == class_of[i]).count();
+        if n > 1 {
+            format!("{} (and its {} equivalent(s))", parsed[i].0, n - 1)
+        } else {
+            parsed[i].0.clone()
+        }
+    };
+    let mut done: HashSet<(usize, usize)> = HashSet::new();
+    for (i, j) in contradictions {
+        let key = (class_of[i].min(class_of[j]), class_of[i].max(class_of[j]));
+        if !done.insert(key) {
+            continue;
+        }
+        let (a, b) = (class_name(i), class_name(j));
+        pair_findings.push(Finding {
+            kind: FindingKind::Contradiction,
+            subjects: vec![parsed[i].0.clone(), parsed[j].0.clone()],
+            message: format!("rules {a} and {b} contradict each other: no plan satisfies both"),
+        });
+    }
+    let mut done: HashSet<(usize, usize)> = HashSet::new();
+    for (w, st) in implied {
+        if class_of[w] == class_of[st] || !done.insert((class_of[w], class_of[st])) {
+            continue;
+        }
+        let (b, a) = (class_name(w), class_name(st));
+        let (bw, ast) = (&parsed[w].0, &parsed[st].0);
+        pair_findings.push(Finding {
+            kind: FindingKind::Implied,
+            subjects: vec![bw.clone(), ast.clone()],
+            message: format!(
+                "rule {b} is implied by rule {a}: every plan satisfying {ast} satisfies {bw}"
+            ),
+        });
+    }
+    // At most `max_pair_findings` of each pairwise kind; the rest counted.
+    let mut omitted: Vec<(FindingKind, usize)> = Vec::new();
+    pair_findings.sort_by(|a, b| (a.kind, &a.subjects).cmp(&(b.kind, &b.subjects)));
+    for kind in [
+        FindingKind::Contradiction,
+        FindingKind::Equivalent,
+        FindingKind::Implied,
+    ] {
+        let of_kind: Vec<Finding> = pair_findings
+            .iter()
+            .filter(|f| f.kind == kind)
+            .cloned()
+            .collect();
+        if of_kind.len() > config.max_pair_findings {
+            omitted.push((kind, of_kind.len() - config.max_pair_findings));
+        }
+        findings.extend(of_kind.into_iter().take(config.max_pair_findings));
+    }
 
     // Rules that never apply: explore the reachable symbolic states.
-    let mut pending: Vec<(usize, Vec<NodeId>)> = parsed
+    let mut pending: Vec<(usize, Vec<NodeId>)> = reps
         .iter()
-        .enumerate()
-        .filter_map(|(i, (_, f, _))| triggers(f).map(|t| (i, t)))
+        .filter_map(|&i| triggers(&parsed[i].1).map(|t| (i, t)))
         .collect();
     let nums = {
         let mut v = model.arg_constants();
@@ -1005,14 +1340,17 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
     lt.stats.explored_states = seen.len();
     lt.stats.exploration_complete = complete;
     for (i, _) in &pending {
-        let id = &parsed[*i].0;
+        let m = members(*i);
         findings.push(Finding {
             kind: FindingKind::NeverApplies,
-            subjects: vec![id.clone()],
             message: format!(
-                "rule {id} never applies: its trigger is false in every state and step reachable from the panel's snapshots{}",
+                "{} never {}: {} trigger is false in every state and step reachable from the panel's snapshots{}",
+                name_of(&m),
+                if m.len() == 1 { "applies" } else { "apply" },
+                if m.len() == 1 { "its" } else { "their" },
                 if complete { "" } else { " (within the exploration bounds)" }
             ),
+            subjects: m,
         });
     }
 
@@ -1108,6 +1446,7 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         findings,
         notes,
         stats: lt.stats,
+        omitted,
     }
 }
 
@@ -1355,6 +1694,86 @@ bits = {{ run = false }}
                 .any(|(kind, s)| *kind == FindingKind::Implied && s[0] == "R-LE50"),
             "{k:?}"
         );
+    }
+
+    #[test]
+    fn copies_of_a_rule_are_one_class_and_one_finding() {
+        let mut rules: Vec<String> = (0..60)
+            .map(|i| rule(&format!("R-COPY-{i:02}"), "G(speed <= 50 Hz)"))
+            .collect();
+        rules.push(rule("R-LE60", "G(speed <= 60 Hz)"));
+        let p = spec(&rules.concat());
+        let r = lint(&p, &LintConfig::default());
+        assert_eq!(r.stats.duplicate_rules, 59);
+        let eq: Vec<&Finding> = r
+            .findings
+            .iter()
+            .filter(|f| f.kind == FindingKind::Equivalent)
+            .collect();
+        assert_eq!(eq.len(), 1, "{:?}", r.findings);
+        assert_eq!(eq[0].subjects.len(), 60);
+        assert!(eq[0].message.contains("(60 in all)"), "{}", eq[0].message);
+        // The class implies R-LE60: one finding, not sixty.
+        let imp: Vec<&Finding> = r
+            .findings
+            .iter()
+            .filter(|f| f.kind == FindingKind::Implied)
+            .collect();
+        assert_eq!(imp.len(), 1, "{imp:?}");
+        assert_eq!(
+            imp[0].subjects,
+            vec!["R-LE60".to_string(), "R-COPY-00".into()]
+        );
+        assert!(
+            imp[0].message.contains("59 equivalent"),
+            "{}",
+            imp[0].message
+        );
+        assert!(r.omitted.is_empty());
+    }
+
+    #[test]
+    fn pairwise_findings_are_capped_and_counted_exactly() {
+        // G(speed <= 5k Hz), k = 1..=10: every smaller bound implies every
+        // larger one, 45 implied pairs.
+        let rules: Vec<String> = (1..=10)
+            .map(|k| {
+                rule(
+                    &format!("R-LE{:02}", 5 * k),
+                    &format!("G(speed <= {} Hz)", 5 * k),
+                )
+            })
+            .collect();
+        let p = spec(&rules.concat());
+        let all = lint(
+            &p,
+            &LintConfig {
+                max_pair_findings: usize::MAX,
+                ..LintConfig::default()
+            },
+        );
+        let implied = |r: &LintReport| {
+            r.findings
+                .iter()
+                .filter(|f| f.kind == FindingKind::Implied)
+                .count()
+        };
+        assert_eq!(implied(&all), 45, "{:?}", all.findings);
+        assert!(all.omitted.is_empty());
+        let capped = lint(
+            &p,
+            &LintConfig {
+                max_pair_findings: 5,
+                ..LintConfig::default()
+            },
+        );
+        assert_eq!(implied(&capped), 5);
+        assert_eq!(capped.omitted, vec![(FindingKind::Implied, 40)]);
+        // What is listed is a subset of the full list.
+        for f in &capped.findings {
+            assert!(all.findings.contains(f), "{f:?}");
+        }
+        assert!(!capped.is_clean());
     }
 
     #[test]

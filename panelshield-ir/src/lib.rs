@@ -97,9 +97,9 @@ pub use model::{
     Action, AtomError, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, PlanError,
     PlanErrors, ResolvedStep, Role, SnapshotErrors, VarType, Variable,
 };
-pub use plan::{
-    ArgRef, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction, plan_json_schema,
-};
+#[cfg(feature = "schemars")]
+pub use plan::plan_json_schema;
+pub use plan::{ArgRef, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction};
 pub use prop::{
     Atom, CmpOp, Literal, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts, parse_prop,
 };

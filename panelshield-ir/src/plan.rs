@@ -5,13 +5,13 @@
 
 use std::fmt;
 
+#[cfg(feature = "schemars")]
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The primitive set U.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum PrimitiveKind {
     /// Put a mode control into a target mode.
@@ -68,7 +68,8 @@ impl fmt::Display for PrimitiveKind {
 }
 
 /// What a `control_trigger` does to its control.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TriggerAction {
     /// Press (and hold) a button.
@@ -92,7 +93,8 @@ impl TriggerAction {
 
 /// One plan step η = (u, θ): a primitive, the control it acts on and its
 /// parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(tag = "primitive", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Step {
     /// Switch a mode control (key switch, mode selector) to a target mode.
@@ -226,7 +228,8 @@ impl fmt::Display for Step {
 }
 
 /// A plan π = [η1, …, ηT].
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     /// The steps, executed in order.
@@ -303,7 +306,8 @@ pub struct PlanParseError {
 }
 
 /// The JSON Schema of the plan format (draft 2020-12), for structured LLM
-/// output.
+/// output (feature `schemars`).
+#[cfg(feature = "schemars")]
 pub fn plan_json_schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(Plan)).unwrap_or(serde_json::Value::Null)
 }
@@ -342,6 +346,7 @@ mod tests {
         assert!(e.to_string().contains("step 1"), "{e}");
     }
 
+    #[cfg(feature = "schemars")]
     #[test]
     fn schema_names_every_primitive() {
         let schema = plan_json_schema().to_string();

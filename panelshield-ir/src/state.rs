@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+#[cfg(feature = "schemars")]
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +55,8 @@ impl Value {
 
 /// One raw observation: a bare value, `null` (unreadable), or a value with
 /// the perception confidence in `[0, 1]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(untagged)]
 pub enum Observation<T> {
     /// A value with its confidence (`value: null` = unreadable).
@@ -84,7 +86,8 @@ impl<T> Observation<T> {
 /// Keys are variable names (for `words`, the word names the spec declares).
 /// A variable the spec marks observable but the snapshot leaves out is
 /// *missing*, and therefore `Unknown` — never a default.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Snapshot {
     /// The panel this snapshot was taken of; checked when present.

@@ -186,9 +186,9 @@ impl std::fmt::Display for Counterexample {
             f,
             "Ω[{}:{}] {site}: {} — {}",
             self.tag,
-            self.rule.escape_debug(),
-            self.cause.sentence.escape_debug(),
-            self.edit.text.escape_debug()
+            crate::shield::printable(&self.rule),
+            crate::shield::printable(&self.cause.sentence),
+            crate::shield::printable(&self.edit.text)
         )
     }
 }

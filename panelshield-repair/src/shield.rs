@@ -63,6 +63,28 @@ impl Tag {
     }
 }
 
+/// `s` with control and bidirectional-override characters escaped
+/// (`\u{202e}`), so that a name printed in a message cannot forge a line
+/// or reorder it on a terminal. Everything else is kept as is.
+pub fn printable(s: &str) -> std::borrow::Cow<'_, str> {
+    let bad = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    };
+    if !s.chars().any(bad) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if bad(c) {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 impl std::fmt::Display for Tag {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())
@@ -145,8 +167,8 @@ impl std::fmt::Display for Violation {
             f,
             "[{}:{}] {at}: {}",
             self.tag,
-            self.rule.escape_debug(),
-            self.cause.sentence.escape_debug()
+            printable(&self.rule),
+            printable(&self.cause.sentence)
         )
     }
 }

@@ -19,6 +19,10 @@ pub struct Args {
     /// Longest step sequence explored.
     #[arg(long, default_value_t = LintConfig::default().max_depth)]
     max_depth: usize,
+    /// Most findings listed per pairwise kind (contradiction, equivalent,
+    /// implied); the rest are counted.
+    #[arg(long, default_value_t = LintConfig::default().max_pair_findings)]
+    max_findings: usize,
 }
 
 /// Run `lint`.
@@ -32,6 +36,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         &LintConfig {
             max_states: args.max_states,
             max_depth: args.max_depth,
+            max_pair_findings: args.max_findings,
         },
     );
     match format {
@@ -50,10 +55,13 @@ pub fn render(r: &LintReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "panel {}: {} rule(s), {} satisfiability check(s), {} domain constraint(s), {} state(s) explored{}",
+        "panel {}: {} rule(s) ({} with a duplicate formula), {} satisfiability check(s) ({} memoised, {} pair(s) decided by a trace), {} domain constraint(s), {} state(s) explored{}",
         r.panel,
         r.stats.rules,
+        r.stats.duplicate_rules,
         r.stats.sat_checks,
+        r.stats.sat_memo_hits,
+        r.stats.pairs_refuted_by_trace,
         r.stats.constraints,
         r.stats.explored_states,
         if r.stats.exploration_complete {
@@ -69,6 +77,13 @@ pub fn render(r: &LintReport) -> String {
         for f in &r.findings {
             let _ = writeln!(s, "  [{}] {}", f.kind.name(), f.message);
         }
+    }
+    for (kind, n) in &r.omitted {
+        let _ = writeln!(
+            s,
+            "  … and {n} more `{}` finding(s) not listed (--max-findings)",
+            kind.name()
+        );
     }
     if !r.notes.is_empty() {
         let _ = writeln!(s, "notes:");
