@@ -26,13 +26,17 @@ fn random_plan(p: &Panel, picks: &[u16]) -> Plan {
 }
 
 /// The report without the robot stage's mapping (not part of the JSON).
+#[cfg(feature = "reach")]
 fn json_part(r: &Report) -> Report {
-    let mut r = r.clone();
-    #[cfg(feature = "reach")]
-    {
-        r.reach = None;
+    Report {
+        reach: None,
+        ..r.clone()
     }
-    r
+}
+
+#[cfg(not(feature = "reach"))]
+fn json_part(r: &Report) -> Report {
+    r.clone()
 }
 
 proptest! {
