@@ -23,8 +23,25 @@
 //!    remove what the plan was for).
 //!
 //! The first candidate of a tier that makes the plan safe wins; otherwise
-//! the one that moves the earliest violation furthest. Every candidate is
-//! checked by the full shield, so the reported effect is exact.
+//! the one that moves the earliest violation furthest.
+//!
+//! # Cost and bounds
+//!
+//! Candidates are checked incrementally, not by re-simulating the plan: the
+//! original plan's prefixes around the violation are checked once
+//! ([`Shield::start`]/[`Shield::extend`]), a candidate extends the shared
+//! prefix with its new steps and then the unchanged suffix, and how the
+//! suffix ends from a given prefix is memoised (every 8 steps, keyed by a
+//! 128-bit fingerprint of the symbolic state and every monitor's
+//! position), so a candidate stops as soon as it reaches a state another
+//! candidate already continued from. This gives exactly
+//! [`Shield::earliest_index`] of the two checks. Moves reach at most
+//! [`WINDOW`] steps from the violation and the whole search at most
+//! [`STEP_BUDGET`] step checks; [`EditProposal::search`] says whether a
+//! bound left candidates out. The edit Ω proposes is then checked on the
+//! whole edited plan by the full shield (robot stage included; a candidate
+//! that fails there is not proposed as a fix), so the reported effect is
+//! exact.
 
 use std::collections::HashMap;
 use std::fmt::Write;
