@@ -9,7 +9,7 @@ use std::io::Write;
 use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::repair::shield::Shield;
-use panelshield::robot::{Arm, Layout, Model, Speeds, check_plan, to_urscript};
+use panelshield::robot::{Arm, Model, Speeds};
 
 fn main() -> Result<(), Box<dyn Error>> {
     run(&mut std::io::stdout().lock())
@@ -34,27 +34,27 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
         Step::selector("direction_selector", "OFF"),
     ]);
     let arm = Arm::new(Model::Ur3);
-    let layout = Layout::from_panel(&panel)?;
     let mut shield = Shield::new(panel)?.with_reach_for(arm)?;
-    let report = shield.verify(&plan, &z)?;
-    if !report.safe {
-        for v in &report.violations {
-            writeln!(out, "step {}: {} {}", v.idx, v.rule, v.cause.sentence)?;
+    // One call: Abs, both checks, the reach stage, and Ω when it fails.
+    let checked = shield.check(&plan, &z)?;
+    let Some(verified) = checked.verified else {
+        if let Some(omega) = &checked.counterexample {
+            writeln!(out, "{omega}")?;
         }
         return Err("the plan is not verified; no robot program".into());
-    }
-    // Verified by every rule and the reach stage: map it to waypoints.
-    let model = &shield.panel().model;
-    let (s0, _) = model.abstract_snapshot(&z)?;
-    let run = model.simulate(&s0, &plan)?;
-    let robot_plan = check_plan(&arm, &layout, &run)?;
+    };
+    // Only a verified plan has a program; its waypoints are the ones the
+    // reach stage solved (IK is not run again).
+    let robot_plan = verified.robot_plan().ok_or("the reach stage ran")?;
     writeln!(
         out,
         "{} steps, {} waypoints",
         robot_plan.steps.len(),
         robot_plan.waypoints.len()
     )?;
-    let script = to_urscript(&robot_plan, &Speeds::default());
+    let script = verified
+        .to_urscript(&Speeds::default())
+        .ok_or("verified waypoints")?;
     writeln!(out, "{script}")?;
     Ok(())
 }

@@ -5,6 +5,7 @@
 
 use std::fmt;
 
+#[cfg(feature = "schemars")]
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -12,9 +13,8 @@ use crate::json::object_only;
 use crate::text::escape;
 
 /// The primitive set U.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum PrimitiveKind {
     /// Put a mode control into a target mode.
@@ -71,7 +71,8 @@ impl fmt::Display for PrimitiveKind {
 }
 
 /// What a `control_trigger` does to its control.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TriggerAction {
     /// Press (and hold) a button.
@@ -103,7 +104,8 @@ impl TriggerAction {
 /// [`Model::resolve_step`](crate::Model::resolve_step)), so a step built in
 /// code with a non-finite number is an error too, not only one parsed from
 /// JSON.
-#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(tag = "primitive", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Step {
     /// Switch a mode control (key switch, mode selector) to a target mode.
@@ -329,7 +331,8 @@ impl fmt::Display for Step {
 ///
 /// Its JSON form is an object `{"steps": [...], "rationale": "..."}`; the
 /// positional form (`[[...]]`) and unknown fields are errors.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     /// The steps, executed in order.
@@ -438,7 +441,8 @@ pub struct PlanParseError {
 }
 
 /// The JSON Schema of the plan format (draft 2020-12), for structured LLM
-/// output.
+/// output (feature `schemars`).
+#[cfg(feature = "schemars")]
 pub fn plan_json_schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(Plan)).unwrap_or(serde_json::Value::Null)
 }
@@ -585,6 +589,7 @@ mod tests {
         assert!(e.message.contains("teleport"), "{e}");
     }
 
+    #[cfg(feature = "schemars")]
     #[test]
     fn schema_names_every_primitive() {
         let schema = plan_json_schema().to_string();

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::marker::PhantomData;
 
+#[cfg(feature = "schemars")]
 use schemars::JsonSchema;
 use serde::de::{self, DeserializeSeed, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
@@ -77,7 +78,8 @@ impl Value {
 ///
 /// Deserialization rejects every other shape with a message naming the
 /// snapshot key (`bits.e_stop`), what was expected and what was found.
-#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(untagged)]
 pub enum Observation<T> {
     /// A value with its confidence (`value: null` = unreadable).
@@ -469,7 +471,8 @@ fn words<'de, D: de::Deserializer<'de>>(
 /// *missing*, and therefore `Unknown` — never a default. Each section is an
 /// object whose keys appear once; the snapshot itself is an object with no
 /// other keys (see [`Observation`] for the value forms).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[cfg_attr(feature = "schemars", derive(JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Snapshot {
     /// The panel this snapshot was taken of; checked when present.
@@ -531,7 +534,7 @@ impl Snapshot {
 }
 
 /// Why a variable's initial value is `Unknown`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "reason", rename_all = "snake_case")]
 pub enum AmbiguityReason {
     /// The snapshot does not contain the variable.
@@ -553,7 +556,7 @@ pub enum AmbiguityReason {
 }
 
 /// An ambiguous observation of one variable.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ambiguity {
     /// The variable's name.
     pub variable: String,
