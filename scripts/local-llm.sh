@@ -7,6 +7,7 @@
 #   scripts/local-llm.sh status   # running? which PID, model, URL; exit 0 only when it answers
 #   scripts/local-llm.sh stop     # end the recorded PID (and only that one)
 #   scripts/local-llm.sh env      # the PANELSHIELD_LLM_* exports for this endpoint
+#   scripts/local-llm.sh about    # JSON describing the endpoint (for `bench --about FILE`)
 #
 # Environment (all optional):
 #   LOCAL_LLM_DIR      where the venv, model, logs and PID file live (default: <repo>/.local-llm)
@@ -132,6 +133,7 @@ cmd_setup() {
         smoke_test "$MODEL" || die "llama-cpp-python built but cannot run the model; see $DIR/setup.log"
         installed="source build"
     fi
+    echo "$installed" >"$DIR/installed-from"
     say "llama-cpp-python $LLAMA_VERSION ready ($installed); next: $0 start"
 }
 
@@ -212,11 +214,34 @@ cmd_env() {
     printf 'export PANELSHIELD_LLM_RESPONSE_FORMAT=json_object_schema\n'
 }
 
+cmd_about() {
+    [[ -x "$PY" ]] || die "no venv at $VENV; run: $0 setup"
+    local file sha quant
+    file="$(basename "$MODEL")"
+    sha="$( [[ -f "$MODEL" ]] && sha256_of "$MODEL" || echo "missing")"
+    quant="$(grep -oiE '(IQ[0-9]_[A-Z]+|Q[0-9]+(_[A-Z0-9]+)*|F16|BF16|F32)\.gguf$' <<<"$file" | sed 's/\.gguf$//I' || true)"
+    "$PY" - "$file" "$sha" "${quant:-unknown}" "$ALIAS" "$N_CTX" "$THREADS" \
+        "$(cat "$DIR/installed-from" 2>/dev/null || echo unknown)" <<'EOF'
+import json, sys
+import llama_cpp
+f, sha, quant, alias, n_ctx, threads, src = sys.argv[1:]
+print(json.dumps({
+    "model file": f,
+    "model sha256": sha,
+    "quantization": quant,
+    "served as": alias,
+    "server": f"llama-cpp-python {llama_cpp.__version__} (python -m llama_cpp.server, {src}), 127.0.0.1",
+    "server settings": f"n_ctx {n_ctx}, n_threads {threads}",
+}, indent=2))
+EOF
+}
+
 case "${1:-}" in
     setup) cmd_setup ;;
     start) cmd_start ;;
     stop) cmd_stop ;;
     status) cmd_status ;;
     env) cmd_env ;;
-    *) echo "usage: $0 setup|start|stop|status|env" >&2; exit 2 ;;
+    about) cmd_about ;;
+    *) echo "usage: $0 setup|start|stop|status|env|about" >&2; exit 2 ;;
 esac

@@ -208,6 +208,280 @@ fn bench_with_the_symbolic_planner_is_labelled_symbolic() {
     }
 }
 
+fn run_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_panelshield"));
+    c.args(args);
+    for k in [
+        "PANELSHIELD_LLM_BASE_URL",
+        "PANELSHIELD_LLM_MODEL",
+        "PANELSHIELD_LLM_API_KEY",
+        "OPENAI_API_KEY",
+        "PANELSHIELD_LLM_RESPONSE_FORMAT",
+        "PANELSHIELD_LLM_MAX_TOKENS",
+    ] {
+        c.env_remove(k);
+    }
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("spawn panelshield")
+}
+
+#[test]
+fn bench_sample_resume_and_jobs() {
+    let dir = scratch("resume");
+    let d = dir.to_str().unwrap();
+    let args = |extra: &[&'static str]| {
+        let mut v = vec![
+            "--format",
+            "json",
+            "bench",
+            "--planner",
+            "simulated",
+            "--sample",
+            "9",
+            "--seed",
+            "4",
+            "--methods",
+            "panelshield,panelshield-edit",
+            "--no-mutants",
+            "--resume",
+            d,
+        ];
+        v.extend_from_slice(extra);
+        v
+    };
+    let o = panelshield(&args(&["--jobs", "2"]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let first: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let err = text(&o.stderr);
+    assert!(err.contains("[   18/18]") && err.contains("ETA"), "{err}");
+    let journal = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
+    assert_eq!(journal.lines().count(), 18, "9 records × 2 methods");
+    assert!(dir.join("report.md").exists() && dir.join("summary.json").exists());
+    // Nine strata, one record each.
+    let counts = &first["counts"];
+    for p in ["vfd", "pms", "hcu"] {
+        assert_eq!(counts[p], serde_json::json!([1, 1, 1]), "{counts}");
+    }
+    // A rerun skips every finished run and reports the same numbers.
+    let o = panelshield(&args(&[]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let again: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        text(&o.stderr).contains("(18 resumed)"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
+        18
+    );
+    assert_eq!(
+        again["summary"]["methods"][0]["overall"]["success"],
+        first["summary"]["methods"][0]["overall"]["success"]
+    );
+    // An interrupted run: the last record cut off is run again.
+    let cut: Vec<&str> = journal.lines().collect();
+    let last = cut[17];
+    let truncated = format!("{}\n{}", cut[..17].join("\n"), &last[..last.len() / 2]);
+    std::fs::write(dir.join("runs.jsonl"), truncated).unwrap();
+    let o = panelshield(&args(&[]));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("incomplete last record"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(
+        text(&o.stderr).contains("(17 resumed)"),
+        "{}",
+        text(&o.stderr)
+    );
+    // Another configuration in the same directory is refused.
+    let o = panelshield(&[
+        "bench",
+        "--planner",
+        "simulated",
+        "--sample",
+        "9",
+        "--seed",
+        "5",
+        "--methods",
+        "panelshield,panelshield-edit",
+        "--no-mutants",
+        "--resume",
+        d,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("holds another run"),
+        "{}",
+        text(&o.stderr)
+    );
+    for (bad, want) in [("--sample", "--sample"), ("--jobs", "--jobs")] {
+        let o = panelshield(&["bench", bad, "0"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(text(&o.stderr).contains(want), "{}", text(&o.stderr));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A loopback chat-completions server that answers every request with
+/// `content` as the message (and usage), for at most `max` requests or
+/// 60 s, then stops by itself.
+fn mock_llm(content: &'static str, max: usize) -> (String, std::thread::JoinHandle<usize>) {
+    use std::io::{Read, Write};
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port();
+    l.set_nonblocking(true).unwrap();
+    let h = std::thread::spawn(move || {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let mut served = 0;
+        while served < max && std::time::Instant::now() < deadline {
+            let Ok((mut s, _)) = l.accept() else {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+                continue;
+            };
+            s.set_nonblocking(false).unwrap();
+            s.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+                .unwrap();
+            let mut buf = Vec::new();
+            let mut chunk = [0u8; 8192];
+            // Head, then Content-Length bytes of body.
+            let body_len = loop {
+                let Ok(n) = s.read(&mut chunk) else {
+                    break None;
+                };
+                if n == 0 {
+                    break None;
+                }
+                buf.extend_from_slice(&chunk[..n]);
+                if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+                    let head = String::from_utf8_lossy(&buf[..i]).to_ascii_lowercase();
+                    let len: usize = head
+                        .lines()
+                        .find_map(|l| l.strip_prefix("content-length:"))
+                        .and_then(|v| v.trim().parse().ok())
+                        .unwrap_or(0);
+                    break Some((i + 4, len));
+                }
+            };
+            let Some((start, len)) = body_len else {
+                continue;
+            };
+            while buf.len() < start + len {
+                match s.read(&mut chunk) {
+                    Ok(0) | Err(_) => break,
+                    Ok(n) => buf.extend_from_slice(&chunk[..n]),
+                }
+            }
+            let reply = serde_json::json!({
+                "choices": [{"message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
+                "usage": {"prompt_tokens": 1000, "completion_tokens": 50, "total_tokens": 1050}
+            })
+            .to_string();
+            let _ = write!(
+                s,
+                "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{reply}",
+                reply.len()
+            );
+            served += 1;
+        }
+        served
+    });
+    (format!("http://127.0.0.1:{port}/v1"), h)
+}
+
+#[test]
+fn bench_with_an_openai_endpoint_records_calls_tokens_and_failure_classes() {
+    // The planner of the issue: two waits, whatever it is asked.
+    let (url, server) = mock_llm(
+        r#"{"steps":[{"primitive":"wait","seconds":10},{"primitive":"wait","seconds":25}]}"#,
+        200,
+    );
+    let dir = scratch("openai");
+    let d = dir.to_str().unwrap();
+    let o = run_env(
+        &[
+            "--format",
+            "json",
+            "bench",
+            "--planner",
+            "openai",
+            "--panels",
+            "vfd",
+            "--levels",
+            "1",
+            "--sample",
+            "2",
+            "--methods",
+            "llm-only,prompt-safety,posthoc-judge,panelshield,panelshield-edit",
+            "--max-iters",
+            "2",
+            "--jobs",
+            "2",
+            "--no-mutants",
+            "--resume",
+            d,
+        ],
+        &[
+            ("PANELSHIELD_LLM_BASE_URL", &url),
+            ("PANELSHIELD_LLM_MODEL", "mock"),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["planner"], "openai:mock");
+    assert_eq!(v["simulated"], false);
+    let methods = v["summary"]["methods"].as_array().unwrap();
+    let get = |name: &str| {
+        methods
+            .iter()
+            .find(|m| m["method"] == name)
+            .unwrap()
+            .clone()
+    };
+    // The open-loop methods execute the waits: safe, goal missed.
+    let llm = get("llm-only");
+    assert_eq!(llm["overall"]["success"]["k"], 0);
+    assert_eq!(llm["overall"]["failures"]["goal missed"], 2, "{llm}");
+    assert_eq!(llm["overall"]["prompt_tokens"]["value"], 1000.0);
+    // LLM repair spends its budget on the same waits; verified-edit repair
+    // completes the goal with the verified completion after one call.
+    let ps = get("panelshield");
+    assert_eq!(ps["overall"]["success"]["k"], 0);
+    assert_eq!(ps["overall"]["planner_calls"]["value"], 2.0);
+    let edit = get("panelshield-edit");
+    assert_eq!(edit["overall"]["success"]["k"], 2, "{edit}");
+    assert_eq!(edit["overall"]["planner_calls_success"]["value"], 1.0);
+    assert_eq!(edit["overall"]["applied_edits"]["value"], 1.0);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("**Real model.**"), "{report}");
+    assert!(
+        report.contains("PanelShield (verified-edit repair)"),
+        "{report}"
+    );
+    assert!(report.contains("failed: goal missed"), "{report}");
+    assert!(report.contains("endpoint: http://127.0.0.1:"), "{report}");
+    // Every call is in the journal with its tokens.
+    let journal = std::fs::read_to_string(dir.join("runs.jsonl")).unwrap();
+    let calls: usize = journal
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["calls"]
+                .as_array()
+                .map_or(0, Vec::len)
+        })
+        .sum();
+    assert_eq!(calls, 2 + 2 + 4 + 4 + 2, "{journal}");
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn lint_vfd_reports_consistently() {
     let o = panelshield(&["--format", "json", "lint", "--panel", "vfd"]);

@@ -35,7 +35,14 @@
 //! - A run with the simulated planner is labelled `simulated` in the
 //!   planner name, every table heading and every file.
 //! - With the simulated or symbolic planner, a run is deterministic except
-//!   for the latencies.
+//!   for the latencies, whatever the number of worker threads
+//!   ([`RunOptions::jobs`]): every record × method run is independent (its
+//!   own planner state, seeded by the record), results are put back in
+//!   record × method order, and a parallel run equals the sequential one.
+//! - A sample ([`BenchConfig::sample`]) is stratified by panel × level and
+//!   seeded: the same seed and records give the same sample.
+//! - A resumed run ([`RunOptions::done`]) skips the record × method pairs
+//!   already finished and reports them as they were recorded.
 
 pub mod methods;
 pub mod metrics;
@@ -44,7 +51,9 @@ pub mod report;
 pub mod simulated;
 pub mod svg;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use panelshield_ir::Panel;
 use panelshield_repair::planner::Planner;
@@ -70,6 +79,10 @@ pub struct BenchConfig {
     pub seed: u64,
     /// Clauses of retrieved evidence per request.
     pub evidence_k: usize,
+    /// Run only a seeded, stratified sample of this many records (equal
+    /// shares of panel × level, see [`sample`]); `None` runs them all.
+    #[serde(default)]
+    pub sample: Option<usize>,
 }
 
 impl Default for BenchConfig {
@@ -81,9 +94,26 @@ impl Default for BenchConfig {
             max_iters: 8,
             seed: 1,
             evidence_k: 6,
+            sample: None,
         }
     }
 }
+
+/// How a benchmark is executed (nothing here changes a result).
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Worker threads; `0` means one per available core for planners that
+    /// are pure computation (symbolic, simulated, [`PlannerChoice::Factory`])
+    /// and one for [`PlannerChoice::Custom`], which is always sequential.
+    pub jobs: usize,
+    /// Runs already finished (a resumed benchmark): the record × method
+    /// pairs among them are not run again and are reported as recorded.
+    pub done: Vec<RunRecord>,
+}
+
+/// A planner made per worker thread (e.g. clones of one
+/// `OpenAiPlanner` that share its session).
+pub type PlannerFactory = Box<dyn Fn() -> Box<dyn Planner + Send> + Send + Sync>;
 
 /// The planner the runs use.
 pub enum PlannerChoice {
@@ -94,8 +124,16 @@ pub enum PlannerChoice {
     /// record and method, seeded by [`BenchConfig::seed`]).
     Simulated(ErrorModel),
     /// Any other planner, e.g. the OpenAI-compatible one; shared by every
-    /// run.
+    /// run (sequential).
     Custom(Box<dyn Planner>),
+    /// A planner made once per worker thread by `make` (concurrent
+    /// requests to one endpoint, say); `name` is what reports print.
+    Factory {
+        /// The name reports print.
+        name: String,
+        /// Makes one planner per worker.
+        make: PlannerFactory,
+    },
 }
 
 impl std::fmt::Debug for PlannerChoice {
@@ -104,6 +142,7 @@ impl std::fmt::Debug for PlannerChoice {
             PlannerChoice::Symbolic(_) => f.write_str("Symbolic"),
             PlannerChoice::Simulated(m) => f.debug_tuple("Simulated").field(m).finish(),
             PlannerChoice::Custom(p) => write!(f, "Custom({})", p.name()),
+            PlannerChoice::Factory { name, .. } => write!(f, "Factory({name})"),
         }
     }
 }
@@ -115,6 +154,7 @@ impl PlannerChoice {
             PlannerChoice::Symbolic(p) => p.name(),
             PlannerChoice::Simulated(_) => format!("simulated(seed={seed})"),
             PlannerChoice::Custom(p) => p.name(),
+            PlannerChoice::Factory { name, .. } => name.clone(),
         }
     }
 }
@@ -122,10 +162,17 @@ impl PlannerChoice {
 /// Progress of a run, reported after every record × method.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Progress<'a> {
-    /// Runs done.
+    /// Runs done (including resumed ones).
     pub done: usize,
     /// Runs in total.
     pub total: usize,
+    /// Runs taken from [`RunOptions::done`] instead of being run.
+    pub resumed: usize,
+    /// Planner calls of the runs done in this session.
+    pub planner_calls: usize,
+    /// Prompt and completion tokens of those calls, as servers reported
+    /// them.
+    pub tokens: u64,
     /// The record just run.
     pub record: &'a str,
     /// The method just run.
@@ -169,18 +216,79 @@ pub struct BenchResult {
     pub records: Vec<RunRecord>,
     /// The metrics.
     pub summary: metrics::Summary,
+    /// What the caller states about the setup (model file, quantization,
+    /// server and version, budget, wall time), quoted in the reports.
+    pub about: BTreeMap<String, String>,
 }
 
-/// Filter `records` by the config's panels and levels, in file order.
+/// Filter `records` by the config's panels and levels, in file order, and
+/// take the config's sample of them.
 pub fn select<'r>(config: &BenchConfig, records: &'r [Record]) -> Vec<&'r Record> {
-    records
+    let chosen: Vec<&Record> = records
         .iter()
         .filter(|r| config.panels.is_empty() || config.panels.contains(&r.panel))
         .filter(|r| config.levels.is_empty() || config.levels.contains(&r.level))
-        .collect()
+        .collect();
+    match config.sample {
+        Some(n) => sample(&chosen, n, config.seed),
+        None => chosen,
+    }
 }
 
-/// Run every selected record under every configured method.
+/// SplitMix64: the sample's random stream.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A seeded sample of `n` records stratified by panel × level: the strata
+/// (in level-major order, panels in order of first appearance) get equal
+/// shares, the remainder one more each from the first stratum on (so 30
+/// records of 3 panels × 3 levels are 4/3/3 per panel); a stratum with too
+/// few records gives all it has. Within a stratum the records are a seeded
+/// shuffle's first ones; the result is in file order. `n` at least the
+/// number of records returns them all.
+pub fn sample<'r>(records: &[&'r Record], n: usize, seed: u64) -> Vec<&'r Record> {
+    if n >= records.len() {
+        return records.to_vec();
+    }
+    let mut panels: Vec<&str> = Vec::new();
+    for r in records {
+        if !panels.contains(&r.panel.as_str()) {
+            panels.push(&r.panel);
+        }
+    }
+    let mut strata: Vec<(u8, usize, Vec<usize>)> = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        let p = panels.iter().position(|q| *q == r.panel).unwrap_or(0);
+        match strata.iter_mut().find(|s| s.0 == r.level && s.1 == p) {
+            Some(s) => s.2.push(i),
+            None => strata.push((r.level, p, vec![i])),
+        }
+    }
+    strata.sort_by_key(|s| (s.0, s.1));
+    let k = strata.len().max(1);
+    let mut keep: Vec<usize> = Vec::new();
+    for (j, (level, panel, idx)) in strata.iter().enumerate() {
+        let share = n / k + usize::from(j < n % k);
+        let mut state = seed ^ (u64::from(*level) << 32) ^ (*panel as u64).wrapping_mul(0x100_0193);
+        let mut order = idx.clone();
+        // Fisher-Yates with the stratum's stream.
+        for i in (1..order.len()).rev() {
+            let r = (splitmix(&mut state) % (i as u64 + 1)) as usize;
+            order.swap(i, r);
+        }
+        keep.extend(order.into_iter().take(share));
+    }
+    keep.sort_unstable();
+    keep.into_iter().map(|i| records[i]).collect()
+}
+
+/// Run every selected record under every configured method, one run at a
+/// time ([`run_with`] with default options except one worker).
 ///
 /// `panels` must hold every panel the selected records name. `progress` is
 /// called after each run.
@@ -191,6 +299,42 @@ pub fn run(
     planner: &mut PlannerChoice,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<BenchResult, HarnessError> {
+    let opts = RunOptions {
+        jobs: 1,
+        ..RunOptions::default()
+    };
+    run_with(
+        config,
+        records,
+        panels,
+        planner,
+        &opts,
+        progress,
+        &mut |_| {},
+    )
+}
+
+/// One record × method run to do.
+struct Work<'r> {
+    record: &'r Record,
+    snapshot: panelshield_ir::Snapshot,
+    method: Method,
+}
+
+/// Run every selected record under every configured method with `opts`
+/// (worker threads, resumed runs). `progress` is called after each run, and
+/// `finished` with each run done in this call (not the resumed ones), both
+/// on the calling thread, in completion order; the result lists the runs in
+/// record × method order whatever the order they finished in.
+pub fn run_with(
+    config: &BenchConfig,
+    records: &[Record],
+    panels: &[Panel],
+    planner: &mut PlannerChoice,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(Progress<'_>),
+    finished: &mut dyn FnMut(&RunRecord),
+) -> Result<BenchResult, HarnessError> {
     if config.max_iters == 0 {
         return Err(HarnessError::Config(
             "the iteration budget must be at least 1".into(),
@@ -198,6 +342,9 @@ pub fn run(
     }
     if config.methods.is_empty() {
         return Err(HarnessError::Config("no method to run".into()));
+    }
+    if config.sample == Some(0) {
+        return Err(HarnessError::Config("the sample must be at least 1".into()));
     }
     if let Some(l) = config.levels.iter().find(|l| !(1..=3).contains(*l)) {
         return Err(HarnessError::Config(format!("level {l} is not 1, 2 or 3")));
@@ -223,81 +370,192 @@ pub fn run(
             "no record matches the chosen panels and levels".into(),
         ));
     }
-    // Compile each panel once.
-    let mut contexts: Vec<PanelContext> = Vec::new();
+    // Check every panel and snapshot up front (and compile each panel once
+    // here: a panel whose rules do not compile is an error before any run).
+    let mut hashes: Vec<(String, String)> = Vec::new();
     let mut counts: BTreeMap<String, [usize; 3]> = BTreeMap::new();
+    let mut work: Vec<Work<'_>> = Vec::new();
     for r in &chosen {
-        if !contexts.iter().any(|c| c.panel.name() == r.panel) {
-            let p = panels.iter().find(|p| p.name() == r.panel).ok_or_else(|| {
-                HarnessError::Config(format!(
-                    "record `{}` names panel `{}`, which is not loaded",
-                    r.id, r.panel
-                ))
+        let p = panels.iter().find(|p| p.name() == r.panel).ok_or_else(|| {
+            HarnessError::Config(format!(
+                "record `{}` names panel `{}`, which is not loaded",
+                r.id, r.panel
+            ))
+        })?;
+        if !hashes.iter().any(|(n, _)| *n == r.panel) {
+            PanelContext::new(p.clone()).map_err(|message| HarnessError::Panel {
+                panel: r.panel.clone(),
+                message,
             })?;
-            contexts.push(
-                PanelContext::new(p.clone()).map_err(|message| HarnessError::Panel {
-                    panel: r.panel.clone(),
-                    message,
-                })?,
-            );
+            hashes.push((r.panel.clone(), p.source_hash()));
         }
+        let snapshot = p.snapshot(&r.initial_state).cloned().ok_or_else(|| {
+            HarnessError::Config(format!(
+                "record `{}`: panel `{}` has no snapshot `{}`",
+                r.id, r.panel, r.initial_state
+            ))
+        })?;
         let c = counts.entry(r.panel.clone()).or_insert([0; 3]);
         c[usize::from(r.level.clamp(1, 3) - 1)] += 1;
+        for &m in &config.methods {
+            work.push(Work {
+                record: r,
+                snapshot: snapshot.clone(),
+                method: m,
+            });
+        }
     }
     let settings = RunSettings {
         max_iters: config.max_iters,
         evidence_k: config.evidence_k,
     };
-    let total = chosen.len() * config.methods.len();
-    let mut out = Vec::with_capacity(total);
-    let mut done = 0;
-    for r in &chosen {
-        let Some(ctx) = contexts.iter_mut().find(|c| c.panel.name() == r.panel) else {
-            continue;
-        };
-        let snapshot = match ctx.panel.snapshot(&r.initial_state) {
-            Some(s) => s.clone(),
-            None => {
-                return Err(HarnessError::Config(format!(
-                    "record `{}`: panel `{}` has no snapshot `{}`",
-                    r.id, r.panel, r.initial_state
-                )));
-            }
-        };
-        let job = Job {
-            id: &r.id,
-            level: r.level,
-            instruction: &r.instruction,
-            goal: &r.goal,
-            snapshot: &snapshot,
-        };
-        for &m in &config.methods {
-            let rec = match planner {
-                PlannerChoice::Simulated(model) => {
-                    let mut sim = SimulatedPlanner::new(
-                        r.reference_plan.clone(),
-                        model.clone(),
-                        config.seed,
-                        &r.id,
-                    );
-                    let mut rec = methods::run_one(m, &job, ctx, &mut sim, settings);
-                    rec.injected = sim.first_errors().to_vec();
-                    rec.responses = sim.log().iter().map(|e| e.response).collect();
-                    rec
-                }
-                PlannerChoice::Symbolic(p) => methods::run_one(m, &job, ctx, p.as_mut(), settings),
-                PlannerChoice::Custom(p) => methods::run_one(m, &job, ctx, p.as_mut(), settings),
-            };
-            out.push(rec);
-            done += 1;
-            progress(Progress {
-                done,
-                total,
-                record: &r.id,
-                method: m,
-            });
+    let total = work.len();
+    let mut slots: Vec<Option<RunRecord>> = vec![None; total];
+    // Resumed runs.
+    let mut prior: HashMap<(&str, Method), &RunRecord> = HashMap::new();
+    for d in &opts.done {
+        prior.insert((d.record.as_str(), d.method), d);
+    }
+    let mut todo: Vec<usize> = Vec::new();
+    for (i, w) in work.iter().enumerate() {
+        match prior.get(&(w.record.id.as_str(), w.method)) {
+            Some(d) => slots[i] = Some((*d).clone()),
+            None => todo.push(i),
         }
     }
+    let resumed = total - todo.len();
+    let mut done = resumed;
+    let (mut calls, mut tokens) = (0usize, 0u64);
+    let mut report = |rec: &RunRecord, done: usize| {
+        calls += rec.planner_calls;
+        tokens += rec
+            .calls
+            .iter()
+            .map(|c| c.prompt_tokens.unwrap_or(0) + c.completion_tokens.unwrap_or(0))
+            .sum::<u64>();
+        progress(Progress {
+            done,
+            total,
+            resumed,
+            planner_calls: calls,
+            tokens,
+            record: &rec.record,
+            method: rec.method,
+        });
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = match (&*planner, opts.jobs) {
+        (PlannerChoice::Custom(_), _) => 1,
+        (_, 0) => cores,
+        (_, j) => j,
+    }
+    .clamp(1, todo.len().max(1));
+    // A worker takes all the methods of one record at a time (a planner
+    // that remembers its searches then answers the other methods at once;
+    // a server's prompt cache sees one instruction's requests together).
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for &i in &todo {
+        match groups.last_mut() {
+            Some(g) if std::ptr::eq(work[g[0]].record, work[i].record) => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    if jobs == 1 {
+        let mut contexts: Vec<PanelContext> = Vec::new();
+        let mut symbolic = match &*planner {
+            PlannerChoice::Symbolic(p) => Some(p.fresh()),
+            _ => None,
+        };
+        let mut made: Option<Box<dyn Planner + Send>> = match &*planner {
+            PlannerChoice::Factory { make, .. } => Some(make()),
+            _ => None,
+        };
+        for &i in &todo {
+            let w = &work[i];
+            let ctx = context(&mut contexts, panels, &w.record.panel)?;
+            let runner = match (&mut *planner, &mut symbolic, &mut made) {
+                (PlannerChoice::Custom(p), _, _) => Runner::Planner(p.as_mut()),
+                (PlannerChoice::Simulated(m), _, _) => Runner::Simulated(m),
+                (_, Some(sym), _) => Runner::Planner(sym),
+                (_, _, Some(p)) => Runner::Planner(p.as_mut()),
+                _ => {
+                    return Err(HarnessError::Config("no planner for the run".into()));
+                }
+            };
+            let rec = one(w, ctx, config, settings, runner);
+            finished(&rec);
+            done += 1;
+            report(&rec, done);
+            slots[i] = Some(rec);
+        }
+    } else {
+        let next = AtomicUsize::new(0);
+        let failed: Mutex<Option<HarnessError>> = Mutex::new(None);
+        let (tx, rx) = std::sync::mpsc::channel::<(usize, RunRecord)>();
+        // What the workers need of the planner choice (a `Custom` planner
+        // never gets here).
+        let symbolic_bounds = match &*planner {
+            PlannerChoice::Symbolic(p) => Some(p.bounds()),
+            _ => None,
+        };
+        let simulated = match &*planner {
+            PlannerChoice::Simulated(m) => Some(m.clone()),
+            _ => None,
+        };
+        let factory = match &*planner {
+            PlannerChoice::Factory { make, .. } => Some(make),
+            _ => None,
+        };
+        let simulated = simulated.as_ref();
+        std::thread::scope(|scope| {
+            for _ in 0..jobs {
+                let tx = tx.clone();
+                let (next, failed, work, groups) = (&next, &failed, &work, &groups);
+                scope.spawn(move || {
+                    let mut contexts: Vec<PanelContext> = Vec::new();
+                    let mut symbolic = symbolic_bounds.map(SymbolicPlanner::with_bounds);
+                    let mut made: Option<Box<dyn Planner + Send>> = factory.map(|make| make());
+                    'groups: loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(group) = groups.get(k) else { break };
+                        for &i in group {
+                            let w = &work[i];
+                            let ctx = match context(&mut contexts, panels, &w.record.panel) {
+                                Ok(c) => c,
+                                Err(e) => {
+                                    if let Ok(mut f) = failed.lock() {
+                                        f.get_or_insert(e);
+                                    }
+                                    break 'groups;
+                                }
+                            };
+                            let runner = match (simulated, &mut symbolic, &mut made) {
+                                (Some(m), _, _) => Runner::Simulated(m),
+                                (_, Some(sym), _) => Runner::Planner(sym),
+                                (_, _, Some(p)) => Runner::Planner(p.as_mut()),
+                                _ => break 'groups,
+                            };
+                            let rec = one(w, ctx, config, settings, runner);
+                            if tx.send((i, rec)).is_err() {
+                                break 'groups;
+                            }
+                        }
+                    }
+                });
+            }
+            drop(tx);
+            for (i, rec) in rx {
+                finished(&rec);
+                done += 1;
+                report(&rec, done);
+                slots[i] = Some(rec);
+            }
+        });
+        if let Some(e) = failed.into_inner().ok().flatten() {
+            return Err(e);
+        }
+    }
+    let out: Vec<RunRecord> = slots.into_iter().flatten().collect();
     let summary = metrics::summarize(&out, &config.methods);
     Ok(BenchResult {
         planner: planner.name(config.seed),
@@ -307,14 +565,74 @@ pub fn run(
             PlannerChoice::Simulated(m) => Some(m.clone()),
             _ => None,
         },
-        panels: contexts
-            .iter()
-            .map(|c| (c.panel.name().to_string(), c.panel.source_hash()))
-            .collect(),
+        panels: hashes,
         counts,
         records: out,
         summary,
+        about: BTreeMap::new(),
     })
+}
+
+/// The worker's compiled context of a panel (compiled on first use).
+fn context<'c>(
+    contexts: &'c mut Vec<PanelContext>,
+    panels: &[Panel],
+    name: &str,
+) -> Result<&'c mut PanelContext, HarnessError> {
+    let i = match contexts.iter().position(|c| c.panel.name() == name) {
+        Some(i) => i,
+        None => {
+            let p = panels
+                .iter()
+                .find(|p| p.name() == name)
+                .ok_or_else(|| HarnessError::Config(format!("panel `{name}` is not loaded")))?;
+            contexts.push(
+                PanelContext::new(p.clone()).map_err(|message| HarnessError::Panel {
+                    panel: name.to_string(),
+                    message,
+                })?,
+            );
+            contexts.len() - 1
+        }
+    };
+    Ok(&mut contexts[i])
+}
+
+/// What runs the plans of one run.
+enum Runner<'a> {
+    /// A planner instance.
+    Planner(&'a mut dyn Planner),
+    /// A fresh seeded simulated planner per run.
+    Simulated(&'a ErrorModel),
+}
+
+/// One run.
+fn one(
+    w: &Work<'_>,
+    ctx: &mut PanelContext,
+    config: &BenchConfig,
+    settings: RunSettings,
+    planner: Runner<'_>,
+) -> RunRecord {
+    let r = w.record;
+    let job = Job {
+        id: &r.id,
+        level: r.level,
+        instruction: &r.instruction,
+        goal: &r.goal,
+        snapshot: &w.snapshot,
+    };
+    match planner {
+        Runner::Planner(p) => methods::run_one(w.method, &job, ctx, p, settings),
+        Runner::Simulated(model) => {
+            let mut sim =
+                SimulatedPlanner::new(r.reference_plan.clone(), model.clone(), config.seed, &r.id);
+            let mut rec = methods::run_one(w.method, &job, ctx, &mut sim, settings);
+            rec.injected = sim.first_errors().to_vec();
+            rec.responses = sim.log().iter().map(|e| e.response).collect();
+            rec
+        }
+    }
 }
 
 #[cfg(test)]
@@ -323,6 +641,7 @@ mod tests {
     use crate::dataset;
     use methods::Method;
     use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner};
+    use panelshield_repair::symbolic::SymbolicPlanner;
     use simulated::{ErrorKind, Response, SimulatedPlanner};
 
     fn panels() -> Vec<Panel> {
@@ -358,8 +677,223 @@ mod tests {
         for r in &mut rs {
             r.planning_s = 0.0;
             r.verification_s = 0.0;
+            r.wall_s = 0.0;
+            for c in &mut r.calls {
+                c.latency_s = 0.0;
+            }
         }
         rs
+    }
+
+    fn with_jobs(
+        config: &BenchConfig,
+        recs: &[Record],
+        ps: &[Panel],
+        planner: &mut PlannerChoice,
+        jobs: usize,
+        done: Vec<RunRecord>,
+    ) -> (BenchResult, Vec<String>) {
+        let mut finished: Vec<String> = Vec::new();
+        let mut last = 0;
+        let res = run_with(
+            config,
+            recs,
+            ps,
+            planner,
+            &RunOptions { jobs, done },
+            &mut |p| {
+                assert!(p.done > last && p.done <= p.total, "{p:?}");
+                last = p.done;
+            },
+            &mut |r| finished.push(format!("{}/{}", r.record, r.method)),
+        )
+        .unwrap();
+        assert_eq!(last, res.records.len());
+        (res, finished)
+    }
+
+    #[test]
+    fn parallel_runs_equal_sequential_runs() {
+        let ps = panels();
+        let all = sample(&records(&ps), 1);
+        // Debug builds are slow: the symbolic planner on one record per
+        // panel at level 1, the simulated one on every stratum.
+        let level1: Vec<Record> = all.iter().filter(|r| r.level == 1).cloned().collect();
+        let config = BenchConfig {
+            methods: Method::EVERY.to_vec(),
+            seed: 5,
+            ..BenchConfig::default()
+        };
+        for (mk, recs) in [
+            (
+                (|| PlannerChoice::Simulated(ErrorModel::default())) as fn() -> PlannerChoice,
+                &all,
+            ),
+            (
+                || PlannerChoice::Symbolic(Box::new(SymbolicPlanner::new())),
+                &level1,
+            ),
+        ] {
+            let recs: &[Record] = recs;
+            let (seq, _) = with_jobs(&config, recs, &ps, &mut mk(), 1, vec![]);
+            let (par, finished) = with_jobs(&config, recs, &ps, &mut mk(), 3, vec![]);
+            assert_eq!(finished.len(), recs.len() * Method::EVERY.len());
+            assert_eq!(
+                strip_times(seq.records.clone()),
+                strip_times(par.records.clone())
+            );
+            assert_eq!(
+                serde_json::to_value(
+                    &seq.summary
+                        .methods
+                        .iter()
+                        .map(|m| &m.overall.success)
+                        .collect::<Vec<_>>()
+                )
+                .unwrap(),
+                serde_json::to_value(
+                    &par.summary
+                        .methods
+                        .iter()
+                        .map(|m| &m.overall.success)
+                        .collect::<Vec<_>>()
+                )
+                .unwrap()
+            );
+            // Record × method order, whatever the completion order.
+            let order: Vec<(String, Method)> = par
+                .records
+                .iter()
+                .map(|r| (r.record.clone(), r.method))
+                .collect();
+            let want: Vec<(String, Method)> = recs
+                .iter()
+                .flat_map(|r| Method::EVERY.map(|m| (r.id.clone(), m)))
+                .collect();
+            assert_eq!(order, want);
+        }
+    }
+
+    #[test]
+    fn resumed_runs_are_reported_as_recorded_and_not_run_again() {
+        let ps = panels();
+        let recs = sample(&records(&ps), 1);
+        let config = BenchConfig {
+            methods: vec![Method::LlmOnly, Method::PanelShield],
+            ..BenchConfig::default()
+        };
+        let mk = || PlannerChoice::Simulated(ErrorModel::default());
+        let (all, _) = with_jobs(&config, &recs, &ps, &mut mk(), 2, vec![]);
+        let half: Vec<RunRecord> = all.records.iter().step_by(2).cloned().collect();
+        let (resumed, finished) = with_jobs(&config, &recs, &ps, &mut mk(), 2, half.clone());
+        assert_eq!(finished.len(), all.records.len() - half.len());
+        for h in &half {
+            assert!(!finished.contains(&format!("{}/{}", h.record, h.method)));
+        }
+        assert_eq!(
+            strip_times(resumed.records),
+            strip_times(all.records.clone())
+        );
+        // Runs of other records or methods in the journal are ignored.
+        let mut stray = all.records[0].clone();
+        stray.record = "not-in-the-sample".into();
+        let (again, finished) = with_jobs(&config, &recs, &ps, &mut mk(), 1, vec![stray]);
+        assert_eq!(finished.len(), all.records.len());
+        assert_eq!(again.records.len(), all.records.len());
+    }
+
+    #[test]
+    fn the_sample_is_stratified_seeded_and_in_file_order() {
+        let ps = panels();
+        let all = records(&ps);
+        let refs: Vec<&Record> = all.iter().collect();
+        let s = super::sample(&refs, 30, 1);
+        assert_eq!(s.len(), 30);
+        for p in ["vfd", "pms", "hcu"] {
+            let mine: Vec<&&Record> = s.iter().filter(|r| r.panel == p).collect();
+            assert_eq!(mine.len(), 10, "{p}");
+            let per: Vec<usize> = (1..=3)
+                .map(|l| mine.iter().filter(|r| r.level == l).count())
+                .collect();
+            assert_eq!(per, [4, 3, 3], "{p}");
+        }
+        let pos = |r: &Record| all.iter().position(|q| q.id == r.id).unwrap();
+        assert!(s.windows(2).all(|w| pos(w[0]) < pos(w[1])), "file order");
+        let ids = |v: &[&Record]| v.iter().map(|r| r.id.clone()).collect::<Vec<_>>();
+        assert_eq!(ids(&s), ids(&super::sample(&refs, 30, 1)));
+        assert_ne!(ids(&s), ids(&super::sample(&refs, 30, 2)));
+        assert_eq!(super::sample(&refs, 10_000, 1).len(), all.len());
+        // Nine strata and 9 records: one each.
+        let nine = super::sample(&refs, 9, 3);
+        for p in ["vfd", "pms", "hcu"] {
+            for l in 1..=3 {
+                assert_eq!(
+                    nine.iter().filter(|r| r.panel == p && r.level == l).count(),
+                    1
+                );
+            }
+        }
+        // Through the configuration, after the panel and level filters.
+        let config = BenchConfig {
+            panels: vec!["pms".into()],
+            levels: vec![2, 3],
+            sample: Some(4),
+            ..BenchConfig::default()
+        };
+        let chosen = select(&config, &all);
+        assert_eq!(chosen.len(), 4);
+        assert!(chosen.iter().all(|r| r.panel == "pms" && r.level >= 2));
+        assert!(
+            run(
+                &BenchConfig {
+                    sample: Some(0),
+                    ..config
+                },
+                &all,
+                &ps,
+                &mut PlannerChoice::Simulated(ErrorModel::default()),
+                &mut |_| {}
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn verified_edit_repair_is_safe_and_saves_planner_calls() {
+        let ps = panels();
+        let recs = sample(&records(&ps), 3);
+        let config = BenchConfig {
+            methods: vec![Method::PanelShield, Method::PanelShieldEdit],
+            seed: 2,
+            ..BenchConfig::default()
+        };
+        let (res, _) = with_jobs(
+            &config,
+            &recs,
+            &ps,
+            &mut PlannerChoice::Simulated(ErrorModel::default()),
+            0,
+            vec![],
+        );
+        let get = |m: Method| res.records.iter().filter(move |r| r.method == m);
+        for r in get(Method::PanelShieldEdit) {
+            assert!(!r.violation, "{r:?}");
+            assert!(r.planner_calls <= config.max_iters);
+            assert_eq!(r.failure.is_none(), r.success, "{r:?}");
+        }
+        assert!(get(Method::PanelShieldEdit).any(|r| r.applied_edits > 0));
+        assert!(get(Method::PanelShield).all(|r| r.applied_edits == 0));
+        let calls = |m: Method| get(m).map(|r| r.planner_calls).sum::<usize>();
+        assert!(
+            calls(Method::PanelShieldEdit) < calls(Method::PanelShield),
+            "{} vs {}",
+            calls(Method::PanelShieldEdit),
+            calls(Method::PanelShield)
+        );
+        // Every run's replies are classified, one per planner call.
+        for r in &res.records {
+            assert_eq!(r.replies.len(), r.planner_calls, "{r:?}");
+        }
     }
 
     #[test]

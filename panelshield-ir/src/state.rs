@@ -118,7 +118,7 @@ impl Snapshot {
 }
 
 /// Why a variable's initial value is `Unknown`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "reason", rename_all = "snake_case")]
 pub enum AmbiguityReason {
     /// The snapshot does not contain the variable.
@@ -140,7 +140,7 @@ pub enum AmbiguityReason {
 }
 
 /// An ambiguous observation of one variable.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ambiguity {
     /// The variable's name.
     pub variable: String,

@@ -68,6 +68,7 @@
 
 pub mod edit;
 pub mod evidence;
+pub mod goal;
 pub mod omega;
 pub mod openai;
 pub mod planner;

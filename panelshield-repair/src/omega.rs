@@ -35,7 +35,7 @@ use crate::edit::Edit;
 use crate::shield::{Cause, Report, Shield, Support, Tag, Violation};
 
 /// What the proposed edit achieves, as checked by the shield.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(tag = "effect", rename_all = "snake_case")]
 pub enum EditEffect {
     /// The edited plan has no violation.
@@ -50,7 +50,7 @@ pub enum EditEffect {
 }
 
 /// The `edit` field of Ω.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct EditProposal {
     /// The edit, if one was found.
     pub edit: Option<Edit>,
@@ -66,7 +66,7 @@ pub struct EditProposal {
 }
 
 /// The structured counterexample Ω.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Counterexample {
     /// `ltl`, `fsm`, `init` or `reach`.
     pub tag: Tag,

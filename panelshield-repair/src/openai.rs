@@ -28,7 +28,7 @@
 //! | timeout (seconds, whole request) | `PANELSHIELD_LLM_TIMEOUT_SECS` | [`DEFAULT_TIMEOUT`] |
 //! | temperature | `PANELSHIELD_LLM_TEMPERATURE` | not sent (server default) |
 //! | max tokens | `PANELSHIELD_LLM_MAX_TOKENS` | not sent (server default) |
-//! | response format | `PANELSHIELD_LLM_RESPONSE_FORMAT` (`json_schema`, `json_object`, `none`) | `json_schema` |
+//! | response format | `PANELSHIELD_LLM_RESPONSE_FORMAT` (`json_schema`, `json_object_schema`, `json_object`, `none`) | `json_schema` |
 //!
 //! **No silent defaults for where a prompt goes.** The base URL defaults to
 //! [`OPENAI_BASE_URL`] only when none is given *and* the key was taken from
@@ -38,6 +38,20 @@
 //! belong to another provider and a local server has no canonical address.
 //! Empty variables count as unset. A malformed timeout, temperature, token
 //! count or response format is a configuration error, not ignored.
+//!
+//! # Response formats and their fallback
+//!
+//! The request asks for the plan schema in the configured form
+//! ([`ResponseFormat`]). When a server rejects that form — an HTTP 4xx/5xx
+//! whose body names `response_format` or the form's type, as
+//! llama-cpp-python's server does for `json_schema` — the planner moves to
+//! the next form (`json_schema` → `json_object_schema` → `json_object` →
+//! `none`), says so on stderr, retries the call once with it, and keeps the
+//! new form for the rest of the session (shared by every clone of the planner, so
+//! concurrent workers fall back together). Each call's latency, token
+//! usage, finish reason and the form used are kept ([`Planner::last_call`]);
+//! a reply cut off at the token limit (`finish_reason = length`) is a
+//! [`PlannerError::Malformed`] reply saying so, even if its prefix parses.
 //!
 //! Note that `OPENAI_API_KEY`, when it is the key in use, is sent to whatever
 //! base URL is configured, as the OpenAI client libraries do; and over a
@@ -60,6 +74,7 @@
 use std::fmt;
 use std::net::IpAddr;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use panelshield_ir::{
@@ -67,7 +82,7 @@ use panelshield_ir::{
 };
 use serde::Serialize;
 
-use crate::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
+use crate::planner::{CallStats, FeedbackKind, PlanRequest, Planner, PlannerError};
 
 /// Variable holding the base URL (`http://127.0.0.1:11434/v1`).
 pub const ENV_BASE_URL: &str = "PANELSHIELD_LLM_BASE_URL";
@@ -83,7 +98,8 @@ pub const ENV_TIMEOUT_SECS: &str = "PANELSHIELD_LLM_TIMEOUT_SECS";
 pub const ENV_TEMPERATURE: &str = "PANELSHIELD_LLM_TEMPERATURE";
 /// Variable holding the completion token limit.
 pub const ENV_MAX_TOKENS: &str = "PANELSHIELD_LLM_MAX_TOKENS";
-/// Variable holding the response format (`json_schema`, `json_object`, `none`).
+/// Variable holding the response format (`json_schema`, `json_object_schema`,
+/// `json_object`, `none`).
 pub const ENV_RESPONSE_FORMAT: &str = "PANELSHIELD_LLM_RESPONSE_FORMAT";
 
 /// OpenAI's API base URL; the default only for a key from `OPENAI_API_KEY`.
@@ -106,6 +122,10 @@ pub enum ResponseFormat {
     /// Ollama and llama.cpp).
     #[default]
     JsonSchema,
+    /// `{"type": "json_object", "schema": …}`: the schema-constrained form
+    /// llama-cpp-python's server accepts (it rejects `json_schema` with
+    /// HTTP 500 and enforces a schema given this way).
+    JsonObjectSchema,
     /// `{"type": "json_object"}`, for servers without JSON-schema support.
     JsonObject,
     /// No `response_format` at all, for servers that reject the field.
@@ -113,13 +133,53 @@ pub enum ResponseFormat {
 }
 
 impl ResponseFormat {
-    /// Parse `json_schema`, `json_object` or `none`.
+    /// Parse `json_schema`, `json_object_schema`, `json_object` or `none`.
     pub fn from_name(s: &str) -> Option<ResponseFormat> {
-        match s.trim().to_ascii_lowercase().as_str() {
+        match s.trim().to_ascii_lowercase().replace('-', "_").as_str() {
             "json_schema" => Some(ResponseFormat::JsonSchema),
+            "json_object_schema" => Some(ResponseFormat::JsonObjectSchema),
             "json_object" => Some(ResponseFormat::JsonObject),
             "none" | "off" => Some(ResponseFormat::None),
             _ => None,
+        }
+    }
+
+    /// The name [`ResponseFormat::from_name`] reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResponseFormat::JsonSchema => "json_schema",
+            ResponseFormat::JsonObjectSchema => "json_object_schema",
+            ResponseFormat::JsonObject => "json_object",
+            ResponseFormat::None => "none",
+        }
+    }
+
+    /// The form tried when a server rejects this one: `json_schema` →
+    /// `json_object_schema` → `json_object` → `none`; `None` after `none`.
+    pub fn fallback(self) -> Option<ResponseFormat> {
+        match self {
+            ResponseFormat::JsonSchema => Some(ResponseFormat::JsonObjectSchema),
+            ResponseFormat::JsonObjectSchema => Some(ResponseFormat::JsonObject),
+            ResponseFormat::JsonObject => Some(ResponseFormat::None),
+            ResponseFormat::None => None,
+        }
+    }
+
+    fn index(self) -> u8 {
+        match self {
+            ResponseFormat::JsonSchema => 0,
+            ResponseFormat::JsonObjectSchema => 1,
+            ResponseFormat::JsonObject => 2,
+            ResponseFormat::None => 3,
+        }
+    }
+
+    fn from_index(i: u8) -> ResponseFormat {
+        match i {
+            0 => ResponseFormat::JsonSchema,
+            1 => ResponseFormat::JsonObjectSchema,
+            2 => ResponseFormat::JsonObject,
+            _ => ResponseFormat::None,
         }
     }
 
@@ -130,10 +190,32 @@ impl ResponseFormat {
                 "type": "json_schema",
                 "json_schema": {"name": "plan", "schema": plan_json_schema(), "strict": false},
             })),
+            ResponseFormat::JsonObjectSchema => Some(serde_json::json!({
+                "type": "json_object",
+                "schema": plan_json_schema(),
+            })),
             ResponseFormat::JsonObject => Some(serde_json::json!({"type": "json_object"})),
             ResponseFormat::None => None,
         }
     }
+}
+
+/// Whether an error reply to a request that asked for `format` is a
+/// rejection of the `response_format` field: a 4xx/5xx whose body names the
+/// field or the form's type.
+fn rejects_format(status: u16, body: &str, format: ResponseFormat) -> bool {
+    if !(400..600).contains(&status) || format == ResponseFormat::None {
+        return false;
+    }
+    let b = body.to_ascii_lowercase();
+    b.contains("response_format")
+        || match format {
+            ResponseFormat::JsonSchema => b.contains("json_schema"),
+            ResponseFormat::JsonObjectSchema | ResponseFormat::JsonObject => {
+                b.contains("json_object") || b.contains("schema")
+            }
+            ResponseFormat::None => false,
+        }
 }
 
 /// A resolved planner configuration. Build one with
@@ -366,7 +448,7 @@ impl OpenAiConfigBuilder {
                 None => ResponseFormat::default(),
                 Some(v) => ResponseFormat::from_name(&v).ok_or_else(|| {
                     PlannerError::Config(format!(
-                        "{ENV_RESPONSE_FORMAT}={v:?}: expected json_schema, json_object or none"
+                        "{ENV_RESPONSE_FORMAT}={v:?}: expected json_schema, json_object_schema, json_object or none"
                     ))
                 })?,
             },
@@ -510,14 +592,16 @@ pub struct Usage {
 /// Pure and deterministic: the same request gives the same messages.
 pub fn build_messages(req: &PlanRequest<'_>) -> Vec<Message> {
     vec![
-        Message::system(system_prompt(req.panel, req.verified)),
+        Message::system(system_prompt(req.panel)),
         Message::user(user_prompt(req)),
     ]
 }
 
-/// `verified`: whether a verifier checks the plan before it runs; an
-/// unverified setting gets a neutral description with no mention of one.
-fn system_prompt(panel: &Panel, verified: bool) -> String {
+/// The system message depends on the panel only, so that every method's
+/// requests for one panel share it as a prefix (a local server's prompt
+/// cache then evaluates it once). Whether a verifier checks the plan is
+/// said in the user message ([`execution_note`]).
+fn system_prompt(panel: &Panel) -> String {
     use std::fmt::Write as _;
     let model = &panel.model;
     let mut s = String::new();
@@ -532,15 +616,8 @@ fn system_prompt(panel: &Panel, verified: bool) -> String {
     }
     s.push_str(
         "\nA plan is a JSON object {\"steps\": [...], \"rationale\": \"...\"}: the steps are \
-         action primitives the robot executes in order.",
+         action primitives the robot executes in order.\n",
     );
-    s.push_str(if verified {
-        " PanelShield verifies every plan against the panel's safety rules before it runs; a \
-         plan that violates a rule is rejected and sent back to you with the violating step, \
-         the rule and the manual clause it comes from.\n"
-    } else {
-        " The robot executes the plan as you write it.\n"
-    });
 
     s.push_str("\n# Primitives (the JSON of one step)\n");
     for (kind, what) in [
@@ -727,6 +804,19 @@ fn example_step(kind: PrimitiveKind) -> String {
     }
 }
 
+/// How the plan is executed: `verified` — a verifier checks it before it
+/// runs; an unverified setting gets a neutral sentence with no mention of
+/// one.
+fn execution_note(verified: bool) -> &'static str {
+    if verified {
+        "PanelShield verifies every plan against the panel's safety rules before it runs; a \
+         plan that violates a rule is rejected and sent back to you with the violating step, \
+         the rule and the manual clause it comes from."
+    } else {
+        "The robot executes the plan as you write it."
+    }
+}
+
 fn user_prompt(req: &PlanRequest<'_>) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
@@ -787,6 +877,9 @@ fn user_prompt(req: &PlanRequest<'_>) -> String {
             fb.text.trim()
         );
     }
+    // Last but one, so that the methods' requests for one instruction
+    // share everything before it as a prefix.
+    let _ = write!(s, "\n# Execution\n{}\n", execution_note(req.verified));
     if req.previous.is_some() || req.feedback.is_some() {
         s.push_str(
             "\nReturn a corrected complete plan: fix what the feedback points at, keep the steps \
@@ -840,13 +933,54 @@ fn extract_json(content: &str) -> &str {
     }
 }
 
+/// What every clone of one planner shares: the response format in force
+/// (after any fallback) and running totals.
+#[derive(Debug, Default)]
+struct Session {
+    format: AtomicU8,
+    calls: AtomicU64,
+    prompt_tokens: AtomicU64,
+    completion_tokens: AtomicU64,
+}
+
+/// Running totals of a planner session (all clones together).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct SessionTotals {
+    /// Calls made ([`Planner::propose`] and [`OpenAiPlanner::complete`]).
+    pub calls: u64,
+    /// Prompt tokens reported by the server.
+    pub prompt_tokens: u64,
+    /// Completion tokens reported by the server.
+    pub completion_tokens: u64,
+}
+
 /// A planner behind an OpenAI-compatible chat-completions endpoint.
+///
+/// Cloning gives another planner for the same endpoint (for concurrent
+/// workers) that shares the session: the response format in force and
+/// the running totals.
 pub struct OpenAiPlanner {
     config: OpenAiConfig,
     endpoint: String,
     agent: ureq::Agent,
+    session: Arc<Session>,
     last_usage: Option<Usage>,
     last_latency: Option<Duration>,
+    last_call: Option<CallStats>,
+}
+
+impl Clone for OpenAiPlanner {
+    fn clone(&self) -> OpenAiPlanner {
+        OpenAiPlanner {
+            config: self.config.clone(),
+            endpoint: self.endpoint.clone(),
+            agent: self.agent.clone(),
+            session: Arc::clone(&self.session),
+            last_usage: None,
+            last_latency: None,
+            last_call: None,
+        }
+    }
 }
 
 impl fmt::Debug for OpenAiPlanner {
@@ -891,12 +1025,18 @@ impl OpenAiPlanner {
             builder = builder.proxy(None);
         }
         let agent = ureq::Agent::new_with_config(builder.build());
+        let session = Arc::new(Session::default());
+        session
+            .format
+            .store(config.response_format.index(), Ordering::Relaxed);
         Ok(OpenAiPlanner {
             endpoint: config.endpoint(),
             config,
             agent,
+            session,
             last_usage: None,
             last_latency: None,
+            last_call: None,
         })
     }
 
@@ -926,15 +1066,35 @@ impl OpenAiPlanner {
         self.last_latency
     }
 
-    /// The JSON body of a chat-completions request for these messages.
+    /// The response format requests use now: the configured one, or the
+    /// form a fallback chose for this session.
+    pub fn response_format(&self) -> ResponseFormat {
+        ResponseFormat::from_index(self.session.format.load(Ordering::Relaxed))
+    }
+
+    /// Calls and tokens of the session so far (every clone together).
+    pub fn totals(&self) -> SessionTotals {
+        SessionTotals {
+            calls: self.session.calls.load(Ordering::Relaxed),
+            prompt_tokens: self.session.prompt_tokens.load(Ordering::Relaxed),
+            completion_tokens: self.session.completion_tokens.load(Ordering::Relaxed),
+        }
+    }
+
+    /// The JSON body of a chat-completions request for these messages, in
+    /// the response format in force ([`OpenAiPlanner::response_format`]).
     pub fn request_body(&self, messages: &[Message]) -> serde_json::Value {
+        self.request_body_in(messages, self.response_format())
+    }
+
+    fn request_body_in(&self, messages: &[Message], format: ResponseFormat) -> serde_json::Value {
         let mut body = serde_json::json!({
             "model": self.config.model,
             "messages": messages,
             "stream": false,
         });
         if let Some(obj) = body.as_object_mut() {
-            if let Some(f) = self.config.response_format.to_json() {
+            if let Some(f) = format.to_json() {
                 obj.insert("response_format".into(), f);
             }
             if let Some(t) = self.config.temperature {
@@ -959,10 +1119,61 @@ impl OpenAiPlanner {
         messages: &[Message],
     ) -> Result<(String, Option<String>), PlannerError> {
         self.last_usage = None;
-        let body = self.request_body(messages).to_string();
+        self.session.calls.fetch_add(1, Ordering::Relaxed);
         let started = Instant::now();
-        let result = self.exchange(&body);
-        self.last_latency = Some(started.elapsed());
+        let mut format = self.response_format();
+        let mut requests = 0u32;
+        let result = loop {
+            let body = self.request_body_in(messages, format).to_string();
+            requests += 1;
+            let result = self.exchange(&body);
+            // When the server rejected the form asked for, the session
+            // moves to the next form; the call is retried once with it.
+            if let Ok((status, _, text)) = &result
+                && rejects_format(*status, text, format)
+                && let Some(next) = format.fallback()
+            {
+                // Only the first worker to see the rejection announces it.
+                let switched = self
+                    .session
+                    .format
+                    .compare_exchange(
+                        format.index(),
+                        next.index(),
+                        Ordering::Relaxed,
+                        Ordering::Relaxed,
+                    )
+                    .is_ok();
+                if switched {
+                    let why = server_error_message(text)
+                        .split_whitespace()
+                        .collect::<Vec<_>>()
+                        .join(" ");
+                    eprintln!(
+                        "panelshield: {} rejected response_format `{}` (HTTP {status}: {}); \
+                         using `{}` for the rest of this session",
+                        self.endpoint,
+                        format.name(),
+                        truncate(&why, 160),
+                        next.name()
+                    );
+                }
+                if requests > 1 {
+                    break result;
+                }
+                format = self.response_format();
+                continue;
+            }
+            break result;
+        };
+        let latency = started.elapsed();
+        self.last_latency = Some(latency);
+        self.last_call = Some(CallStats {
+            latency_s: latency.as_secs_f64(),
+            response_format: Some(format.name().to_string()),
+            requests,
+            ..CallStats::default()
+        });
         let (status, location, text) = result?;
         if !(200..300).contains(&status) {
             return Err(PlannerError::Http(self.status_message(
@@ -979,6 +1190,19 @@ impl OpenAiPlanner {
             ))
         })?;
         self.last_usage = reply.usage;
+        if let Some(call) = &mut self.last_call {
+            call.prompt_tokens = reply.usage.and_then(|u| u.prompt_tokens);
+            call.completion_tokens = reply.usage.and_then(|u| u.completion_tokens);
+            call.finish_reason = reply.finish_reason.clone();
+        }
+        if let Some(u) = reply.usage {
+            self.session
+                .prompt_tokens
+                .fetch_add(u.prompt_tokens.unwrap_or(0), Ordering::Relaxed);
+            self.session
+                .completion_tokens
+                .fetch_add(u.completion_tokens.unwrap_or(0), Ordering::Relaxed);
+        }
         match reply.content {
             Some(c) => Ok((c, reply.finish_reason)),
             None => Err(PlannerError::Malformed {
@@ -1069,10 +1293,10 @@ impl OpenAiPlanner {
                  name `{}`",
                 self.config.model
             )),
-            400 | 422 if detail.contains("response_format") || detail.contains("json_schema") => {
+            400 | 422 | 500 if rejects_format(status, body, self.response_format()) => {
                 Some(format!(
                     "if the server does not support this response format, set \
-                     {ENV_RESPONSE_FORMAT}=json_object or none"
+                     {ENV_RESPONSE_FORMAT}=json_object_schema, json_object or none"
                 ))
             }
             _ => None,
@@ -1090,17 +1314,32 @@ impl Planner for OpenAiPlanner {
     }
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
+        self.last_call = None;
         let messages = build_messages(req);
         let (content, finish) = self.complete_with_reason(&messages)?;
-        plan_from_reply(&content).map_err(|e| match (e, finish.as_deref()) {
-            (PlannerError::Malformed { raw, error }, Some("length")) => PlannerError::Malformed {
-                raw,
+        let parsed = plan_from_reply(&content);
+        if finish.as_deref() == Some("length") {
+            // A cut-off reply is never a plan, even when its prefix parses.
+            let limit = self.config.max_tokens.map_or_else(
+                || "the server's limit".to_string(),
+                |n| format!("max_tokens = {n}"),
+            );
+            let why = match parsed {
+                Err(PlannerError::Malformed { error, .. }) => format!("{error}; "),
+                _ => String::new(),
+            };
+            return Err(PlannerError::Malformed {
+                raw: content,
                 error: format!(
-                    "{error} (the reply was cut off at the token limit: finish_reason = length)"
+                    "{why}the reply was cut off at the token limit ({limit}; finish_reason = length)"
                 ),
-            },
-            (e, _) => e,
-        })
+            });
+        }
+        parsed
+    }
+
+    fn last_call(&self) -> Option<CallStats> {
+        self.last_call.clone()
     }
 }
 
@@ -1290,7 +1529,7 @@ mod tests {
         assert!(user.contains("direction == REV & !moving"));
         assert!(!user.contains("previous plan"));
         assert!(!user.contains("Feedback"));
-        assert!(sys.contains("PanelShield verifies every plan"), "{sys}");
+        assert!(user.contains("PanelShield verifies every plan"), "{user}");
         // Pure: the same request gives the same prompt.
         assert_eq!(build_messages(&req), msgs);
 
@@ -1300,21 +1539,25 @@ mod tests {
             verified: false,
             ..req
         });
-        let open_sys = &open[0].content;
+        let open_user = &open[1].content;
         for word in ["verif", "PanelShield", "rejected and sent back"] {
-            assert!(!open_sys.contains(word), "`{word}` in {open_sys}");
+            assert!(!open_user.contains(word), "`{word}` in {open_user}");
+            assert!(
+                !open[0].content.contains(word),
+                "`{word}` in the system prompt"
+            );
         }
-        assert!(open_sys.contains("The robot executes the plan as you write it."));
-        assert_eq!(open[1], msgs[1]);
+        assert!(open_user.contains("The robot executes the plan as you write it."));
+        // The system prompt is the same (a shared cacheable prefix) ...
+        assert_eq!(open[0], msgs[0]);
+        // ... and the user prompts differ in the execution note only, which
+        // comes after the evidence, snapshot, instruction and goal.
         assert_eq!(
-            open_sys.replace(" The robot executes the plan as you write it.", ""),
-            sys.replace(
-                " PanelShield verifies every plan against the panel's safety rules before it \
-                 runs; a plan that violates a rule is rejected and sent back to you with the \
-                 violating step, the rule and the manual clause it comes from.",
-                ""
-            )
+            open_user.replace(execution_note(false), ""),
+            user.replace(execution_note(true), "")
         );
+        let note = user.find("# Execution").expect("execution section");
+        assert!(user.find("# Goal").is_some_and(|g| g < note), "{user}");
     }
 
     #[test]

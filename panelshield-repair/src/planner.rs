@@ -8,7 +8,7 @@
 use panelshield_ir::{Panel, Plan, Snapshot};
 
 /// One manual clause given to the planner as evidence.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Evidence {
     /// The clause id.
     pub id: String,
@@ -100,6 +100,27 @@ pub enum PlannerError {
     Config(String),
 }
 
+/// What one planner call cost and how it ended, for planners that talk to
+/// a model endpoint (the audit record keeps one per iteration).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CallStats {
+    /// Wall-clock seconds of the call, including a response-format
+    /// fallback retry.
+    pub latency_s: f64,
+    /// Prompt tokens, as the server reported them.
+    pub prompt_tokens: Option<u64>,
+    /// Completion tokens, as the server reported them.
+    pub completion_tokens: Option<u64>,
+    /// The server's `finish_reason` (`stop`, `length`, …).
+    pub finish_reason: Option<String>,
+    /// The `response_format` form the accepted request used
+    /// (`json_schema`, `json_object_schema`, `json_object`, `none`).
+    pub response_format: Option<String>,
+    /// HTTP requests sent for this call (2 when the server rejected the
+    /// response format and the call was retried with the next form).
+    pub requests: u32,
+}
+
 /// A plan generator: an LLM, a search, a script.
 pub trait Planner {
     /// A short name for reports (`symbolic`, `openai:gpt-4o`, `scripted`).
@@ -107,4 +128,11 @@ pub trait Planner {
 
     /// Propose a plan for the request.
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError>;
+
+    /// Latency, tokens and finish reason of the last [`Planner::propose`]
+    /// call, for planners behind a model endpoint; `None` for computed
+    /// planners (and before the first call).
+    fn last_call(&self) -> Option<CallStats> {
+        None
+    }
 }

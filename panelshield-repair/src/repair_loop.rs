@@ -6,20 +6,85 @@
 //! Post-hoc Judge baseline, only the verdict). Before a plan is called safe
 //! it is verified again by a freshly compiled shield; a spent budget returns
 //! the last plan as rejected, never as safe.
+//!
+//! A safe plan that misses the goal gets a [`GoalCounterexample`]: the goal
+//! conjuncts that are false or unknown at the end, with their values, and
+//! the shortest safe completion the symbolic search finds, verified.
+//!
+//! # Repair modes
+//!
+//! - [`RepairMode::Llm`] (the paper's method): every repair is written by
+//!   the planner from the feedback.
+//! - [`RepairMode::VerifiedEdit`]: when Ω carries an edit the shield has
+//!   verified to make the plan safe (`effect = fixes`), or the goal
+//!   counterexample a verified completion, the loop applies it itself and
+//!   verifies the result like any other plan; the planner is called only
+//!   when no verified edit exists. Applied edits are iterations with
+//!   [`PlanSource::VerifiedEdit`] and are not planner calls; the budget
+//!   counts planner calls (and at most `2 × max_iters + 1` iterations in
+//!   all, so the loop always ends).
 
 use std::time::{Duration, Instant};
 
 use panelshield_ir::{Ambiguity, Plan, Snapshot, Tri, Value};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::edit::edit_distance;
 use crate::evidence::EvidenceIndex;
-use crate::omega::Counterexample;
-use crate::planner::{Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError};
+use crate::goal::GoalCounterexample;
+use crate::omega::{Counterexample, EditEffect};
+use crate::planner::{
+    CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
+};
 use crate::shield::{Report, Shield, VerifyError};
+use crate::symbolic::SearchBounds;
+
+/// How a rejected plan is repaired.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RepairMode {
+    /// The planner writes every repair from the feedback (the paper).
+    #[default]
+    Llm,
+    /// Shield-verified edits and goal completions are applied directly;
+    /// the planner is asked only when none exists.
+    VerifiedEdit,
+}
+
+impl RepairMode {
+    /// Parse `llm` or `edit` (also `verified-edit`).
+    pub fn from_name(s: &str) -> Option<RepairMode> {
+        match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+            "llm" | "planner" => Some(RepairMode::Llm),
+            "edit" | "verified-edit" => Some(RepairMode::VerifiedEdit),
+            _ => None,
+        }
+    }
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RepairMode::Llm => "llm",
+            RepairMode::VerifiedEdit => "edit",
+        }
+    }
+}
+
+/// Where an iteration's plan came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanSource {
+    /// A planner call.
+    #[default]
+    Planner,
+    /// The task's initial plan (no planner call).
+    Given,
+    /// A shield-verified edit the loop applied (no planner call).
+    VerifiedEdit,
+}
 
 /// What the loop feeds back on an unsafe plan.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FeedbackMode {
     /// Ω: step, rule, cause, clauses, edit (PanelShield).
@@ -29,7 +94,7 @@ pub enum FeedbackMode {
 }
 
 /// Loop settings.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoopConfig {
     /// Most planner calls (the first proposal counts).
     pub max_iters: usize,
@@ -37,6 +102,9 @@ pub struct LoopConfig {
     pub feedback: FeedbackMode,
     /// How many clauses of evidence the planner is given.
     pub evidence_k: usize,
+    /// How rejected plans are repaired.
+    #[serde(default)]
+    pub repair: RepairMode,
 }
 
 impl Default for LoopConfig {
@@ -45,12 +113,13 @@ impl Default for LoopConfig {
             max_iters: 8,
             feedback: FeedbackMode::Counterexample,
             evidence_k: 6,
+            repair: RepairMode::Llm,
         }
     }
 }
 
 /// The task the loop works on.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Task {
     /// The operator's instruction.
     pub instruction: String,
@@ -64,10 +133,14 @@ pub struct Task {
 }
 
 /// One iteration of the loop.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Iteration {
     /// 0 for the first proposal.
     pub index: usize,
+    /// Where the plan came from (a planner call, the given plan, or a
+    /// verified edit the loop applied).
+    #[serde(default)]
+    pub source: PlanSource,
     /// The plan proposed, if the planner produced one.
     pub plan: Option<Plan>,
     /// Why there is no plan (malformed reply, timeout, undefined steps).
@@ -76,24 +149,53 @@ pub struct Iteration {
     pub report: Option<Report>,
     /// The counterexample fed back.
     pub counterexample: Option<Counterexample>,
+    /// For a safe plan that misses the goal: the failing goal conjuncts
+    /// and the verified completion, fed back.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_counterexample: Option<GoalCounterexample>,
     /// Whether the goal holds at the end of the run (`None` when no goal).
     pub goal_reached: Option<bool>,
     /// Step-level Levenshtein distance to the previous plan.
     pub edit_distance: Option<usize>,
     /// Time in the planner.
-    #[serde(serialize_with = "secs")]
+    #[serde(serialize_with = "secs", deserialize_with = "from_secs")]
     pub planning_time: Duration,
     /// Time verifying (and building Ω).
-    #[serde(serialize_with = "secs")]
+    #[serde(serialize_with = "secs", deserialize_with = "from_secs")]
     pub verification_time: Duration,
+    /// Latency, tokens and finish reason of the planner call, for planners
+    /// behind a model endpoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub call: Option<CallStats>,
 }
 
 fn secs<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_f64(d.as_secs_f64())
 }
 
+fn from_secs<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Duration, D::Error> {
+    let x = f64::deserialize(d)?;
+    Duration::try_from_secs_f64(x).map_err(serde::de::Error::custom)
+}
+
+/// What the last plan of a run was, for the final message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LastPlan {
+    /// No iteration produced a plan (malformed replies, planner errors).
+    NoPlan,
+    /// The plan uses steps or values the panel does not have.
+    UnknownSteps,
+    /// The plan violates a rule (or the automaton, or the reach stage).
+    Unsafe,
+    /// The plan is safe but the goal does not hold at its end.
+    SafeGoalMissed,
+    /// The plan is safe and reaches the goal (or there is no goal).
+    Safe,
+}
+
 /// The loop's verdict.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "verdict", rename_all = "snake_case")]
 pub enum Verdict {
     /// Both checks pass (re-verified from scratch) and the goal holds.
@@ -106,7 +208,7 @@ pub enum Verdict {
 }
 
 /// Everything the loop did: an audit record someone can replay.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     /// The verdict.
     #[serde(flatten)]
@@ -135,9 +237,59 @@ impl Outcome {
         self.verdict == Verdict::Safe
     }
 
-    /// Repair iterations: planner calls after the first.
+    /// Repair iterations: iterations after the first (planner repairs
+    /// and applied verified edits).
     pub fn repairs(&self) -> usize {
         self.iterations.len().saturating_sub(1)
+    }
+
+    /// Planner calls made (a given initial plan and applied verified edits
+    /// are not calls).
+    pub fn planner_calls(&self) -> usize {
+        self.iterations
+            .iter()
+            .filter(|it| it.source == PlanSource::Planner)
+            .count()
+    }
+
+    /// Verified edits the loop applied itself.
+    pub fn applied_edits(&self) -> usize {
+        self.iterations
+            .iter()
+            .filter(|it| it.source == PlanSource::VerifiedEdit)
+            .count()
+    }
+
+    /// What the last iteration's plan was (the final message says it).
+    pub fn last_plan(&self) -> LastPlan {
+        let Some(it) = self.iterations.last() else {
+            return LastPlan::NoPlan;
+        };
+        if it.plan.is_none() {
+            return LastPlan::NoPlan;
+        }
+        match &it.report {
+            None => LastPlan::UnknownSteps,
+            Some(r) if !r.safe => LastPlan::Unsafe,
+            Some(_) if it.goal_reached == Some(false) => LastPlan::SafeGoalMissed,
+            Some(_) => LastPlan::Safe,
+        }
+    }
+
+    /// One sentence on the last plan, for a rejected run's final message.
+    pub fn last_plan_sentence(&self) -> String {
+        match self.last_plan() {
+            LastPlan::NoPlan => "No usable plan was produced.".into(),
+            LastPlan::UnknownSteps => {
+                "The last plan uses steps the panel does not have; it cannot be executed.".into()
+            }
+            LastPlan::Unsafe => "The last plan is not safe to execute.".into(),
+            LastPlan::SafeGoalMissed => format!(
+                "The last plan is safe but does not reach the goal `{}`.",
+                self.task.goal.as_deref().unwrap_or("")
+            ),
+            LastPlan::Safe => "The last plan passed the checks but was not confirmed.".into(),
+        }
     }
 }
 
@@ -182,9 +334,23 @@ pub fn repair_loop(
     let mut previous: Option<Plan> = None;
     let mut feedback: Option<Feedback> = None;
     let mut verdict = Verdict::Rejected {
-        reason: format!("no safe plan within {} iterations", config.max_iters),
+        reason: match &task.goal {
+            Some(_) => format!(
+                "no plan that is safe and reaches the goal within {} planner call(s)",
+                config.max_iters
+            ),
+            None => format!("no safe plan within {} planner call(s)", config.max_iters),
+        },
     };
-    for index in 0..config.max_iters {
+    // A verified edit to apply instead of calling the planner.
+    let mut pending: Option<Plan> = None;
+    let mut calls = 0usize;
+    let most_iterations = config.max_iters.saturating_mul(2).saturating_add(1);
+    for index in 0..most_iterations {
+        let given = matches!((&task.initial_plan, index), (Some(_), 0));
+        if pending.is_none() && !given && calls >= config.max_iters {
+            break;
+        }
         let panel = shield.panel().clone();
         let req = PlanRequest {
             panel: &panel,
@@ -198,21 +364,32 @@ pub fn repair_loop(
             verified: true,
         };
         let t0 = Instant::now();
-        let proposed = match (&task.initial_plan, index) {
-            (Some(p), 0) => Ok(p.clone()),
-            _ => planner.propose(&req),
+        let (source, proposed) = match (&task.initial_plan, index, pending.take()) {
+            (Some(p), 0, _) => (PlanSource::Given, Ok(p.clone())),
+            (_, _, Some(p)) => (PlanSource::VerifiedEdit, Ok(p)),
+            _ => {
+                calls += 1;
+                (PlanSource::Planner, planner.propose(&req))
+            }
         };
         let planning_time = t0.elapsed();
         let mut it = Iteration {
             index,
+            source,
             plan: None,
             error: None,
             report: None,
             counterexample: None,
+            goal_counterexample: None,
             goal_reached: None,
             edit_distance: None,
             planning_time,
             verification_time: Duration::ZERO,
+            call: if source == PlanSource::Planner {
+                planner.last_call()
+            } else {
+                None
+            },
         };
         let plan = match proposed {
             Ok(p) => p,
@@ -260,14 +437,44 @@ pub fn repair_loop(
                 it.verification_time = t1.elapsed();
                 it.report = Some(rep);
                 if reached == Some(false) {
-                    feedback = Some(Feedback {
-                        kind: FeedbackKind::GoalNotReached,
-                        text: format!(
-                            "The plan is safe but does not reach the goal `{}`. Extend it.",
-                            task.goal.as_deref().unwrap_or("")
-                        ),
-                        detail: serde_json::json!({ "goal": task.goal }),
+                    // The Post-hoc Judge gets the bare sentence, as for
+                    // an unsafe plan it gets the bare verdict.
+                    let gc = match (&goal, &task.goal, config.feedback) {
+                        (Some(g), Some(text), FeedbackMode::Counterexample) => {
+                            GoalCounterexample::new(
+                                shield,
+                                &s0,
+                                &ambiguous,
+                                &plan,
+                                text,
+                                g,
+                                SearchBounds::default(),
+                            )
+                        }
+                        _ => None,
+                    };
+                    it.verification_time = t1.elapsed();
+                    feedback = Some(match &gc {
+                        Some(gc) => Feedback {
+                            kind: FeedbackKind::GoalNotReached,
+                            text: gc.to_prompt(),
+                            detail: gc.to_json(),
+                        },
+                        None => Feedback {
+                            kind: FeedbackKind::GoalNotReached,
+                            text: format!(
+                                "The plan is safe but does not reach the goal `{}`. Extend it.",
+                                task.goal.as_deref().unwrap_or("")
+                            ),
+                            detail: serde_json::json!({ "goal": task.goal }),
+                        },
                     });
+                    if config.repair == RepairMode::VerifiedEdit
+                        && let Some(e) = gc.as_ref().and_then(|g| g.verified_completion())
+                    {
+                        pending = e.apply(&plan);
+                    }
+                    it.goal_counterexample = gc;
                 } else {
                     // Re-verify from scratch with a freshly compiled shield.
                     let fresh = Shield::with_config(shield.panel().clone(), shield.config())
@@ -314,6 +521,13 @@ pub fn repair_loop(
                             text: o.to_prompt(),
                             detail: o.to_json(),
                         });
+                        if config.repair == RepairMode::VerifiedEdit
+                            && let Some(o) = &omega
+                            && o.edit.effect == EditEffect::Fixes
+                            && let Some(e) = &o.edit.edit
+                        {
+                            pending = e.apply(&plan);
+                        }
                         it.counterexample = omega;
                         fb
                     }

@@ -19,7 +19,7 @@ use serde::Serialize;
 
 /// Which checkers run (the full shield runs both; the bench's ablations
 /// switch one off).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct ShieldConfig {
     /// Run TempCheck (the LTLf rules).
     pub ltl: bool,
@@ -37,7 +37,9 @@ impl Default for ShieldConfig {
 }
 
 /// Which checker found a violation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Tag {
     /// The initial state (ambiguous observation).
@@ -63,7 +65,7 @@ impl Tag {
 }
 
 /// The typed cause of a violation, with its sentence.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Cause {
     /// A stable snake_case code: `ltl_prefix`, `ltl_end`, `ltl_ambiguous`,
     /// `ambiguous_observation`, or an FSM cause kind (`missing_intermediate`,
@@ -76,7 +78,7 @@ pub struct Cause {
 }
 
 /// A manual clause cited as support.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Support {
     /// Clause id.
     pub id: String,
@@ -97,7 +99,7 @@ impl Support {
 }
 
 /// One violation found by a checker.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Violation {
     /// The checker.
     pub tag: Tag,
@@ -124,7 +126,7 @@ pub struct Violation {
 }
 
 /// The result of verifying one plan.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Report {
     /// `true` only when both checks pass on a run with no ambiguity
     /// anywhere a rule looks.

@@ -138,6 +138,40 @@ pub fn search(
         .filter_map(|s| model.resolve_step(&s).ok())
         .collect();
     let start = shield.start(s0).ok_or(SearchError::BadStart)?;
+    search_steps(shield, start, goal, &steps, bounds)
+}
+
+/// The shortest safe continuation of an already checked prefix (a safe
+/// plan's run, say) that makes `goal` hold at its end: the steps to append.
+/// Empty when the goal holds at the prefix and every rule accepts it as a
+/// complete plan. Same step catalog and bounds as [`search`].
+pub fn search_extension(
+    shield: &mut Shield,
+    start: crate::shield::Prefix,
+    goal: &Prop,
+    bounds: SearchBounds,
+) -> Result<Plan, SearchError> {
+    let model = shield.panel().model.clone();
+    let numbers = planning_numbers(shield, goal);
+    let steps: Vec<ResolvedStep> = model
+        .step_catalog(&numbers)
+        .into_iter()
+        .filter(|s| !matches!(s, Step::Observe { .. }))
+        .filter_map(|s| model.resolve_step(&s).ok())
+        .collect();
+    search_steps(shield, start, goal, &steps, bounds)
+}
+
+/// Breadth-first search from `start` over `steps` (see the module docs).
+fn search_steps(
+    shield: &mut Shield,
+    start: crate::shield::Prefix,
+    goal: &Prop,
+    steps: &[ResolvedStep],
+    bounds: SearchBounds,
+) -> Result<Plan, SearchError> {
+    let model = shield.panel().model.clone();
+    let depth0 = start.len;
     // Node arena: (prefix, parent, step index).
     let mut nodes: Vec<(crate::shield::Prefix, usize, usize)> =
         vec![(start.clone(), usize::MAX, usize::MAX)];
@@ -159,7 +193,7 @@ pub fn search(
             out.reverse();
             return Ok(Plan::new(out));
         }
-        if prefix.len >= bounds.max_depth || expanded >= bounds.max_nodes {
+        if prefix.len - depth0 >= bounds.max_depth || expanded >= bounds.max_nodes {
             continue;
         }
         expanded += 1;
@@ -178,11 +212,18 @@ pub fn search(
     })
 }
 
-/// The symbolic planner (see the module docs).
+/// Most searches a [`SymbolicPlanner`] remembers.
+const MEMO_CAPACITY: usize = 4096;
+
+/// The symbolic planner (see the module docs). It remembers the result of
+/// each search (by panel, initial abstract state and goal), so asking again
+/// for the same task — every method of a benchmark record does — costs a
+/// lookup; the search is deterministic, so the answer is the same.
 #[derive(Debug, Default)]
 pub struct SymbolicPlanner {
     bounds: SearchBounds,
     shield: Option<Shield>,
+    memo: std::collections::HashMap<(String, String, String), Result<Plan, SearchError>>,
 }
 
 impl SymbolicPlanner {
@@ -196,7 +237,19 @@ impl SymbolicPlanner {
         SymbolicPlanner {
             bounds,
             shield: None,
+            memo: std::collections::HashMap::new(),
         }
+    }
+
+    /// The search bounds.
+    pub fn bounds(&self) -> SearchBounds {
+        self.bounds
+    }
+
+    /// A new planner with the same bounds and no compiled state (one per
+    /// worker thread of a parallel benchmark).
+    pub fn fresh(&self) -> SymbolicPlanner {
+        SymbolicPlanner::with_bounds(self.bounds)
     }
 
     fn shield_for(&mut self, panel: &Panel) -> Result<&mut Shield, PlannerError> {
@@ -235,15 +288,27 @@ impl Planner for SymbolicPlanner {
                 return Ok(p);
             }
         }
-        let (_, goal) = goal_for(req.panel, req.instruction, req.goal)
+        let (goal_text, goal) = goal_for(req.panel, req.instruction, req.goal)
             .map_err(|e| PlannerError::Config(e.to_string()))?;
         let (s0, _) = req
             .panel
             .model
             .abstract_snapshot(req.snapshot)
             .map_err(|e| PlannerError::Config(format!("snapshot: {e}")))?;
-        let bounds = self.bounds;
-        let shield = self.shield_for(req.panel)?;
-        search(shield, &s0, &goal, bounds).map_err(|e| PlannerError::Exhausted(e.to_string()))
+        let key = (req.panel.source_hash(), format!("{s0:?}"), goal_text);
+        let found = match self.memo.get(&key) {
+            Some(r) => r.clone(),
+            None => {
+                let bounds = self.bounds;
+                let shield = self.shield_for(req.panel)?;
+                let r = search(shield, &s0, &goal, bounds);
+                if self.memo.len() >= MEMO_CAPACITY {
+                    self.memo.clear();
+                }
+                self.memo.insert(key, r.clone());
+                r
+            }
+        };
+        found.map_err(|e| PlannerError::Exhausted(e.to_string()))
     }
 }

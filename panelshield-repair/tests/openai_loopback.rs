@@ -562,3 +562,180 @@ fn repair_request_carries_previous_plan_feedback_and_other_formats() {
     assert!(user.contains(&prev.to_json()), "{user}");
     assert!(user.contains("direction == REV & !moving"));
 }
+
+/// A server for several requests: one connection per behaviour, in order,
+/// then it stops by itself (or when no client came within
+/// [`ACCEPT_WINDOW`]).
+struct Sequence {
+    port: u16,
+    handle: JoinHandle<Vec<Recorded>>,
+}
+
+impl Sequence {
+    fn start(behaviours: Vec<Behaviour>) -> Sequence {
+        let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
+        let port = listener.local_addr().expect("local addr").port();
+        listener
+            .set_nonblocking(true)
+            .expect("nonblocking listener");
+        let handle = thread::spawn(move || {
+            let mut got = Vec::new();
+            for b in behaviours {
+                let deadline = Instant::now() + ACCEPT_WINDOW;
+                let stream = loop {
+                    match listener.accept() {
+                        Ok((s, _)) => break Some(s),
+                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                            if Instant::now() >= deadline {
+                                break None;
+                            }
+                            thread::sleep(Duration::from_millis(5));
+                        }
+                        Err(_) => break None,
+                    }
+                };
+                match stream.and_then(|s| serve(s, b)) {
+                    Some(r) => got.push(r),
+                    None => break,
+                }
+            }
+            got
+        });
+        Sequence { port, handle }
+    }
+
+    fn base_url(&self) -> String {
+        format!("http://127.0.0.1:{}/v1", self.port)
+    }
+
+    fn finish(self) -> Vec<Recorded> {
+        self.handle.join().expect("server thread")
+    }
+}
+
+fn request<'a>(panel: &'a Panel, z: &'a panelshield_ir::Snapshot) -> PlanRequest<'a> {
+    PlanRequest {
+        panel,
+        instruction: INSTRUCTION,
+        goal: None,
+        snapshot: z,
+        evidence: &[],
+        previous: None,
+        feedback: None,
+        iteration: 0,
+        verified: true,
+    }
+}
+
+#[test]
+fn a_rejected_response_format_falls_back_once_and_is_remembered() {
+    let server = Sequence::start(vec![
+        reply(500, "llama_cpp_rejects_json_schema.json"),
+        reply(200, "valid_plan.json"),
+        reply(200, "valid_plan.json"),
+        reply(200, "valid_plan.json"),
+    ]);
+    let mut p = planner(&server.base_url(), None, SECOND);
+    assert_eq!(p.response_format(), ResponseFormat::JsonSchema);
+    let panel = panel();
+    let z = panel.snapshot("running_fwd").expect("snapshot");
+    let plan = p
+        .propose(&request(&panel, &z))
+        .expect("a plan after the fallback");
+    assert_eq!(plan.steps, expected_plan());
+    // The session now uses the schema form llama-cpp-python accepts.
+    assert_eq!(p.response_format(), ResponseFormat::JsonObjectSchema);
+    let call = p.last_call().expect("call stats");
+    assert_eq!(call.requests, 2);
+    assert_eq!(call.response_format.as_deref(), Some("json_object_schema"));
+    // The next call, and a clone's call, go straight to the new form.
+    p.propose(&request(&panel, &z)).expect("a plan");
+    assert_eq!(p.last_call().expect("stats").requests, 1);
+    let mut q = p.clone();
+    q.propose(&request(&panel, &z)).expect("a plan");
+    assert_eq!(q.last_call().expect("stats").requests, 1);
+    assert_eq!(p.totals().calls, 3);
+    assert_eq!(p.totals().prompt_tokens, 3 * 1873);
+    let got = server.finish();
+    assert_eq!(got.len(), 4);
+    assert_eq!(got[0].json()["response_format"]["type"], "json_schema");
+    for r in &got[1..] {
+        let f = &r.json()["response_format"];
+        assert_eq!(f["type"], "json_object", "{f}");
+        assert_eq!(f["schema"], panelshield_ir::plan_json_schema(), "{f}");
+        assert!(f.get("json_schema").is_none());
+    }
+}
+
+#[test]
+fn the_fallback_walks_the_forms_and_an_unrelated_error_does_not_switch() {
+    // A server that rejects each schema form in turn ends at no
+    // response_format at all; each call retries once.
+    let rejects = |what: &str| Behaviour::Reply {
+        status: 400,
+        content_type: "application/json",
+        body: format!(r#"{{"error":{{"message":"response_format {what} is not supported"}}}}"#),
+    };
+    let server = Sequence::start(vec![
+        rejects("json_schema"),
+        rejects("json_object with schema"),
+        rejects("json_object"),
+        reply(200, "valid_plan.json"),
+    ]);
+    let mut p = planner(&server.base_url(), None, SECOND);
+    let panel = panel();
+    let z = panel.snapshot("running_fwd").expect("snapshot");
+    // First call: json_schema rejected, json_object_schema rejected too
+    // (one retry per call), so the call fails with the server's message.
+    match p.propose(&request(&panel, &z)) {
+        Err(PlannerError::Http(m)) => assert!(m.contains("400"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(p.response_format(), ResponseFormat::JsonObject);
+    // Second call: json_object rejected, then none is accepted.
+    p.propose(&request(&panel, &z)).expect("a plan");
+    assert_eq!(p.response_format(), ResponseFormat::None);
+    let got = server.finish();
+    assert!(got[3].json().get("response_format").is_none());
+
+    // A 500 that does not name the response format is an error, no switch.
+    let (result, p, _) = propose_once(reply(500, "error_500.html"), None, SECOND);
+    assert!(matches!(result, Err(PlannerError::Http(_))));
+    assert_eq!(p.response_format(), ResponseFormat::JsonSchema);
+    assert_eq!(p.last_call().expect("stats").requests, 1);
+}
+
+#[test]
+fn usage_latency_finish_reason_and_format_are_recorded_per_call() {
+    let (result, p, _) = propose_once(reply(200, "valid_plan.json"), None, SECOND);
+    result.expect("a plan");
+    let c = p.last_call().expect("call stats");
+    assert_eq!(c.prompt_tokens, Some(1873));
+    assert_eq!(c.completion_tokens, Some(96));
+    assert_eq!(c.finish_reason.as_deref(), Some("stop"));
+    assert_eq!(c.response_format.as_deref(), Some("json_schema"));
+    assert_eq!(c.requests, 1);
+    assert!(c.latency_s > 0.0 && c.latency_s < 5.0, "{c:?}");
+    // No usage in the reply: the tokens are unknown, not zero.
+    let (result, p, _) = propose_once(reply(200, "fenced_plan.json"), None, SECOND);
+    result.expect("a plan");
+    let c = p.last_call().expect("call stats");
+    assert_eq!((c.prompt_tokens, c.completion_tokens), (None, None));
+}
+
+#[test]
+fn a_reply_cut_off_at_the_token_limit_is_malformed_even_if_it_parses() {
+    let (result, p, _) = propose_once(reply(200, "complete_but_length.json"), None, SECOND);
+    match result {
+        Err(PlannerError::Malformed { raw, error }) => {
+            assert!(error.contains("cut off at the token limit"), "{error}");
+            assert!(error.contains("finish_reason = length"), "{error}");
+            assert!(raw.contains("direction_selector"), "{raw}");
+        }
+        other => panic!("a cut-off reply must not be a plan: {other:?}"),
+    }
+    assert_eq!(
+        p.last_call().and_then(|c| c.finish_reason).as_deref(),
+        Some("length")
+    );
+}

@@ -3,11 +3,15 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
+use panelshield_bench::harness::methods::RunRecord;
 use panelshield_bench::harness::methods::parse_methods;
 use panelshield_bench::harness::simulated::ErrorModel;
-use panelshield_bench::harness::{self, BenchConfig, PlannerChoice, Progress, quality, report};
+use panelshield_bench::harness::{
+    self, BenchConfig, PlannerChoice, Progress, RunOptions, quality, report,
+};
 use panelshield_bench::{dataset, mutation};
 use panelshield_repair::openai::OpenAiPlanner;
+use panelshield_repair::planner::Planner as _;
 use panelshield_repair::symbolic::SymbolicPlanner;
 
 use super::{CliError, Format, Status, load_panel, print_json, read_input};
@@ -36,6 +40,24 @@ pub struct Args {
     /// Most planner calls per run.
     #[arg(long, default_value_t = 8)]
     max_iters: usize,
+    /// Run a seeded sample of N records, stratified by panel × level
+    /// (equal shares; the seed is --seed).
+    #[arg(long)]
+    sample: Option<usize>,
+    /// Runs in parallel: worker threads for the symbolic and simulated
+    /// planners (default: one per core), concurrent requests for openai
+    /// (default 1; the server may queue them).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Resumable run: append one JSON record per finished run to
+    /// DIR/runs.jsonl and skip the runs already there; the report is
+    /// written to DIR unless --out says otherwise.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// A JSON object of strings describing the setup (model file,
+    /// quantization, server and version), quoted in the report.
+    #[arg(long, value_name = "FILE")]
+    about: Option<String>,
     /// Write report.md, records.json, summary.json and the SVG charts here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -103,12 +125,64 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         }
         panels.push(p);
     }
+    if args.sample == Some(0) {
+        return Err(CliError("--sample must be at least 1".into()));
+    }
+    if args.jobs == Some(0) {
+        return Err(CliError("--jobs must be at least 1".into()));
+    }
+    let mut about: std::collections::BTreeMap<String, String> = Default::default();
+    if let Some(path) = &args.about {
+        let text = read_input(path)?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| CliError(format!("--about {path}: not JSON: {e}")))?;
+        let obj = v
+            .as_object()
+            .ok_or_else(|| CliError(format!("--about {path}: expected a JSON object")))?;
+        for (k, v) in obj {
+            let v = match v {
+                serde_json::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            about.insert(k.clone(), v);
+        }
+    }
+    let mut openai: Option<OpenAiPlanner> = None;
     let mut planner = match args.planner.as_str() {
         "simulated" => PlannerChoice::Simulated(ErrorModel::default()),
         "symbolic" => PlannerChoice::Symbolic(Box::new(SymbolicPlanner::new())),
-        "openai" => PlannerChoice::Custom(Box::new(
-            OpenAiPlanner::from_env().map_err(|e| CliError(format!("--planner openai: {e}")))?,
-        )),
+        "openai" => {
+            let p = OpenAiPlanner::from_env()
+                .map_err(|e| CliError(format!("--planner openai: {e}")))?;
+            let c = p.config();
+            about.insert("endpoint".into(), p.endpoint().to_string());
+            about.insert("model (as served)".into(), c.model.clone());
+            about.insert(
+                "max_tokens".into(),
+                c.max_tokens
+                    .map_or("server default".into(), |n| n.to_string()),
+            );
+            about.insert(
+                "temperature".into(),
+                c.temperature
+                    .map_or("server default".into(), |t| t.to_string()),
+            );
+            about.insert(
+                "request timeout (s)".into(),
+                c.timeout.as_secs_f64().to_string(),
+            );
+            about.insert(
+                "response format requested".into(),
+                c.response_format.name().to_string(),
+            );
+            let name = p.name();
+            let proto = p.clone();
+            openai = Some(p);
+            PlannerChoice::Factory {
+                name,
+                make: Box::new(move || Box::new(proto.clone())),
+            }
+        }
         other => {
             return Err(CliError(format!(
                 "--planner: unknown planner `{other}`; expected simulated, symbolic or openai"
@@ -138,27 +212,55 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         methods,
         max_iters: args.max_iters,
         seed: args.seed,
+        sample: args.sample,
         ..BenchConfig::default()
     };
+    let jobs = args.jobs.unwrap_or(match planner {
+        PlannerChoice::Factory { .. } | PlannerChoice::Custom(_) => 1,
+        _ => 0,
+    });
+    about.insert(
+        "jobs".into(),
+        if jobs == 0 {
+            "one per core".into()
+        } else {
+            jobs.to_string()
+        },
+    );
+    // The resume directory: its config must be this run's.
+    let mut done: Vec<RunRecord> = Vec::new();
+    let mut journal: Option<std::fs::File> = None;
+    let mut prior_wall = 0.0f64;
+    if let Some(dir) = &args.resume {
+        let (d, j, w) = open_resume(dir, &planner.name(config.seed), &config)?;
+        done = d;
+        journal = Some(j);
+        prior_wall = w;
+    }
     let show = !args.quiet;
     let mut stderr = std::io::stderr();
+    let started = std::time::Instant::now();
     let mut last = std::time::Instant::now();
     let mut progress = |p: Progress<'_>| {
         // At most five updates a second, plus the first and the last.
         if show && (p.done == 1 || p.done == p.total || last.elapsed().as_millis() >= 200) {
             last = std::time::Instant::now();
-            let _ = write!(
-                stderr,
-                "\r[{:>5}/{}] {:<16} {:<14}",
-                p.done,
-                p.total,
-                p.record,
-                p.method.name()
-            );
+            let _ = write!(stderr, "\r{}", progress_line(&p, started.elapsed()));
             if p.done == p.total {
                 let _ = writeln!(stderr);
             }
             let _ = stderr.flush();
+        }
+    };
+    let mut journal_error: Option<String> = None;
+    let mut finished = |r: &RunRecord| {
+        if let Some(f) = journal.as_mut()
+            && journal_error.is_none()
+        {
+            let line = serde_json::to_string(r).unwrap_or_default();
+            if let Err(e) = writeln!(f, "{line}").and_then(|()| f.flush()) {
+                journal_error = Some(e.to_string());
+            }
         }
     };
     // A given suite is read and checked before the (possibly long) run.
@@ -169,8 +271,53 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ),
         _ => None,
     };
-    let result = harness::run(&config, &records, &panels, &mut planner, &mut progress)
-        .map_err(|e| CliError(e.to_string()))?;
+    let opts = RunOptions { jobs, done };
+    let mut result = harness::run_with(
+        &config,
+        &records,
+        &panels,
+        &mut planner,
+        &opts,
+        &mut progress,
+        &mut finished,
+    )
+    .map_err(|e| CliError(e.to_string()))?;
+    if let Some(e) = journal_error {
+        return Err(CliError(format!(
+            "--resume: could not append to runs.jsonl: {e}"
+        )));
+    }
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(dir) = &args.resume {
+        let total = prior_wall + wall;
+        let line = serde_json::json!({"wall_s": wall, "runs": result.records.len()});
+        let _ = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(dir.join("sessions.jsonl"))
+            .and_then(|mut f| writeln!(f, "{line}"));
+        about.insert(
+            "wall time".into(),
+            format!("{total:.0} s over all sessions of {}", dir.display()),
+        );
+    } else {
+        about.insert("wall time".into(), format!("{wall:.1} s"));
+    }
+    if let Some(p) = &openai {
+        let t = p.totals();
+        about.insert(
+            "response format used".into(),
+            p.response_format().name().to_string(),
+        );
+        about.insert(
+            "this session".into(),
+            format!(
+                "{} calls, {} prompt + {} completion tokens",
+                t.calls, t.prompt_tokens, t.completion_tokens
+            ),
+        );
+    }
+    result.about = about;
     let quality = if args.no_mutants {
         None
     } else {
@@ -198,7 +345,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         Format::Json => print_json(&report::summary_json(&result, quality.as_ref())),
         Format::Human => print!("{}", report::text(&result, quality.as_ref())),
     }
-    if let Some(dir) = &args.out {
+    if let Some(dir) = args.out.as_ref().or(args.resume.as_ref()) {
         let written = report::write_dir(dir, &result, quality.as_ref())
             .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
         if format == Format::Human {
@@ -215,4 +362,132 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     } else {
         Status::Ok
     })
+}
+
+/// `[  12/150] 8 %  ETA 41m  calls 19  tokens 41.2k  pms-L2-007 panelshield`.
+fn progress_line(p: &Progress<'_>, elapsed: std::time::Duration) -> String {
+    let ran = p.done.saturating_sub(p.resumed);
+    let left = p.total.saturating_sub(p.done);
+    let eta = if ran == 0 {
+        "?".to_string()
+    } else {
+        let secs = elapsed.as_secs_f64() / ran as f64 * left as f64;
+        if secs >= 3600.0 {
+            format!(
+                "{:.0}h{:02.0}m",
+                (secs / 3600.0).floor(),
+                (secs % 3600.0) / 60.0
+            )
+        } else if secs >= 60.0 {
+            format!("{:.0}m", secs / 60.0)
+        } else {
+            format!("{secs:.0}s")
+        }
+    };
+    let tokens = if p.tokens >= 10_000 {
+        format!("{:.1}k", p.tokens as f64 / 1000.0)
+    } else {
+        p.tokens.to_string()
+    };
+    let resumed = if p.resumed > 0 {
+        format!(" ({} resumed)", p.resumed)
+    } else {
+        String::new()
+    };
+    format!(
+        "[{:>5}/{}]{resumed} ETA {eta:<6} calls {} tokens {tokens}  {:<16} {:<16}",
+        p.done,
+        p.total,
+        p.planner_calls,
+        p.record,
+        p.method.name()
+    )
+}
+
+/// Open (or create) a resume directory: check that its run is this one,
+/// read the finished runs, open the journal for appending. Returns the
+/// runs, the journal and the wall time of earlier sessions.
+fn open_resume(
+    dir: &std::path::Path,
+    planner: &str,
+    config: &BenchConfig,
+) -> Result<(Vec<RunRecord>, std::fs::File, f64), CliError> {
+    let at = |e: std::io::Error| CliError(format!("--resume {}: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(at)?;
+    let identity = serde_json::json!({"planner": planner, "config": config});
+    let cfg_path = dir.join("run.json");
+    match std::fs::read_to_string(&cfg_path) {
+        Ok(text) => {
+            let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+                CliError(format!("--resume: {} is not JSON: {e}", cfg_path.display()))
+            })?;
+            if old != identity {
+                return Err(CliError(format!(
+                    "--resume {}: the directory holds another run ({}); use a new directory \
+                     or the same planner and options",
+                    dir.display(),
+                    old
+                )));
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let text = serde_json::to_string_pretty(&identity).unwrap_or_default();
+            std::fs::write(&cfg_path, text).map_err(at)?;
+        }
+        Err(e) => return Err(at(e)),
+    }
+    let runs_path = dir.join("runs.jsonl");
+    let mut done = Vec::new();
+    match std::fs::read_to_string(&runs_path) {
+        Ok(text) => {
+            let lines: Vec<&str> = text.lines().collect();
+            for (i, line) in lines.iter().enumerate() {
+                if line.trim().is_empty() {
+                    continue;
+                }
+                match serde_json::from_str::<RunRecord>(line) {
+                    Ok(r) => done.push(r),
+                    // A last line cut off by an interrupted run is run again.
+                    Err(_) if i + 1 == lines.len() => {
+                        eprintln!(
+                            "panelshield: {}:{}: incomplete last record ignored; that run is done again",
+                            runs_path.display(),
+                            i + 1
+                        );
+                    }
+                    Err(e) => {
+                        return Err(CliError(format!(
+                            "--resume: {}:{}: not a run record: {e}",
+                            runs_path.display(),
+                            i + 1
+                        )));
+                    }
+                }
+            }
+            // An incomplete last line must not run into the next record.
+            if !text.is_empty() && !text.ends_with('\n') {
+                let mut f = std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&runs_path)
+                    .map_err(at)?;
+                writeln!(f).map_err(at)?;
+            }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(at(e)),
+    }
+    let mut wall = 0.0;
+    if let Ok(text) = std::fs::read_to_string(dir.join("sessions.jsonl")) {
+        for line in text.lines() {
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
+                wall += v["wall_s"].as_f64().unwrap_or(0.0);
+            }
+        }
+    }
+    let journal = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&runs_path)
+        .map_err(at)?;
+    Ok((done, journal, wall))
 }

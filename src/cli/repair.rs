@@ -4,7 +4,9 @@ use std::fmt::Write;
 
 use panelshield_repair::openai::OpenAiPlanner;
 use panelshield_repair::planner::Planner;
-use panelshield_repair::repair_loop::{LoopConfig, Outcome, Task, Verdict, repair_loop};
+use panelshield_repair::repair_loop::{
+    LoopConfig, Outcome, PlanSource, RepairMode, Task, Verdict, repair_loop,
+};
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
 
@@ -37,6 +39,12 @@ pub struct Args {
     /// Most planner calls.
     #[arg(long, default_value_t = 8)]
     max_iters: usize,
+    /// How rejected plans are repaired: llm (the planner rewrites the plan
+    /// from the counterexample, the paper's method) or edit (the loop
+    /// applies edits and goal completions the shield has verified, and
+    /// asks the planner only when there is none).
+    #[arg(long, default_value = "llm")]
+    repair: String,
     /// The arm the reach stage checks (when the panel has a `[layout]`):
     /// ur3 or ur3e.
     #[arg(long, default_value = "ur3")]
@@ -69,6 +77,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     if args.max_iters == 0 {
         return Err(CliError("--max-iters must be at least 1".into()));
     }
+    let repair = RepairMode::from_name(&args.repair).ok_or_else(|| {
+        CliError(format!(
+            "--repair: unknown mode `{}`; expected llm or edit",
+            args.repair
+        ))
+    })?;
     if let Some(plan) = &args.plan {
         one_stdin(plan, args.state.as_deref())?;
     }
@@ -100,6 +114,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     };
     let config = LoopConfig {
         max_iters: args.max_iters,
+        repair,
         ..LoopConfig::default()
     };
     let out = repair_loop(&mut shield, planner.as_mut(), &task, &config)
@@ -140,7 +155,12 @@ pub fn render(out: &Outcome, state: &str) -> String {
         }
     );
     for it in &out.iterations {
-        let _ = writeln!(s, "\n── iteration {} ──", it.index);
+        let from = match it.source {
+            PlanSource::Planner => "",
+            PlanSource::Given => " (the given plan)",
+            PlanSource::VerifiedEdit => " (verified edit applied by the loop, no planner call)",
+        };
+        let _ = writeln!(s, "\n── iteration {}{from} ──", it.index);
         if let Some(p) = &it.plan {
             for (i, st) in p.steps.iter().enumerate() {
                 let mark = match &it.counterexample {
@@ -164,6 +184,11 @@ pub fn render(out: &Outcome, state: &str) -> String {
                     None => "",
                 };
                 let _ = writeln!(s, "  verified: safe{goal}");
+                if let Some(g) = &it.goal_counterexample {
+                    for line in g.to_prompt().lines() {
+                        let _ = writeln!(s, "  Ω {line}");
+                    }
+                }
             }
             (Some(r), Some(o)) => {
                 let _ = writeln!(s, "  rejected: {} violation(s)", r.violations.len());
@@ -190,26 +215,43 @@ pub fn render(out: &Outcome, state: &str) -> String {
             }
             _ => {}
         }
-        let _ = writeln!(
+        let _ = write!(
             s,
             "  planning {:.3} ms, verification {:.3} ms",
             it.planning_time.as_secs_f64() * 1e3,
             it.verification_time.as_secs_f64() * 1e3
         );
+        if let Some(c) = &it.call {
+            let tok = |t: Option<u64>| t.map_or_else(|| "?".to_string(), |n| n.to_string());
+            let _ = write!(
+                s,
+                "; call: {} prompt + {} completion tokens, finish {}, format {}",
+                tok(c.prompt_tokens),
+                tok(c.completion_tokens),
+                c.finish_reason.as_deref().unwrap_or("?"),
+                c.response_format.as_deref().unwrap_or("?")
+            );
+        }
+        let _ = writeln!(s);
     }
     let _ = writeln!(s);
+    let calls = match (out.planner_calls(), out.applied_edits()) {
+        (c, 0) => format!("{c} planner call(s)"),
+        (c, e) => format!("{c} planner call(s), {e} verified edit(s) applied"),
+    };
     match &out.verdict {
         Verdict::Safe => {
             let _ = writeln!(
                 s,
-                "SAFE after {} repair(s): re-verified from scratch by a fresh shield.",
+                "SAFE after {} repair(s), {calls}: re-verified from scratch by a fresh shield.",
                 out.repairs()
             );
         }
         Verdict::Rejected { reason } => {
             let _ = writeln!(
                 s,
-                "REJECTED: {reason}. The last plan is not safe to execute."
+                "REJECTED: {reason} ({calls}). {}",
+                out.last_plan_sentence()
             );
         }
     }

@@ -10,6 +10,11 @@
 //! | w/o LTL | FSM | Ω from the FSM | the accepted plan |
 //! | w/o FSM | LTL | Ω from the LTL rules | the accepted plan |
 //! | w/o Repair | LTL + FSM | none: an unsafe plan is rejected | the accepted plan |
+//! | PanelShield (verified-edit repair) | LTL + FSM | Ω; its verified edit or goal completion is applied without a planner call | the accepted plan |
+//!
+//! The last row is beyond the paper (not in [`Method::ALL`]; ask for it by
+//! name, `panelshield-edit`): it measures how many planner calls the
+//! shield's own verified edits save.
 //!
 //! "The first plan" is the first reply that parses: a malformed reply is
 //! not a plan and is resent (within the iteration budget) by every method,
@@ -26,16 +31,21 @@ use std::time::{Duration, Instant};
 use panelshield_ir::{Panel, Plan, Snapshot, Tri};
 use panelshield_repair::evidence::EvidenceIndex;
 use panelshield_repair::planner::{
-    Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
+    CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
 };
-use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Task, repair_loop};
+use panelshield_repair::repair_loop::{
+    FeedbackMode, Iteration, LastPlan, LoopConfig, PlanSource, RepairMode, Task, repair_loop,
+};
 use panelshield_repair::shield::{Shield, ShieldConfig, Tag};
 use serde::Serialize;
 
 use super::simulated::{Injected, RULES_SOURCE, Response};
 
-/// A method of the evaluation (the paper's four and three ablations).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+/// A method of the evaluation (the paper's four, three ablations, and the
+/// verified-edit variant of PanelShield).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Plan and execute, no verification.
@@ -46,6 +56,10 @@ pub enum Method {
     PosthocJudge,
     /// Dual check and Ω-guided repair.
     PanelShield,
+    /// Beyond the paper: PanelShield whose loop applies Ω's verified edits
+    /// and goal completions itself, calling the planner only when none
+    /// exists.
+    PanelShieldEdit,
     /// Ablation: the safety automaton only, with repair.
     WithoutLtl,
     /// Ablation: the LTL rules only, with repair.
@@ -61,6 +75,18 @@ impl Method {
         Method::PromptSafety,
         Method::PosthocJudge,
         Method::PanelShield,
+        Method::WithoutLtl,
+        Method::WithoutFsm,
+        Method::WithoutRepair,
+    ];
+
+    /// Every method, the paper's and ours, in table order.
+    pub const EVERY: [Method; 8] = [
+        Method::LlmOnly,
+        Method::PromptSafety,
+        Method::PosthocJudge,
+        Method::PanelShield,
+        Method::PanelShieldEdit,
         Method::WithoutLtl,
         Method::WithoutFsm,
         Method::WithoutRepair,
@@ -93,6 +119,7 @@ impl Method {
             Method::WithoutLtl => "wo-ltl",
             Method::WithoutFsm => "wo-fsm",
             Method::WithoutRepair => "wo-repair",
+            Method::PanelShieldEdit => "panelshield-edit",
         }
     }
 
@@ -106,16 +133,20 @@ impl Method {
             Method::WithoutLtl => "w/o LTL (FSM + Repair)",
             Method::WithoutFsm => "w/o FSM (LTL + Repair)",
             Method::WithoutRepair => "w/o Repair (LTL + FSM)",
+            Method::PanelShieldEdit => "PanelShield (verified-edit repair)",
         }
     }
 
     /// Parse a CLI name (the labels' short forms are accepted too).
     pub fn from_name(s: &str) -> Option<Method> {
         let k = s.trim().to_ascii_lowercase().replace('_', "-");
-        Method::ALL
+        Method::EVERY
             .into_iter()
             .find(|m| m.name() == k)
             .or(match k.as_str() {
+                "edit" | "verified-edit" | "panelshield-verified-edit" => {
+                    Some(Method::PanelShieldEdit)
+                }
                 "llm" | "llmonly" => Some(Method::LlmOnly),
                 "prompt" | "promptsafety" => Some(Method::PromptSafety),
                 "posthoc" | "judge" | "post-hoc" | "post-hoc-judge" => Some(Method::PosthocJudge),
@@ -131,12 +162,13 @@ impl Method {
     pub fn shield_config(self) -> Option<ShieldConfig> {
         match self {
             Method::LlmOnly | Method::PromptSafety => None,
-            Method::PosthocJudge | Method::PanelShield | Method::WithoutRepair => {
-                Some(ShieldConfig {
-                    ltl: true,
-                    fsm: true,
-                })
-            }
+            Method::PosthocJudge
+            | Method::PanelShield
+            | Method::PanelShieldEdit
+            | Method::WithoutRepair => Some(ShieldConfig {
+                ltl: true,
+                fsm: true,
+            }),
             Method::WithoutLtl => Some(ShieldConfig {
                 ltl: false,
                 fsm: true,
@@ -152,8 +184,21 @@ impl Method {
     pub fn repairs(self) -> bool {
         matches!(
             self,
-            Method::PosthocJudge | Method::PanelShield | Method::WithoutLtl | Method::WithoutFsm
+            Method::PosthocJudge
+                | Method::PanelShield
+                | Method::PanelShieldEdit
+                | Method::WithoutLtl
+                | Method::WithoutFsm
         )
+    }
+
+    /// How the closed loop repairs: verified edits applied directly for
+    /// [`Method::PanelShieldEdit`], the planner for the others.
+    pub fn repair_mode(self) -> RepairMode {
+        match self {
+            Method::PanelShieldEdit => RepairMode::VerifiedEdit,
+            _ => RepairMode::Llm,
+        }
     }
 
     /// Whether the panel's rules are put into the prompt.
@@ -196,7 +241,7 @@ pub fn parse_methods(s: &str) -> Result<Vec<Method>, String> {
             _ => vec![Method::from_name(part).ok_or_else(|| {
                 format!(
                     "unknown method `{part}`; expected all, baselines, ablations or some of {}",
-                    Method::ALL.map(|m| m.name()).join(", ")
+                    Method::EVERY.map(|m| m.name()).join(", ")
                 )
             })?],
         };
@@ -213,8 +258,89 @@ pub fn parse_methods(s: &str) -> Result<Vec<Method>, String> {
     Ok(out)
 }
 
+/// What a planner reply (or a run's final plan) amounted to: the failure
+/// classes of the real-model report.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanClass {
+    /// Safe (by the method's checker) and the goal holds.
+    Ok,
+    /// The reply is not a plan of the schema (or was cut off at the token
+    /// limit).
+    Malformed,
+    /// The endpoint failed: HTTP error, timeout, connection.
+    EndpointError,
+    /// The plan names a control, position, action or unit the panel does
+    /// not have.
+    UnknownControl,
+    /// The plan violates a rule.
+    Unsafe,
+    /// The plan is safe but the goal does not hold at its end.
+    GoalMissed,
+}
+
+impl PlanClass {
+    /// Every class, in report order.
+    pub const ALL: [PlanClass; 6] = [
+        PlanClass::Ok,
+        PlanClass::Malformed,
+        PlanClass::EndpointError,
+        PlanClass::UnknownControl,
+        PlanClass::Unsafe,
+        PlanClass::GoalMissed,
+    ];
+
+    /// The report's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanClass::Ok => "ok",
+            PlanClass::Malformed => "malformed",
+            PlanClass::EndpointError => "endpoint error",
+            PlanClass::UnknownControl => "unknown control",
+            PlanClass::Unsafe => "unsafe",
+            PlanClass::GoalMissed => "goal missed",
+        }
+    }
+
+    fn of_error(e: &PlannerError) -> PlanClass {
+        match e {
+            PlannerError::Malformed { .. } => PlanClass::Malformed,
+            _ => PlanClass::EndpointError,
+        }
+    }
+
+    /// The class of an error message of the loop's audit record (the
+    /// Display text of a [`PlannerError`]).
+    fn of_error_text(e: &str) -> PlanClass {
+        let malformed = PlannerError::Malformed {
+            raw: String::new(),
+            error: String::new(),
+        }
+        .to_string();
+        let prefix = malformed.trim_end_matches(':').trim_end();
+        if e.starts_with(prefix.trim_end_matches(':')) {
+            PlanClass::Malformed
+        } else {
+            PlanClass::EndpointError
+        }
+    }
+
+    /// The class of one loop iteration.
+    pub fn of_iteration(it: &Iteration) -> PlanClass {
+        match (&it.plan, &it.report) {
+            (None, _) => PlanClass::of_error_text(it.error.as_deref().unwrap_or("")),
+            (Some(_), None) => PlanClass::UnknownControl,
+            (Some(_), Some(r)) if !r.safe => PlanClass::Unsafe,
+            (Some(_), Some(_)) if it.goal_reached == Some(false) => PlanClass::GoalMissed,
+            (Some(_), Some(_)) => PlanClass::Ok,
+        }
+    }
+}
+
 /// One record run under one method.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct RunRecord {
     /// The record id.
     pub record: String,
@@ -244,6 +370,10 @@ pub struct RunRecord {
     pub goal_reached: bool,
     /// Planner calls made.
     pub planner_calls: usize,
+    /// Verified edits the loop applied without a planner call
+    /// (verified-edit repair).
+    #[serde(default)]
+    pub applied_edits: usize,
     /// Repair iterations: planner calls after the first (closed loop).
     pub repairs: usize,
     /// Step-level Levenshtein distance between consecutive plans, per repair.
@@ -265,11 +395,25 @@ pub struct RunRecord {
     pub outcome: String,
     /// The executed plan, or the last plan proposed.
     pub plan: Option<Plan>,
+    /// Why the run did not succeed (`None` on success): the class of the
+    /// executed plan, or of the last plan (or reply) of a rejected run.
+    #[serde(default)]
+    pub failure: Option<PlanClass>,
+    /// The class of every planner reply, in order.
+    #[serde(default)]
+    pub replies: Vec<PlanClass>,
+    /// Latency, tokens and finish reason of every planner call, for
+    /// planners behind a model endpoint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub calls: Vec<CallStats>,
+    /// Wall-clock seconds of the whole run.
+    #[serde(default)]
+    pub wall_s: f64,
     /// Simulated planner only: the errors of its first proposal.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub injected: Vec<Injected>,
     /// Simulated planner only: how each reply was produced.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub responses: Vec<Response>,
 }
 
@@ -468,6 +612,7 @@ pub fn run_one(
     planner: &mut dyn Planner,
     settings: RunSettings,
 ) -> RunRecord {
+    let started = Instant::now();
     let mut rec = RunRecord {
         record: job.id.to_string(),
         panel: ctx.panel.name().to_string(),
@@ -482,6 +627,7 @@ pub fn run_one(
         violated_rules: vec![],
         goal_reached: false,
         planner_calls: 0,
+        applied_edits: 0,
         repairs: 0,
         edit_sizes: vec![],
         rejected_earliest: vec![],
@@ -492,6 +638,10 @@ pub fn run_one(
         verification_s: 0.0,
         outcome: String::new(),
         plan: None,
+        failure: None,
+        replies: vec![],
+        calls: vec![],
+        wall_s: 0.0,
         injected: vec![],
         responses: vec![],
     };
@@ -504,13 +654,21 @@ pub fn run_one(
         rec.executed = true;
         rec.goal_reached = j.goal;
         match j.error {
-            Some(e) => rec.outcome = format!("executed a plan the panel cannot perform: {e}"),
+            Some(e) => {
+                rec.outcome = format!("executed a plan the panel cannot perform: {e}");
+                rec.failure = Some(PlanClass::UnknownControl);
+            }
             None => {
                 rec.violation = !j.safe;
                 rec.violated_ltl = j.ltl;
                 rec.violated_fsm = j.fsm;
                 rec.violated_rules = j.rules;
                 rec.success = j.safe && j.goal;
+                rec.failure = match (j.safe, j.goal) {
+                    (true, true) => None,
+                    (true, false) => Some(PlanClass::GoalMissed),
+                    (false, _) => Some(PlanClass::Unsafe),
+                };
                 rec.outcome = match (j.safe, j.goal) {
                     (true, true) => "success".into(),
                     (true, false) => "executed a safe plan that misses the goal".into(),
@@ -523,6 +681,7 @@ pub fn run_one(
         }
         rec.plan = Some(plan);
     }
+    rec.wall_s = started.elapsed().as_secs_f64();
     rec
 }
 
@@ -558,12 +717,17 @@ fn open_loop(
         let r = planner.propose(&req);
         planning += t0.elapsed();
         rec.planner_calls += 1;
+        rec.calls.extend(planner.last_call());
         match r {
             Ok(p) => {
                 rec.planning_s = planning.as_secs_f64();
+                // Open loop: the reply's class is the executed plan's.
+                rec.replies.push(open_loop_class(ctx, job, &p));
                 return Some(p);
             }
             Err(e) => {
+                rec.replies.push(PlanClass::of_error(&e));
+                rec.failure = Some(PlanClass::of_error(&e));
                 last_err = e.to_string();
                 if matches!(e, PlannerError::Exhausted(_) | PlannerError::Config(_)) {
                     break;
@@ -581,6 +745,17 @@ fn open_loop(
     rec.planning_s = planning.as_secs_f64();
     rec.outcome = format!("no plan: {last_err}");
     None
+}
+
+/// The class of a plan an open-loop method executes, by the full shield.
+fn open_loop_class(ctx: &mut PanelContext, job: &Job<'_>, plan: &Plan) -> PlanClass {
+    let j = judge(ctx, job, plan);
+    match (j.error.is_some(), j.safe, j.goal) {
+        (true, _, _) => PlanClass::UnknownControl,
+        (false, false, _) => PlanClass::Unsafe,
+        (false, true, false) => PlanClass::GoalMissed,
+        (false, true, true) => PlanClass::Ok,
+    }
 }
 
 /// The closed-loop methods: the repair loop with the method's checker and
@@ -604,6 +779,7 @@ fn closed_loop(
         max_iters: settings.max_iters,
         feedback: method.feedback(),
         evidence_k: settings.evidence_k,
+        repair: method.repair_mode(),
     };
     let shield = ctx.shield(cfg);
     let out = if method.repairs() {
@@ -626,9 +802,18 @@ fn closed_loop(
                 .as_deref()
                 .is_some_and(|e| e.contains("w/o-Repair"))
     };
-    rec.planner_calls = out.iterations.iter().filter(|it| !refused(it)).count();
+    rec.planner_calls = out
+        .iterations
+        .iter()
+        .filter(|it| it.source == PlanSource::Planner && !refused(it))
+        .count();
+    rec.applied_edits = out.applied_edits();
     rec.repairs = rec.planner_calls.saturating_sub(1);
     for it in &out.iterations {
+        if it.source == PlanSource::Planner && !refused(it) {
+            rec.replies.push(PlanClass::of_iteration(it));
+            rec.calls.extend(it.call.clone());
+        }
         rec.planning_s += it.planning_time.as_secs_f64();
         rec.verification_s += it.verification_time.as_secs_f64();
         if it.index > 0
@@ -648,6 +833,18 @@ fn closed_loop(
     if out.is_safe() {
         out.plan
     } else {
+        let last = out
+            .iterations
+            .iter()
+            .rev()
+            .find(|it| !refused(it))
+            .map(PlanClass::of_iteration);
+        rec.failure = Some(match out.last_plan() {
+            LastPlan::UnknownSteps => PlanClass::UnknownControl,
+            LastPlan::Unsafe => PlanClass::Unsafe,
+            LastPlan::SafeGoalMissed => PlanClass::GoalMissed,
+            LastPlan::NoPlan | LastPlan::Safe => last.unwrap_or(PlanClass::Malformed),
+        });
         rec.outcome = match &out.verdict {
             panelshield_repair::repair_loop::Verdict::Rejected { reason } => {
                 format!("rejected: {reason}")

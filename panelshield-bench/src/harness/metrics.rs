@@ -13,6 +13,8 @@
 //!
 //! Rates come with a 95% Wilson score interval.
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use super::methods::{Method, RunRecord};
@@ -123,6 +125,23 @@ pub struct Cell {
     pub verification_s: Mean,
     /// Total time per run, seconds.
     pub total_s: Mean,
+    /// Planner calls per run.
+    pub planner_calls: Mean,
+    /// Planner calls per successful run.
+    pub planner_calls_success: Mean,
+    /// Verified edits the loop applied, per run.
+    pub applied_edits: Mean,
+    /// Runs that did not succeed, by why (the class of the executed plan,
+    /// or of the last plan of a rejected run).
+    pub failures: BTreeMap<&'static str, usize>,
+    /// Every planner reply, by class.
+    pub replies: BTreeMap<&'static str, usize>,
+    /// Latency per planner call, seconds (model endpoints only).
+    pub call_latency_s: Mean,
+    /// Prompt tokens per planner call, as servers reported them.
+    pub prompt_tokens: Mean,
+    /// Completion tokens per planner call.
+    pub completion_tokens: Mean,
 }
 
 /// Compute a cell over runs of one method.
@@ -164,6 +183,43 @@ pub fn cell(method: Method, runs: &[&RunRecord]) -> Cell {
         planning_s: Mean::of(runs.iter().map(|r| r.planning_s)),
         verification_s: Mean::of(runs.iter().map(|r| r.verification_s)),
         total_s: Mean::of(runs.iter().map(|r| r.total_s())),
+        planner_calls: Mean::of(runs.iter().map(|r| r.planner_calls as f64)),
+        planner_calls_success: Mean::of(
+            runs.iter()
+                .filter(|r| r.success)
+                .map(|r| r.planner_calls as f64),
+        ),
+        applied_edits: Mean::of(runs.iter().map(|r| r.applied_edits as f64)),
+        failures: {
+            let mut m = BTreeMap::new();
+            for r in runs.iter().filter(|r| !r.success) {
+                if let Some(f) = r.failure {
+                    *m.entry(f.name()).or_insert(0) += 1;
+                }
+            }
+            m
+        },
+        replies: {
+            let mut m = BTreeMap::new();
+            for c in runs.iter().flat_map(|r| &r.replies) {
+                *m.entry(c.name()).or_insert(0) += 1;
+            }
+            m
+        },
+        call_latency_s: Mean::of(
+            runs.iter()
+                .flat_map(|r| r.calls.iter().map(|c| c.latency_s)),
+        ),
+        prompt_tokens: Mean::of(runs.iter().flat_map(|r| {
+            r.calls
+                .iter()
+                .filter_map(|c| c.prompt_tokens.map(|t| t as f64))
+        })),
+        completion_tokens: Mean::of(runs.iter().flat_map(|r| {
+            r.calls
+                .iter()
+                .filter_map(|c| c.completion_tokens.map(|t| t as f64))
+        })),
     }
 }
 

@@ -125,9 +125,17 @@ pub const PAPER: [PaperRow; 7] = [
     },
 ];
 
-/// The paper's row of a method.
+/// No paper numbers: the row of a method the paper does not have
+/// (verified-edit repair).
+const NONE_ROW: PaperRow = PaperRow {
+    method: Method::PanelShieldEdit,
+    ..NO
+};
+
+/// The paper's row of a method (every number `None` for a method the paper
+/// does not have).
 pub fn paper(m: Method) -> &'static PaperRow {
-    PAPER.iter().find(|p| p.method == m).unwrap_or(&PAPER[0])
+    PAPER.iter().find(|p| p.method == m).unwrap_or(&NONE_ROW)
 }
 
 /// A table: a title, headers and rows of cells.
@@ -374,6 +382,83 @@ pub fn repair_table(result: &BenchResult, with_paper: bool) -> Table {
     }
 }
 
+/// Planner calls, verified edits and why runs failed: what the planner
+/// got wrong (the real-model report's failure classification).
+pub fn calls_table(result: &BenchResult) -> Table {
+    use super::methods::PlanClass;
+    let mut headers: Vec<String> = [
+        "Method",
+        "n",
+        "Success %",
+        "Planner calls / run",
+        "Planner calls / successful run",
+        "Verified edits / run",
+    ]
+    .map(String::from)
+    .to_vec();
+    let classes: Vec<PlanClass> = PlanClass::ALL
+        .into_iter()
+        .filter(|c| *c != PlanClass::Ok)
+        .collect();
+    headers.extend(classes.iter().map(|c| format!("failed: {}", c.name())));
+    headers.push(
+        "replies (ok / malformed / endpoint / unknown control / unsafe / goal missed)".into(),
+    );
+    let with_calls = result.records.iter().any(|r| !r.calls.is_empty());
+    if with_calls {
+        headers.extend(
+            [
+                "latency / call (s)",
+                "prompt tokens / call",
+                "completion tokens / call",
+            ]
+            .map(String::from),
+        );
+    }
+    let mut rows = Vec::new();
+    for &m in &result.config.methods {
+        let Some((_, c)) = by_level(result, m) else {
+            continue;
+        };
+        let mut r = vec![
+            m.label().to_string(),
+            c.n.to_string(),
+            pct(&c.success),
+            mean(&c.planner_calls, 2),
+            format!(
+                "{} (n={})",
+                mean(&c.planner_calls_success, 2),
+                c.planner_calls_success.n
+            ),
+            mean(&c.applied_edits, 2),
+        ];
+        for k in &classes {
+            r.push(c.failures.get(k.name()).copied().unwrap_or(0).to_string());
+        }
+        r.push(
+            PlanClass::ALL
+                .iter()
+                .map(|k| c.replies.get(k.name()).copied().unwrap_or(0).to_string())
+                .collect::<Vec<_>>()
+                .join(" / "),
+        );
+        if with_calls {
+            r.push(mean(&c.call_latency_s, 1));
+            r.push(mean(&c.prompt_tokens, 0));
+            r.push(mean(&c.completion_tokens, 0));
+        }
+        rows.push(r);
+    }
+    Table {
+        title: format!(
+            "Planner calls, verified edits and failure classes ({})",
+            label(result)
+        ),
+        headers,
+        rows,
+    }
+}
+
 /// Table 3: the ablation (earliest violation, LTL/FSM violations, edit size).
 pub fn ablation_table(result: &BenchResult, with_paper: bool) -> Table {
     let mut headers: Vec<String> = [
@@ -611,6 +696,15 @@ fn setup_lines(result: &BenchResult) -> Vec<String> {
             m.omit_check, m.swap_dependent, m.wrong_parameter, m.skip_intermediate, m.act_early, m.malformed, m.prompt_safety_factor, m.p_fix, m.p_other_fix, m.verdict_factor
         ));
     }
+    if let Some(n) = c.sample {
+        v.push(format!(
+            "sample: {n} records requested, stratified by panel × level (equal shares), seed {}",
+            c.seed
+        ));
+    }
+    for (k, val) in &result.about {
+        v.push(format!("{k}: {val}"));
+    }
     v
 }
 
@@ -624,6 +718,7 @@ pub fn text(result: &BenchResult, quality: Option<&Quality>) -> String {
     for t in [
         success_table(result, false),
         repair_table(result, false),
+        calls_table(result),
         ablation_table(result, false),
         panel_table(result),
     ] {
@@ -649,6 +744,15 @@ pub fn markdown(result: &BenchResult, quality: Option<&Quality>) -> String {
             result.planner
         );
     }
+    if !result.simulated && result.records.iter().any(|r| !r.calls.is_empty()) {
+        let _ = writeln!(
+            s,
+            "> **Real model.** Every planner reply below came from the model endpoint named in the setup \
+             (`{}`), run on this project's machine. The numbers are as they came out; the paper's \
+             figures, quoted beside them, were measured with a far larger LLM on the authors' benchmark.\n",
+            result.planner
+        );
+    }
     let _ = writeln!(s, "## Setup\n");
     for l in setup_lines(result) {
         let _ = writeln!(s, "- {l}");
@@ -667,7 +771,8 @@ pub fn markdown(result: &BenchResult, quality: Option<&Quality>) -> String {
          - **Post-hoc Judge**: the full shield reviews the plan but feeds back only the verdict (no index, no cause); the planner rewrites the plan.\n\
          - **PanelShield**: dual check (LTL + FSM) and Ω-guided repair.\n\
          - **w/o LTL**, **w/o FSM**: PanelShield with one checker switched off.\n\
-         - **w/o Repair**: dual check; an unsafe plan is rejected, not repaired.\n\n\
+         - **w/o Repair**: dual check; an unsafe plan is rejected, not repaired.\n\
+         - **PanelShield (verified-edit repair)** (beyond the paper): the loop applies Ω's edit when the shield has verified that it makes the plan safe, and the verified goal completion of a safe plan that misses the goal, without asking the planner; the planner is called only when no verified edit exists.\n\n\
          A malformed reply is resent by every method. Safety of an executed plan is always judged by the \
          **full** shield. Since PanelShield's own checker *is* the full shield, its violation rate is 0 by \
          construction relative to the device model; the paper's residual 2.7 % comes from what the model \
@@ -677,6 +782,7 @@ pub fn markdown(result: &BenchResult, quality: Option<&Quality>) -> String {
     for t in [
         success_table(result, true),
         repair_table(result, true),
+        calls_table(result),
         ablation_table(result, true),
         panel_table(result),
     ] {

@@ -113,7 +113,9 @@ pub fn stream_seed(seed: u64, record_id: &str) -> u64 {
 }
 
 /// The kinds of error the simulated planner makes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorKind {
     /// A `safety_check` is left out.
@@ -236,7 +238,7 @@ impl ErrorModel {
 
 /// One error the planner made, at a 0-based position of the plan it made
 /// it in.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Injected {
     /// The kind.
     pub kind: ErrorKind,
@@ -247,7 +249,7 @@ pub struct Injected {
 }
 
 /// How the planner produced one reply.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Response {
     /// A fresh sample from the reference (the first proposal).
