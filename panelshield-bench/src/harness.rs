@@ -109,6 +109,9 @@ pub struct RunOptions {
     /// Runs already finished (a resumed benchmark): the record × method
     /// pairs among them are not run again and are reported as recorded.
     pub done: Vec<RunRecord>,
+    /// Run nothing: report on [`RunOptions::done`] alone (the finished part
+    /// of a benchmark that is still running, or was stopped).
+    pub report_only: bool,
 }
 
 /// A planner made per worker thread (e.g. clones of one
@@ -423,7 +426,10 @@ pub fn run_with(
             None => todo.push(i),
         }
     }
-    let resumed = total - todo.len();
+    if opts.report_only {
+        todo.clear();
+    }
+    let resumed = slots.iter().filter(|s| s.is_some()).count();
     let mut done = resumed;
     let (mut calls, mut tokens) = (0usize, 0u64);
     let mut report = |rec: &RunRecord, done: usize| {
@@ -700,7 +706,11 @@ mod tests {
             recs,
             ps,
             planner,
-            &RunOptions { jobs, done },
+            &RunOptions {
+                jobs,
+                done,
+                report_only: false,
+            },
             &mut |p| {
                 assert!(p.done > last && p.done <= p.total, "{p:?}");
                 last = p.done;

@@ -9,7 +9,10 @@
 //!
 //! A safe plan that misses the goal gets a [`GoalCounterexample`]: the goal
 //! conjuncts that are false or unknown at the end, with their values, and
-//! the shortest safe completion the symbolic search finds, verified.
+//! the shortest safe completion the symbolic search finds, verified (with
+//! [`FeedbackMode::Verdict`], the Post-hoc Judge baseline, only the
+//! sentence that the goal is not reached, as it gets only the verdict for
+//! an unsafe plan).
 //!
 //! # Repair modes
 //!

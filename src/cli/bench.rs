@@ -58,6 +58,10 @@ pub struct Args {
     /// quantization, server and version), quoted in the report.
     #[arg(long, value_name = "FILE")]
     about: Option<String>,
+    /// With --resume: run nothing, write the report of the runs finished so
+    /// far (safe while another process is still running the benchmark).
+    #[arg(long, requires = "resume")]
+    report_only: bool,
     /// Write report.md, records.json, summary.json and the SVG charts here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -232,9 +236,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let mut journal: Option<std::fs::File> = None;
     let mut prior_wall = 0.0f64;
     if let Some(dir) = &args.resume {
-        let (d, j, w) = open_resume(dir, &planner.name(config.seed), &config)?;
+        let (d, j, w) = open_resume(dir, &planner.name(config.seed), &config, args.report_only)?;
         done = d;
-        journal = Some(j);
+        journal = j;
         prior_wall = w;
     }
     let show = !args.quiet;
@@ -271,7 +275,11 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ),
         _ => None,
     };
-    let opts = RunOptions { jobs, done };
+    let opts = RunOptions {
+        jobs,
+        done,
+        report_only: args.report_only,
+    };
     let mut result = harness::run_with(
         &config,
         &records,
@@ -288,7 +296,14 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         )));
     }
     let wall = started.elapsed().as_secs_f64();
-    if let Some(dir) = &args.resume {
+    let expected = harness::select(&config, &records).len() * config.methods.len();
+    about.insert(
+        "runs finished".into(),
+        format!("{} of {expected}", result.records.len()),
+    );
+    if let Some(dir) = &args.resume
+        && !args.report_only
+    {
         let total = prior_wall + wall;
         let line = serde_json::json!({"wall_s": wall, "runs": result.records.len()});
         let _ = std::fs::OpenOptions::new()
@@ -299,6 +314,14 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         about.insert(
             "wall time".into(),
             format!("{total:.0} s over all sessions of {}", dir.display()),
+        );
+    } else if args.report_only {
+        let run_s: f64 = result.records.iter().map(|r| r.wall_s).sum();
+        about.insert(
+            "wall time".into(),
+            format!(
+                "{prior_wall:.0} s in finished sessions; the finished runs took {run_s:.0} s in all"
+            ),
         );
     } else {
         about.insert("wall time".into(), format!("{wall:.1} s"));
@@ -411,7 +434,8 @@ fn open_resume(
     dir: &std::path::Path,
     planner: &str,
     config: &BenchConfig,
-) -> Result<(Vec<RunRecord>, std::fs::File, f64), CliError> {
+    read_only: bool,
+) -> Result<(Vec<RunRecord>, Option<std::fs::File>, f64), CliError> {
     let at = |e: std::io::Error| CliError(format!("--resume {}: {e}", dir.display()));
     std::fs::create_dir_all(dir).map_err(at)?;
     let identity = serde_json::json!({"planner": planner, "config": config});
@@ -421,7 +445,16 @@ fn open_resume(
             let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
                 CliError(format!("--resume: {} is not JSON: {e}", cfg_path.display()))
             })?;
-            if old != identity {
+            // Settings a later version added are compared only when the
+            // directory's record has them.
+            let mut now = identity.clone();
+            if let (Some(n), Some(o)) = (
+                now.get_mut("config").and_then(|c| c.as_object_mut()),
+                old.get("config").and_then(|c| c.as_object()),
+            ) {
+                n.retain(|k, _| o.contains_key(k));
+            }
+            if old != now {
                 return Err(CliError(format!(
                     "--resume {}: the directory holds another run ({}); use a new directory \
                      or the same planner and options",
@@ -429,6 +462,12 @@ fn open_resume(
                     old
                 )));
             }
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && read_only => {
+            return Err(CliError(format!(
+                "--report-only: {} holds no benchmark run",
+                dir.display()
+            )));
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let text = serde_json::to_string_pretty(&identity).unwrap_or_default();
@@ -447,7 +486,8 @@ fn open_resume(
                 }
                 match serde_json::from_str::<RunRecord>(line) {
                     Ok(r) => done.push(r),
-                    // A last line cut off by an interrupted run is run again.
+                    // A last line cut off by an interrupted run (or being
+                    // written by a running one) is run again.
                     Err(_) if i + 1 == lines.len() => {
                         eprintln!(
                             "panelshield: {}:{}: incomplete last record ignored; that run is done again",
@@ -465,7 +505,7 @@ fn open_resume(
                 }
             }
             // An incomplete last line must not run into the next record.
-            if !text.is_empty() && !text.ends_with('\n') {
+            if !read_only && !text.is_empty() && !text.ends_with('\n') {
                 let mut f = std::fs::OpenOptions::new()
                     .append(true)
                     .open(&runs_path)
@@ -484,10 +524,13 @@ fn open_resume(
             }
         }
     }
+    if read_only {
+        return Ok((done, None, wall));
+    }
     let journal = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(&runs_path)
         .map_err(at)?;
-    Ok((done, journal, wall))
+    Ok((done, Some(journal), wall))
 }

@@ -1,0 +1,123 @@
+//! `repair`: the final message says what is true of the last plan, and
+//! `--repair edit` applies verified edits without planner calls.
+
+use std::process::{Command, Output};
+
+fn panelshield(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_panelshield"))
+        .args(args)
+        .output()
+        .expect("spawn panelshield")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn script(name: &str, body: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!(
+        "panelshield-cli-repair-{}-{name}.jsonl",
+        std::process::id()
+    ));
+    std::fs::write(&p, body).expect("write script");
+    p
+}
+
+const WAITS: &str =
+    r#"{"steps":[{"primitive":"wait","seconds":10},{"primitive":"wait","seconds":25}]}"#;
+
+#[test]
+fn a_safe_plan_that_misses_the_goal_is_not_called_unsafe() {
+    let s = script("waits", &format!("{WAITS}\n{WAITS}\n"));
+    let planner = format!("scripted:{}", s.display());
+    let o = panelshield(&[
+        "repair",
+        "--panel",
+        "vfd",
+        "--instruction",
+        "low-speed forward cold start in local mode",
+        "--state",
+        "cold_start",
+        "--planner",
+        &planner,
+        "--max-iters",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("The last plan is safe but does not reach the goal"),
+        "{out}"
+    );
+    assert!(!out.contains("not safe to execute"), "{out}");
+    assert!(out.contains("(2 planner call(s))"), "{out}");
+    // The goal counterexample is shown: failing conjuncts and the completion.
+    assert!(
+        out.contains("`direction == FWD` is false (direction = REV)"),
+        "{out}"
+    );
+    assert!(out.contains("Suggested edit: Append"), "{out}");
+    let _ = std::fs::remove_file(s);
+}
+
+#[test]
+fn verified_edit_repair_needs_one_planner_call() {
+    let s = script("waits-edit", &format!("{WAITS}\n"));
+    let planner = format!("scripted:{}", s.display());
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "repair",
+        "--panel",
+        "vfd",
+        "--instruction",
+        "low-speed forward cold start in local mode",
+        "--state",
+        "cold_start",
+        "--planner",
+        &planner,
+        "--repair",
+        "edit",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v["verdict"], "safe");
+    assert_eq!(v["config"]["repair"], "verified_edit");
+    let its = v["iterations"].as_array().expect("iterations");
+    assert_eq!(its[0]["source"], "planner");
+    assert_eq!(its[1]["source"], "verified_edit");
+    assert_eq!(its[0]["goal_counterexample"]["edit"]["effect"], "fixes");
+    // Human form: the count and the source of each iteration.
+    let o = panelshield(&[
+        "repair",
+        "--panel",
+        "vfd",
+        "--instruction",
+        "low-speed forward cold start in local mode",
+        "--state",
+        "cold_start",
+        "--planner",
+        &planner,
+        "--repair",
+        "edit",
+    ]);
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("1 planner call(s), 1 verified edit(s) applied"),
+        "{out}"
+    );
+    assert!(
+        out.contains("verified edit applied by the loop, no planner call"),
+        "{out}"
+    );
+    let o = panelshield(&[
+        "repair", "--panel", "vfd", "--goal", "running", "--repair", "magic",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--repair: unknown mode `magic`"),
+        "{}",
+        text(&o.stderr)
+    );
+    let _ = std::fs::remove_file(s);
+}
