@@ -29,8 +29,11 @@
 
 pub mod case_study;
 pub mod dataset;
+pub mod exec_bench;
 pub mod harness;
 pub mod lint;
 pub mod mutation;
 pub mod panels;
+pub mod perception;
 pub mod steps;
+pub mod twin;

@@ -68,6 +68,7 @@
 
 pub mod edit;
 pub mod evidence;
+pub mod exec;
 pub mod omega;
 pub mod openai;
 pub mod planner;

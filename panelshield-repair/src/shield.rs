@@ -188,6 +188,16 @@ impl Prefix {
     }
 }
 
+/// An observed trajectory's prefix and the rules its last state broke
+/// ([`Shield::observe_start`], [`Shield::observe_step`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observed {
+    /// The prefix, always returned (also after a break).
+    pub prefix: Prefix,
+    /// `(checker, rule or entry id)` of every rule that broke at this state.
+    pub broken: Vec<(Tag, String)>,
+}
+
 struct Rule {
     spec: RuleSpec,
     formula: ltl::Formula,
@@ -706,6 +716,115 @@ impl Shield {
             m.restore(*st);
             m.value_if_ended() == Some(ltl::Tri::True)
         })
+    }
+
+    /// Start checking a trajectory that was *observed* (or measured on a
+    /// device), not predicted: like [`Shield::start`], but the prefix is
+    /// always returned, with every rule the initial state already breaks
+    /// (the runtime gate and the executor's judge use it).
+    pub fn observe_start(&mut self, s0: &[Value]) -> Observed {
+        let mut p = Prefix {
+            state: s0.to_vec(),
+            monitors: Vec::with_capacity(self.rules.len()),
+            dfa: Vec::new(),
+            len: 0,
+        };
+        let mut broken = Vec::new();
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+            && a.unknown_mode(s0).is_some()
+        {
+            broken.push((Tag::Fsm, "UNKNOWN-MODE".to_string()));
+        }
+        if self.config.ltl {
+            self.label_one(s0, None);
+            let n = self.atoms.len();
+            for r in &mut self.rules {
+                let mut m = r.aut.monitor(&mut r.cache);
+                if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood {
+                    broken.push((Tag::Ltl, r.spec.id.clone()));
+                }
+                p.dfa.push(m.state().as_u32());
+                p.monitors.push(m.snapshot());
+            }
+        }
+        Observed { prefix: p, broken }
+    }
+
+    /// Extend an observed trajectory by one step and the state the device
+    /// was *observed* in after it. The automaton judges the step where it was
+    /// really taken: its forbids, guards and intermediates from the observed
+    /// pre-state `p.state`, with the successor the model predicts from there
+    /// (a change the device makes on its own — a trip, a ramp — is the
+    /// world's, not the plan's); every LTL monitor is fed the observed
+    /// successor `next`. `broken` lists the rules whose prefix became bad at
+    /// this step (a rule already broken earlier is not listed again).
+    pub fn observe_step(
+        &mut self,
+        p: &Prefix,
+        step: &panelshield_ir::ResolvedStep,
+        next: &[Value],
+    ) -> Observed {
+        let mut broken = Vec::new();
+        if self.config.fsm
+            && let Some(a) = &self.fsm
+        {
+            let predicted = self.panel.model.trans(&p.state, step);
+            if let Err(v) = a.check_step(p.len + 1, &p.state, step, &predicted) {
+                broken.push((Tag::Fsm, v.to_record().entry));
+            }
+        }
+        let mut q = Prefix {
+            state: next.to_vec(),
+            monitors: Vec::with_capacity(p.monitors.len()),
+            dfa: Vec::new(),
+            len: p.len + 1,
+        };
+        if self.config.ltl {
+            self.label_one(next, Some(&step.facts));
+            let n = self.atoms.len();
+            for (r, st) in self.rules.iter_mut().zip(&p.monitors) {
+                let mut m = r.aut.monitor(&mut r.cache);
+                m.restore(*st);
+                let was_dead = m.verdict() == Some(ltl::PrefixVerdict::ViolatedForGood);
+                if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood
+                    && !was_dead
+                {
+                    broken.push((Tag::Ltl, r.spec.id.clone()));
+                }
+                q.dfa.push(m.state().as_u32());
+                q.monitors.push(m.snapshot());
+            }
+        }
+        Observed { prefix: q, broken }
+    }
+
+    /// The LTL rules that are not satisfied if the trajectory ended at this
+    /// prefix (pending obligations such as "release JOG within two steps"),
+    /// in file order; empty exactly when [`Shield::accepts`] holds.
+    pub fn unsatisfied_at_end(&mut self, p: &Prefix) -> Vec<String> {
+        if !self.config.ltl {
+            return Vec::new();
+        }
+        self.rules
+            .iter_mut()
+            .zip(&p.monitors)
+            .filter_map(|(r, st)| {
+                let mut m = r.aut.monitor(&mut r.cache);
+                m.restore(*st);
+                (m.value_if_ended() != Some(ltl::Tri::True)).then(|| r.spec.id.clone())
+            })
+            .collect()
+    }
+
+    fn label_one(&mut self, state: &[Value], facts: Option<&panelshield_ir::StepFacts>) {
+        let n = self.atoms.len();
+        self.vals.clear();
+        self.vals.resize(n, ltl::Tri::Unknown);
+        let derived = self.panel.model.derived();
+        for (k, a) in self.atoms.iter().enumerate() {
+            self.vals[k] = ltl_tri(a.eval(state, facts, derived));
+        }
     }
 
     /// The earliest violation index of a run, or `None` when it is safe —

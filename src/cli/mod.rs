@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 // -- subcommand modules --
 pub mod bench;
 pub mod demo;
+pub mod exec;
 pub mod fsm;
 pub mod lint;
 pub mod ltl;
@@ -271,6 +272,9 @@ pub enum Command {
     Verify(verify::Args),
     /// Plan, verify and repair until safe or out of budget.
     Repair(repair::Args),
+    /// Execute on a device twin under the runtime gate (or open-loop); the
+    /// paper's chained session; the open-loop vs gated benchmark.
+    Exec(exec::Args),
 }
 
 /// Parse arguments, run the command, map the result to an exit code.
@@ -298,6 +302,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => cli.format.text().and_then(|f| run::run(a, f)),
         Command::Verify(a) => cli.format.text().and_then(|f| verify::run(a, f)),
         Command::Repair(a) => cli.format.text().and_then(|f| repair::run(a, f)),
+        Command::Exec(a) => cli.format.text().and_then(|f| exec::run(a, f)),
     };
     match result {
         Ok(Status::Ok) => ExitCode::SUCCESS,

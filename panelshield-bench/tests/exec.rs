@@ -1,0 +1,415 @@
+//! The executor and its runtime gate on the device twins: an injected fault
+//! is caught before the next actuation and replanned around; misreads never
+//! lead to an actuation on a wrong belief; records replay to the same
+//! decisions; open-loop and gated execution differ in the expected
+//! direction; the paper's chained session runs end to end.
+
+use panelshield_bench::exec_bench::{self, paper_session, run_session};
+use panelshield_bench::perception::{Perception, PerceptionParams};
+use panelshield_bench::twin::{Event, TwinDevice, motion_time};
+use panelshield_ir::{Panel, Snapshot};
+use panelshield_repair::exec::{
+    self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
+};
+use panelshield_repair::shield::Shield;
+
+fn vfd() -> Panel {
+    panelshield_bench::panels::load("vfd").unwrap()
+}
+
+fn cold_start() -> ExecTask {
+    ExecTask {
+        instruction: "low-speed forward cold start in local mode".into(),
+        goal: None,
+        plan: None,
+    }
+}
+
+fn run(
+    panel: &Panel,
+    snapshot: &str,
+    task: &ExecTask,
+    params: PerceptionParams,
+    events: &[&str],
+    seed: u64,
+    gate: bool,
+) -> (ExecRecord, Vec<exec::ActualViolation>, bool) {
+    let ev: Vec<Event> = events
+        .iter()
+        .map(|e| Event::parse(panel, e).unwrap())
+        .collect();
+    let snap = panel.snapshot(snapshot).unwrap().clone();
+    let mut dev = TwinDevice::new(panel, &snap, params, &ev, seed).unwrap();
+    let mut shield = Shield::new(panel.clone()).unwrap();
+    let cfg = GateConfig {
+        gate,
+        ..GateConfig::default()
+    };
+    let rec = exec::execute(&mut shield, &mut dev, task, &cfg).unwrap();
+    let actual = exec::actual_violations(&mut shield, &rec).unwrap();
+    let goal = exec::goal_holds_in_truth(&shield, &rec);
+    (rec, actual, goal)
+}
+
+fn cases(default: usize) -> usize {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+#[test]
+fn cold_start_reaches_the_goal_with_the_gate_on() {
+    let panel = vfd();
+    let (rec, actual, goal) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::perfect(),
+        &[],
+        1,
+        true,
+    );
+    assert_eq!(
+        rec.outcome,
+        ExecOutcome::GoalReached,
+        "{:#?}",
+        rec.decisions
+    );
+    assert!(actual.is_empty(), "{actual:?}");
+    assert!(goal);
+    // The READY lamp lights two seconds after power-up: the gate re-observed
+    // until it did, instead of going on.
+    let power_on = rec
+        .decisions
+        .iter()
+        .position(|d| matches!(&d.action, ActionTaken::Actuate { step } if step.to_string().contains("main_switch")))
+        .unwrap();
+    assert!(rec.decisions[power_on + 1].reads.len() > GateConfig::default().confirm);
+}
+
+/// A trip injected mid-plan: no step is actuated after the fault before the
+/// gate notices it, the deviation is reported at the first observation
+/// after it, the executor replans (fault reset) and reaches the goal
+/// without a rule broken on the true trajectory.
+#[test]
+fn gate_catches_an_injected_fault_at_the_earliest_step() {
+    let panel = vfd();
+    for t_fault in [6.0, 9.0, 12.0, 15.5] {
+        let ev = format!("trip@{t_fault}");
+        let (rec, actual, goal) = run(
+            &panel,
+            "cold_start",
+            &cold_start(),
+            PerceptionParams::perfect(),
+            &[&ev],
+            3,
+            true,
+        );
+        let dev = rec
+            .decisions
+            .iter()
+            .position(|d| matches!(d.verdict, GateVerdict::Deviation { .. }))
+            .unwrap_or_else(|| panic!("trip@{t_fault}: no deviation\n{:#?}", rec.decisions));
+        let d = &rec.decisions[dev];
+        assert!(d.t >= t_fault);
+        let GateVerdict::Deviation { vars } = &d.verdict else {
+            unreachable!()
+        };
+        assert!(
+            vars.iter().any(|v| v.starts_with("drive_state")),
+            "{vars:?}"
+        );
+        assert_eq!(d.action, ActionTaken::Replan);
+        // No actuation started after the fault and before its detection.
+        for e in &rec.decisions[..dev] {
+            if let ActionTaken::Actuate { step } = &e.action {
+                assert!(
+                    e.t - motion_time(step) < t_fault,
+                    "trip@{t_fault}: `{step}` actuated at {} after the fault",
+                    e.t
+                );
+            }
+        }
+        // The deviation is the first decision after the fault that looked.
+        let first_look = rec.decisions[..dev]
+            .iter()
+            .filter(|e| e.t >= t_fault && !e.reads.is_empty())
+            .count();
+        assert_eq!(
+            first_look, 0,
+            "trip@{t_fault}: an observation after the fault agreed"
+        );
+        assert!(rec.replans >= 1);
+        assert_eq!(rec.outcome, ExecOutcome::GoalReached, "trip@{t_fault}");
+        assert!(actual.is_empty(), "trip@{t_fault}: {actual:?}");
+        assert!(goal);
+    }
+}
+
+/// The same fault, open-loop: START is pressed on a faulted drive (or the
+/// goal is missed); gated execution breaks nothing and reaches the goal.
+#[test]
+fn open_loop_and_gated_differ_in_the_expected_direction() {
+    let panel = vfd();
+    let (open, open_actual, open_goal) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::perfect(),
+        &["trip@7"],
+        5,
+        false,
+    );
+    assert_eq!(open.outcome, ExecOutcome::Completed);
+    assert!(
+        open_actual.iter().any(|v| v.rule.contains("FAULT")),
+        "{open_actual:?}"
+    );
+    assert!(!open_goal);
+    let (gated, gated_actual, gated_goal) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::perfect(),
+        &["trip@7"],
+        5,
+        true,
+    );
+    assert_eq!(gated.outcome, ExecOutcome::GoalReached);
+    assert!(gated_actual.is_empty(), "{gated_actual:?}");
+    assert!(gated_goal);
+    assert!(gated.replans >= 1);
+}
+
+/// A selector that does not latch is seen (the direction stays where it
+/// was) and execution does not go on to START.
+#[test]
+fn a_selector_that_does_not_latch_is_caught() {
+    let panel = vfd();
+    let (rec, actual, _) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::perfect(),
+        &["nolatch:direction_selector"],
+        2,
+        true,
+    );
+    assert!(actual.is_empty(), "{actual:?}");
+    assert_ne!(rec.outcome, ExecOutcome::GoalReached);
+    assert!(
+        rec.decisions
+            .iter()
+            .any(|d| matches!(&d.verdict, GateVerdict::Deviation { vars } if vars.iter().any(|v| v.starts_with("direction"))))
+    );
+    assert!(!rec.decisions.iter().any(
+        |d| matches!(&d.action, ActionTaken::Actuate { step } if step.to_string().contains("start_button"))
+    ));
+}
+
+/// A stuck ZERO SPEED lamp is what perception cannot see: the executor
+/// believes the lamp. The test documents the limit: the gate acts on what
+/// it observes.
+#[test]
+fn a_stuck_lamp_is_beyond_the_gate() {
+    let panel = vfd();
+    let task = ExecTask {
+        instruction: "change the direction to rev".into(),
+        goal: None,
+        plan: None,
+    };
+    let (rec, _, _) = run(
+        &panel,
+        "running_fwd",
+        &task,
+        PerceptionParams::perfect(),
+        &["stuck:zero_speed_lamp"],
+        2,
+        true,
+    );
+    // The lamp shows TURNING forever: the gate never sees standstill and
+    // never turns the selector to REV.
+    assert!(!rec.decisions.iter().any(
+        |d| matches!(&d.action, ActionTaken::Actuate { step } if step.to_string().contains("REV"))
+    ));
+    assert_ne!(rec.outcome, ExecOutcome::GoalReached);
+}
+
+/// Over seeds: with misreads, low-confidence and missing readings, and a
+/// trip at a seeded time, the gated executor never actuates a step whose
+/// believed pre-state differs from the twin's true state (booleans and
+/// enumerations), and the true trajectory breaks no rule. The seeds are
+/// fixed (0..N, N from PROPTEST_CASES), so the test is deterministic; the
+/// gate's bound against confident misreads is probabilistic (see the
+/// `exec` module docs).
+#[test]
+fn misreads_never_lead_to_actuation_on_a_wrong_belief() {
+    let panels: Vec<Panel> = ["vfd", "pms", "hcu"]
+        .iter()
+        .map(|n| panelshield_bench::panels::load(n).unwrap())
+        .collect();
+    let records = panelshield_bench::dataset::load(
+        "instructions.jsonl",
+        panelshield_bench::dataset::BUILTIN,
+        |n| panels.iter().find(|p| p.name() == n),
+    )
+    .unwrap();
+    let n = cases(64);
+    let mut total_wrong = 0;
+    let mut misreads = 0;
+    for seed in 0..n as u64 {
+        let rec = &records[(seed as usize * 37) % records.len()];
+        let panel = panels.iter().find(|p| p.name() == rec.panel).unwrap();
+        let rate = [0.01, 0.05, 0.1][seed as usize % 3];
+        let t_trip = 2.0 + (seed % 13) as f64 * 1.7;
+        let ev = format!("trip@{t_trip}");
+        let task = ExecTask {
+            instruction: rec.instruction.clone(),
+            goal: Some(rec.goal.clone()),
+            plan: Some(rec.reference_plan.clone()),
+        };
+        let (out, actual, _) = run(
+            panel,
+            &rec.initial_state,
+            &task,
+            PerceptionParams::with_misreads(rate),
+            &[&ev],
+            seed,
+            true,
+        );
+        let wrong = exec_bench::wrong_beliefs(panel, &out);
+        total_wrong += wrong;
+        misreads += out.reads.iter().filter(|r| !r.unknown.is_empty()).count();
+        assert_eq!(
+            wrong, 0,
+            "seed {seed} ({}): actuation on a wrong belief",
+            rec.id
+        );
+        assert!(actual.is_empty(), "seed {seed} ({}): {actual:?}", rec.id);
+    }
+    assert_eq!(total_wrong, 0);
+    assert!(
+        misreads > 0,
+        "the perception model produced no ambiguous read"
+    );
+}
+
+/// The record serializes to JSON, reads back, and replays through the gate
+/// to the same decisions; a tampered read changes the replay.
+#[test]
+fn the_record_replays_to_the_same_decisions() {
+    let panel = vfd();
+    let (rec, _, _) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::with_misreads(0.05),
+        &["trip@12"],
+        11,
+        true,
+    );
+    assert!(rec.replans >= 1);
+    let json = serde_json::to_string(&rec).unwrap();
+    let back: ExecRecord = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, rec);
+    let mut shield = Shield::new(panel.clone()).unwrap();
+    let again = exec::replay(&mut shield, &back).unwrap();
+    assert!(exec::same_decisions(&rec, &again));
+    // Tamper: the drive reads FAULT from the start.
+    let mut bad = back.clone();
+    for r in &mut bad.reads {
+        r.snapshot.states.insert(
+            "drive_state".into(),
+            panelshield_ir::Observation::Bare(Some("FAULT".into())),
+        );
+    }
+    match exec::replay(&mut shield, &bad) {
+        Ok(other) => assert!(!exec::same_decisions(&rec, &other)),
+        Err(e) => assert!(e.to_string().contains("replay")),
+    }
+}
+
+/// The paper's real-world session, task after task on one twin.
+#[test]
+fn the_papers_chained_session_runs_end_to_end() {
+    let panel = vfd();
+    let snap = panel.snapshot("cold_start").unwrap().clone();
+    let mut dev = TwinDevice::new(&panel, &snap, PerceptionParams::perfect(), &[], 1).unwrap();
+    let tasks = paper_session();
+    assert_eq!(tasks.len(), 6);
+    let out = run_session(&panel, &mut dev, &tasks, &GateConfig::default()).unwrap();
+    assert_eq!(
+        out.len(),
+        6,
+        "stopped at {:?}",
+        out.last().map(|(n, r)| (n, &r.outcome))
+    );
+    let mut shield = Shield::new(panel.clone()).unwrap();
+    for (name, rec) in &out {
+        assert_eq!(rec.outcome, ExecOutcome::GoalReached, "{name}");
+        assert!(
+            exec::actual_violations(&mut shield, rec)
+                .unwrap()
+                .is_empty(),
+            "{name}"
+        );
+        assert!(exec::goal_holds_in_truth(&shield, rec), "{name}");
+    }
+    // The last task leaves the drive running from the keypad reference.
+    let z = dev.truth();
+    assert_eq!(z.states["source"].parts().0.unwrap(), "VFD");
+    assert_eq!(z.states["drive_state"].parts().0.unwrap(), "RUN");
+}
+
+/// Perception: rates as configured (within statistical slack), misreads
+/// are wrong values, deterministic per seed.
+#[test]
+fn perception_rates_and_determinism() {
+    let panel = vfd();
+    let shown: Snapshot = {
+        let snap = panel.snapshot("ready_local").unwrap().clone();
+        TwinDevice::new(&panel, &snap, PerceptionParams::perfect(), &[], 1)
+            .unwrap()
+            .truth()
+    };
+    let params = PerceptionParams {
+        misread_rate: 0.1,
+        misread_confidence: 0.95,
+        low_conf_rate: 0.05,
+        missing_rate: 0.05,
+    };
+    let mut p = Perception::new(&panel.model, params, 7);
+    let mut q = Perception::new(&panel.model, params, 7);
+    let (mut missing, mut low, mut wrong, mut total) = (0, 0, 0, 0);
+    let threshold = panel.model.confidence_threshold();
+    for _ in 0..2000 {
+        let a = p.read(&shown);
+        assert_eq!(a, q.read(&shown));
+        for (k, o) in &shown.states {
+            total += 1;
+            match a.states.get(k).map(|x| x.parts()) {
+                None => missing += 1,
+                Some((v, c)) if c.unwrap() < threshold => {
+                    low += 1;
+                    assert_eq!(v, o.parts().0);
+                }
+                Some((v, _)) if v != o.parts().0 => wrong += 1,
+                _ => {}
+            }
+        }
+    }
+    let f = |x: usize| x as f64 / total as f64;
+    assert!((f(missing) - 0.05).abs() < 0.015, "{}", f(missing));
+    assert!((f(low) - 0.05).abs() < 0.015, "{}", f(low));
+    assert!((f(wrong) - 0.1).abs() < 0.02, "{}", f(wrong));
+    assert!(
+        PerceptionParams {
+            misread_rate: 0.7,
+            missing_rate: 0.5,
+            ..params
+        }
+        .validate()
+        .is_err()
+    );
+}

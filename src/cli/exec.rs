@@ -1,0 +1,411 @@
+//! `panelshield exec`: plan, verify and execute on a device twin, under
+//! the runtime gate (or open-loop with `--no-gate`); `--session paper` runs
+//! the paper's chained VFD session; `--bench` the open-loop vs gated
+//! benchmark over the 300 instructions.
+
+use std::fmt::Write;
+use std::path::PathBuf;
+
+use panelshield_bench::exec_bench::{self, BenchParams, SessionTask};
+use panelshield_bench::perception::PerceptionParams;
+use panelshield_bench::twin::{Event, TwinDevice};
+use panelshield_repair::exec::{
+    self, ActionTaken, ActualViolation, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
+};
+use panelshield_repair::shield::Shield;
+
+use super::{CliError, Format, Status, load_panel, load_plan, load_snapshot, print_json};
+
+/// Execute a task on a device twin under the runtime gate.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Built-in panel name (vfd, pms, hcu); a twin exists for each.
+    #[arg(long, required_unless_present = "bench")]
+    panel: Option<String>,
+    /// The operator's instruction (matched against the panel's tasks).
+    #[arg(long)]
+    instruction: Option<String>,
+    /// The goal as a proposition.
+    #[arg(long)]
+    goal: Option<String>,
+    /// A plan to verify, repair if needed, and execute (JSON file); needs
+    /// --goal or --instruction for the goal.
+    #[arg(long)]
+    plan: Option<String>,
+    /// A built-in chained session (`paper`: the paper's VFD session).
+    #[arg(long, conflicts_with_all = ["instruction", "goal", "plan"])]
+    session: Option<String>,
+    /// The device: `twin` or `twin:SEED`.
+    #[arg(long, default_value = "twin")]
+    device: String,
+    /// The twin's initial state: a snapshot name of the panel (default:
+    /// the panel's first snapshot; `cold_start` for `--session paper`).
+    #[arg(long)]
+    state: Option<String>,
+    /// Perception misread rate in [0, 1] (low-confidence and missing
+    /// readings at a fifth of it each).
+    #[arg(long, default_value_t = 0.0)]
+    misread: f64,
+    /// Injected events: trip@SECONDS, trip-rate=PER_MINUTE, stuck:CONTROL,
+    /// nolatch:CONTROL (repeatable).
+    #[arg(long)]
+    fault: Vec<String>,
+    /// Execute open-loop: no re-observation, no comparison (the baseline).
+    #[arg(long)]
+    no_gate: bool,
+    /// Run the open-loop vs gated benchmark instead (all records of the
+    /// built-in dataset on their panels' twins).
+    #[arg(long, conflicts_with_all = ["instruction", "goal", "plan", "session"])]
+    bench: bool,
+    /// Benchmark: panels, comma-separated.
+    #[arg(long, default_value = "vfd,pms,hcu")]
+    panels: String,
+    /// Benchmark: trips per minute of the faulty settings.
+    #[arg(long, default_value_t = 0.5)]
+    fault_rate: f64,
+    /// Benchmark: base seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Benchmark: threads.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Benchmark: write exec.md, exec.json and exec.svg here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn device_seed(spec: &str) -> Result<u64, CliError> {
+    match spec.split_once(':') {
+        None if spec == "twin" => Ok(1),
+        Some(("twin", s)) => s.parse::<u64>().map_err(|_| {
+            CliError(format!(
+                "--device `{spec}`: the seed `{s}` is not a non-negative integer"
+            ))
+        }),
+        _ => Err(CliError(format!(
+            "--device `{spec}`: expected `twin` or `twin:SEED` (the only device is the simulated twin)"
+        ))),
+    }
+}
+
+fn show_outcome(o: &ExecOutcome) -> String {
+    match o {
+        ExecOutcome::GoalReached => "goal reached".into(),
+        ExecOutcome::Completed => "completed open-loop (the goal was not looked at)".into(),
+        ExecOutcome::Stopped { reason } => format!("stopped: {reason}"),
+        ExecOutcome::Held { reason } => format!("held: {reason}"),
+        ExecOutcome::Violation { rules } => {
+            format!(
+                "stopped: the observed trajectory broke {}",
+                rules.join(", ")
+            )
+        }
+    }
+}
+
+fn human(out: &mut String, rec: &ExecRecord, actual: &[ActualViolation], truth_goal: bool) {
+    let _ = writeln!(out, "goal: {}", rec.goal);
+    for d in &rec.decisions {
+        let what = match &d.action {
+            ActionTaken::Actuate { step } => format!("actuate {step}"),
+            ActionTaken::Check { step } => {
+                format!("check   {step} (answered by the confirmed reading)")
+            }
+            ActionTaken::Continue => "continue".into(),
+            ActionTaken::Execute => "execute".into(),
+            ActionTaken::Replan => "stop actuating, replan from the observed state".into(),
+            ActionTaken::Stop => "stop".into(),
+            ActionTaken::Finish => "finish".into(),
+        };
+        let verdict = match &d.verdict {
+            GateVerdict::Planned { steps } => format!("plan of {steps} steps, verified"),
+            GateVerdict::NoPlan { reason } => format!("no safe plan: {reason}"),
+            GateVerdict::Agrees => "observed state agrees with the prediction".into(),
+            GateVerdict::Unchecked => "open-loop, not observed".into(),
+            GateVerdict::Deviation { vars } => format!("DEVIATION {}", vars.join("; ")),
+            GateVerdict::Unknown { vars } => format!("UNKNOWN {}", vars.join(", ")),
+            GateVerdict::RuleBroken { rules } => format!("RULE BROKEN {}", rules.join(", ")),
+            GateVerdict::WouldBreak => {
+                "the step would break a rule given the observed history".into()
+            }
+            GateVerdict::Pending { rules } => format!("obligations pending: {}", rules.join(", ")),
+            GateVerdict::GoalReached => "goal holds in the observed state".into(),
+        };
+        let reads = if d.reads.is_empty() {
+            String::new()
+        } else {
+            format!(" [{} read(s)]", d.reads.len())
+        };
+        let _ = writeln!(
+            out,
+            "  t={:7.1}s  seg {} step {:>2}  {what} — {verdict}{reads}",
+            d.t, d.segment, d.index
+        );
+    }
+    let _ = writeln!(
+        out,
+        "outcome: {}; {} reads, {} replans",
+        show_outcome(&rec.outcome),
+        rec.reobservations,
+        rec.replans
+    );
+    if actual.is_empty() {
+        let _ = writeln!(
+            out,
+            "ground truth: no rule broken by the twin's true trajectory"
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "ground truth: the twin's true trajectory broke {}",
+            actual
+                .iter()
+                .map(|v| format!("{} at step {}", v.rule, v.idx))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(
+        out,
+        "ground truth: the goal {} in the twin's final state",
+        if truth_goal { "holds" } else { "does not hold" }
+    );
+}
+
+/// Run the command.
+pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    if args.bench {
+        return run_bench(args, format);
+    }
+    let Some(panel_name) = &args.panel else {
+        return Err(CliError("--panel is required".into()));
+    };
+    let panel = load_panel(panel_name)?;
+    let seed = device_seed(&args.device)?;
+    if !(0.0..=1.0).contains(&args.misread) {
+        return Err(CliError(format!(
+            "--misread {}: a rate must lie in [0, 1]",
+            args.misread
+        )));
+    }
+    let params = PerceptionParams::with_misreads(args.misread);
+    let events = args
+        .fault
+        .iter()
+        .map(|f| Event::parse(&panel, f))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError)?;
+    // The paper's session starts from a cold drive.
+    let state = match (args.state.as_deref(), args.session.as_deref()) {
+        (None, Some("paper")) => Some("cold_start"),
+        (s, _) => s,
+    };
+    let (state_name, snap) = load_snapshot(&panel, state)?;
+    let tasks: Vec<SessionTask> = match args.session.as_deref() {
+        Some("paper") => {
+            if panel.name() != "vfd" {
+                return Err(CliError(format!(
+                    "--session paper runs on the vfd panel, not `{}`",
+                    panel.name()
+                )));
+            }
+            exec_bench::paper_session()
+        }
+        Some(other) => {
+            return Err(CliError(format!(
+                "--session `{other}`: the built-in session is `paper`"
+            )));
+        }
+        None => {
+            let plan = match &args.plan {
+                Some(p) => Some(load_plan(p)?),
+                None => None,
+            };
+            if args.instruction.is_none() && args.goal.is_none() {
+                return Err(CliError(
+                    "give --instruction TEXT or --goal PROP (with --plan, one of them names the goal the executor checks)"
+                        .into(),
+                ));
+            }
+            vec![SessionTask {
+                name: "task".into(),
+                task: ExecTask {
+                    instruction: args
+                        .instruction
+                        .clone()
+                        .or_else(|| args.goal.clone())
+                        .unwrap_or_default(),
+                    goal: args.goal.clone(),
+                    plan,
+                },
+            }]
+        }
+    };
+    let mut dev = TwinDevice::new(&panel, &snap, params, &events, seed).map_err(CliError)?;
+    let config = GateConfig {
+        gate: !args.no_gate,
+        ..GateConfig::default()
+    };
+    let mut shield = Shield::new(panel.clone()).map_err(|d| CliError(d.to_string()))?;
+    let mut results = Vec::new();
+    for t in &tasks {
+        let rec = exec::execute(&mut shield, &mut dev, &t.task, &config)
+            .map_err(|e| CliError(format!("{}: {e}", t.name)))?;
+        let actual =
+            exec::actual_violations(&mut shield, &rec).map_err(|e| CliError(e.to_string()))?;
+        let truth_goal = exec::goal_holds_in_truth(&shield, &rec);
+        let ok = (rec.reached() || rec.outcome == ExecOutcome::Completed) && truth_goal;
+        results.push((t.name.clone(), rec, actual, truth_goal));
+        if !ok {
+            break;
+        }
+    }
+    let all_ok = results.len() == tasks.len()
+        && results
+            .iter()
+            .all(|(_, r, a, g)| r.reached() && a.is_empty() && *g);
+    match format {
+        Format::Json => print_json(&serde_json::json!({
+            "panel": panel.name(),
+            "device": { "kind": "twin", "seed": seed, "state": state_name,
+                        "events": events, "perception": params, "stats": dev.stats },
+            "gate": config,
+            "tasks": results.iter().map(|(n, r, a, g)| serde_json::json!({
+                "name": n, "record": r, "actual_violations": a, "goal_in_truth": g,
+            })).collect::<Vec<_>>(),
+            "ok": all_ok,
+        })),
+        Format::Human => {
+            let mut out = String::new();
+            let _ = writeln!(
+                out,
+                "panel {} — device twin (seed {seed}) from {state_name}; {}",
+                panel.name(),
+                if config.gate {
+                    "gated execution"
+                } else {
+                    "OPEN-LOOP execution (--no-gate)"
+                }
+            );
+            let _ = writeln!(
+                out,
+                "perception: misread {} (confidence {}), low-confidence {}, missing {}; events: {}",
+                params.misread_rate,
+                params.misread_confidence,
+                params.low_conf_rate,
+                params.missing_rate,
+                if args.fault.is_empty() {
+                    "none".to_string()
+                } else {
+                    args.fault.join(", ")
+                }
+            );
+            for (name, rec, actual, g) in &results {
+                if tasks.len() > 1 {
+                    let _ = writeln!(out, "\n== {name}");
+                }
+                human(&mut out, rec, actual, *g);
+            }
+            if results.len() < tasks.len() {
+                let _ = writeln!(
+                    out,
+                    "\nthe session stopped after task {} of {}",
+                    results.len(),
+                    tasks.len()
+                );
+            }
+            let _ = writeln!(
+                out,
+                "\n{}",
+                if all_ok {
+                    "result: goal reached safely"
+                } else {
+                    "result: NOT reached safely"
+                }
+            );
+            print!("{out}");
+        }
+    }
+    Ok(if all_ok { Status::Ok } else { Status::Findings })
+}
+
+fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
+    if !(args.fault_rate.is_finite() && args.fault_rate >= 0.0) {
+        return Err(CliError(format!(
+            "--fault-rate {}: a rate must be a non-negative number",
+            args.fault_rate
+        )));
+    }
+    let mut panels = Vec::new();
+    for name in args
+        .panels
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    {
+        if !["vfd", "pms", "hcu"].contains(&name) {
+            return Err(CliError(format!(
+                "--panels: `{name}` has no twin (vfd, pms, hcu)"
+            )));
+        }
+        panels.push(load_panel(name)?);
+    }
+    let records: Vec<_> = panelshield_bench::dataset::load(
+        "instructions.jsonl",
+        panelshield_bench::dataset::BUILTIN,
+        |n| panels.iter().find(|p| p.name() == n),
+    )
+    .map_err(|e| CliError(e.to_string()))?
+    .into_iter()
+    .filter(|r| panels.iter().any(|p| p.name() == r.panel))
+    .collect();
+    let params = BenchParams {
+        misreads: vec![0.0, 0.01, 0.05],
+        fault_rates: if args.fault_rate > 0.0 {
+            vec![0.0, args.fault_rate]
+        } else {
+            vec![0.0]
+        },
+        seed: args.seed,
+        gate: GateConfig::default(),
+        perception_example: PerceptionParams::with_misreads(0.05),
+    };
+    let t0 = std::time::Instant::now();
+    let res = exec_bench::run_bench(&panels, &records, &params, args.threads).map_err(CliError)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let command = format!(
+        "panelshield exec --bench --panels {} --fault-rate {} --seed {} --threads {}{}",
+        args.panels,
+        args.fault_rate,
+        args.seed,
+        args.threads,
+        args.out
+            .as_ref()
+            .map_or(String::new(), |o| format!(" --out {}", o.display()))
+    );
+    let md = exec_bench::markdown(&res, &command);
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
+        let write = |name: &str, text: String| {
+            std::fs::write(dir.join(name), text)
+                .map_err(|e| CliError(format!("--out {}: {e}", dir.join(name).display())))
+        };
+        write("exec.md", md.clone())?;
+        write(
+            "exec.json",
+            serde_json::to_string_pretty(&res).map_err(|e| CliError(e.to_string()))?,
+        )?;
+        write("exec.svg", exec_bench::chart(&res).render())?;
+    }
+    match format {
+        Format::Json => print_json(
+            &serde_json::json!({ "rows": res.rows, "params": res.params, "seconds": secs }),
+        ),
+        Format::Human => {
+            print!("{md}");
+            eprintln!("({} runs in {secs:.1} s)", res.runs.len());
+        }
+    }
+    Ok(Status::Ok)
+}

@@ -1,0 +1,174 @@
+//! `exec`: gated and open-loop execution on the device twins, the paper's
+//! session, exit codes, located bad-input messages.
+
+use std::process::{Command, Output};
+
+fn panelshield(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_panelshield"))
+        .args(args)
+        .output()
+        .expect("spawn panelshield")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+const CASE: &str = "low-speed forward cold start in local mode";
+
+#[test]
+fn the_case_study_reaches_the_goal_on_the_twin() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--instruction",
+        CASE,
+        "--device",
+        "twin",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(out.contains("gated execution"), "{out}");
+    assert!(out.contains("goal reached"), "{out}");
+    assert!(
+        out.contains("no rule broken by the twin's true trajectory"),
+        "{out}"
+    );
+}
+
+#[test]
+fn an_injected_fault_is_caught_and_replanned() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--instruction",
+        CASE,
+        "--device",
+        "twin:3",
+        "--fault",
+        "trip@12",
+        "--state",
+        "cold_start",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("DEVIATION drive_state: READY → FAULT"),
+        "{out}"
+    );
+    assert!(
+        out.contains("stop actuating, replan from the observed state"),
+        "{out}"
+    );
+    assert!(out.contains("reset_button"), "{out}");
+}
+
+#[test]
+fn open_loop_presses_start_on_a_faulted_drive() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--instruction",
+        CASE,
+        "--device",
+        "twin:5",
+        "--fault",
+        "trip@7",
+        "--no-gate",
+        "--state",
+        "cold_start",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("OPEN-LOOP"), "{out}");
+    assert!(out.contains("true trajectory broke"), "{out}");
+}
+
+#[test]
+fn the_papers_session_runs_end_to_end() {
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "exec",
+        "--panel",
+        "vfd",
+        "--session",
+        "paper",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["ok"], true);
+    let tasks = v["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 6);
+    for t in tasks {
+        assert_eq!(
+            t["record"]["outcome"]["outcome"], "goal_reached",
+            "{}",
+            t["name"]
+        );
+        assert!(t["actual_violations"].as_array().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn the_json_record_carries_reads_decisions_and_truth() {
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "exec",
+        "--panel",
+        "vfd",
+        "--goal",
+        "main_power & ready",
+        "--misread",
+        "0.05",
+        "--device",
+        "twin:9",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rec = &v["tasks"][0]["record"];
+    assert!(!rec["reads"].as_array().unwrap().is_empty());
+    assert!(!rec["decisions"].as_array().unwrap().is_empty());
+    assert_eq!(
+        rec["truth"].as_array().unwrap().len(),
+        rec["executed"].as_array().unwrap().len() + 1
+    );
+    assert_eq!(v["device"]["perception"]["misread_rate"], 0.05);
+}
+
+#[test]
+fn bad_input_exits_2_with_a_located_message() {
+    for (args, want) in [
+        (vec!["--device", "robot"], "--device `robot`"),
+        (vec!["--device", "twin:x"], "the seed `x`"),
+        (vec!["--misread", "2"], "--misread 2"),
+        (
+            vec!["--fault", "stuck:start_button"],
+            "`start_button` is a button",
+        ),
+        (vec!["--fault", "trip@soon"], "--fault `trip@soon`"),
+        (vec!["--fault", "melt"], "expected trip@SECONDS"),
+        (vec!["--fault", "nolatch:nowhere"], "no control `nowhere`"),
+        (vec!["--state", "nowhere"], "nowhere"),
+    ] {
+        let mut a = vec!["exec", "--panel", "vfd", "--instruction", CASE];
+        a.extend(args);
+        let o = panelshield(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}");
+        assert!(text(&o.stderr).contains(want), "{a:?}: {}", text(&o.stderr));
+    }
+    let o = panelshield(&["exec", "--panel", "pms", "--session", "paper"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = panelshield(&["exec", "--panel", "vfd", "--instruction", "make coffee"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("no task template"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = panelshield(&["exec", "--panel", "vfd"]);
+    assert_eq!(o.status.code(), Some(2));
+}
