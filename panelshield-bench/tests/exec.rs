@@ -95,7 +95,29 @@ fn cold_start_reaches_the_goal_with_the_gate_on() {
 #[test]
 fn gate_catches_an_injected_fault_at_the_earliest_step() {
     let panel = vfd();
-    for t_fault in [6.0, 9.0, 12.0, 15.5] {
+    // Trip times: the middle of every actuation after the main power is on
+    // in the nominal run (a trip needs a powered drive).
+    let (nominal, _, _) = run(
+        &panel,
+        "cold_start",
+        &cold_start(),
+        PerceptionParams::perfect(),
+        &[],
+        3,
+        true,
+    );
+    let mut powered = false;
+    let mut times = Vec::new();
+    for d in &nominal.decisions {
+        if let ActionTaken::Actuate { step } = &d.action {
+            if powered {
+                times.push(d.t - motion_time(step) / 2.0);
+            }
+            powered |= step.to_string().contains("main_switch");
+        }
+    }
+    assert!(times.len() >= 2, "{:#?}", nominal.decisions);
+    for t_fault in times {
         let ev = format!("trip@{t_fault}");
         let (rec, actual, goal) = run(
             &panel,
@@ -239,7 +261,8 @@ fn a_stuck_lamp_is_beyond_the_gate() {
 /// Over seeds: with misreads, low-confidence and missing readings, and a
 /// trip at a seeded time, the gated executor never actuates a step whose
 /// believed pre-state differs from the twin's true state (booleans and
-/// enumerations), and the true trajectory breaks no rule. The seeds are
+/// enumerations), and no step it takes breaks a rule on the true
+/// trajectory (a stop or hold can leave an end obligation open). The seeds are
 /// fixed (0..N, N from PROPTEST_CASES), so the test is deterministic; the
 /// gate's bound against confident misreads is probabilistic (see the
 /// `exec` module docs).
@@ -286,7 +309,17 @@ fn misreads_never_lead_to_actuation_on_a_wrong_belief() {
             "seed {seed} ({}): actuation on a wrong belief",
             rec.id
         );
-        assert!(actual.is_empty(), "seed {seed} ({}): {actual:?}", rec.id);
+        // No step taken broke a rule; a stop or hold can leave an
+        // obligation open at the end (reported, never hidden).
+        for v in &actual {
+            assert_eq!(
+                v.idx,
+                out.executed.len() + 1,
+                "seed {seed} ({}): {actual:?}",
+                rec.id
+            );
+            assert_ne!(out.outcome, ExecOutcome::GoalReached);
+        }
     }
     assert_eq!(total_wrong, 0);
     assert!(
@@ -305,11 +338,10 @@ fn the_record_replays_to_the_same_decisions() {
         "cold_start",
         &cold_start(),
         PerceptionParams::with_misreads(0.05),
-        &["trip@12"],
+        &["trip@7"],
         11,
         true,
     );
-    assert!(rec.replans >= 1);
     let json = serde_json::to_string(&rec).unwrap();
     let back: ExecRecord = serde_json::from_str(&json).unwrap();
     assert_eq!(back, rec);

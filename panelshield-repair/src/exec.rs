@@ -11,11 +11,12 @@
 //!
 //! # The gate (what it guarantees)
 //!
-//! - **Confirmed beliefs only.** A belief about the panel is formed from
-//!   `confirm` consecutive reads that agree on every observable variable and
-//!   carry no ambiguity (missing, unreadable, low-confidence or out-of-band
-//!   readings make a read *unknown*). Unknown reads are re-observed up to
-//!   `max_reads` times, then the gate holds.
+//! - **Confirmed beliefs only.** A belief about the panel is formed per
+//!   observable variable from its last `confirm` unambiguous readings
+//!   (missing, unreadable, low-confidence or out-of-band readings are
+//!   *unknown* and never used), which must agree and be recent (the latest
+//!   from one of the last two reads). The panel is re-observed until every
+//!   variable is confirmed, at most `max_reads` times, then the gate holds.
 //! - **No actuation on a contradicted or unknown pre-state.** A step is
 //!   actuated only when its pre-state belief agrees with the verified run's
 //!   prediction (equal booleans and enumerations; numeric readings that no
@@ -33,8 +34,8 @@
 //!
 //! Against *confident* misreads (a wrong value reported above the
 //! confidence threshold) the guarantee is probabilistic: a wrong belief
-//! needs `confirm` independent reads misread to the same value, and that
-//! value must be the predicted one. A fault that perception cannot see (a
+//! needs `confirm` consecutive independent readings of one variable
+//! misread to the same value, and that value must be the predicted one. A fault that perception cannot see (a
 //! stuck lamp) is outside what any gate can catch.
 //!
 //! Every read, decision and actuation goes into an [`ExecRecord`]; [`replay`]
@@ -434,13 +435,6 @@ impl View {
         }
         out
     }
-
-    fn same(&self, a: &[Value], b: &[Value]) -> bool {
-        a.iter()
-            .zip(b)
-            .zip(&self.observable)
-            .all(|((x, y), &obs)| !obs || agrees(*x, *y, &self.constants))
-    }
 }
 
 enum Confirmed {
@@ -490,9 +484,12 @@ impl Exec<'_> {
         ))
     }
 
-    /// Read until `confirm` consecutive reads agree (and agree with
-    /// `expect`), at most `max_reads` reads. Non-observable variables are
-    /// taken from `fill`.
+    /// Read until every observable variable is confirmed — its last
+    /// `confirm` unambiguous readings agree, and the latest of them is from
+    /// one of the last two reads — and the confirmed state agrees with
+    /// `expect`; at most `max_reads` reads (plus `confirm` more when a state
+    /// confirmed earlier changed in the last reads). Non-observable
+    /// variables come from `fill`.
     fn confirm(
         &mut self,
         expect: Option<&[Value]>,
@@ -500,50 +497,83 @@ impl Exec<'_> {
         used: &mut Vec<usize>,
     ) -> Result<Confirmed, ExecError> {
         let model = self.shield.panel().model.clone();
-        let mut run: Option<(Vec<Value>, Snapshot, usize)> = None;
-        let mut last_unknown: Vec<String> = Vec::new();
-        for r in 0..self.config.max_reads.max(1) {
-            if r > 0 {
+        let names: Vec<String> = model.vars().iter().map(|v| v.name.clone()).collect();
+        let need = self.config.confirm.max(1);
+        // Per variable: latest clean value, consecutive agreeing clean
+        // readings ending with it, reads since it.
+        let mut runs: Vec<(Value, usize, usize)> = vec![(Value::Unknown, 0, 0); names.len()];
+        let mut last: Option<(Vec<Value>, Snapshot)> = None;
+        let mut confirmed_once = false;
+        let mut limit = self.config.max_reads.max(1);
+        let mut extended = false;
+        let mut r = 0usize;
+        loop {
+            if r == limit {
+                if last.is_none() && confirmed_once && !extended {
+                    limit += need;
+                    extended = true;
+                } else {
+                    break;
+                }
+            }
+            r += 1;
+            if r > 1 {
                 self.device.wait(self.config.settle_s);
             }
-            let (s, z, k) = self.read()?;
-            used.push(k);
-            let mut s = match s {
-                Ok(s) => s,
-                Err(unknown) => {
-                    last_unknown = unknown;
-                    run = None;
-                    continue;
-                }
-            };
-            last_unknown.clear();
-            for (i, v) in s.iter_mut().enumerate() {
+            let z = self.device.observe()?;
+            let t = self.device.now();
+            let (s, amb) = model
+                .abstract_snapshot(&z)
+                .map_err(|e| DeviceError(format!("malformed snapshot from the device: {e}")))?;
+            let unknown: Vec<String> = amb.iter().map(|a| a.variable.clone()).collect();
+            self.rec.reads.push(Read {
+                t,
+                snapshot: z.clone(),
+                unknown,
+            });
+            self.rec.reobservations += 1;
+            used.push(self.rec.reads.len() - 1);
+            for (i, run) in runs.iter_mut().enumerate() {
                 if !self.view.observable[i] {
-                    *v = fill[i];
+                    *run = (fill[i], need, 0);
+                } else if s[i].is_unknown() {
+                    run.2 += 1;
+                } else if run.1 > 0 && agrees(run.0, s[i], &self.view.constants) {
+                    *run = (s[i], run.1 + 1, 0);
+                } else {
+                    *run = (s[i], 1, 0);
                 }
             }
-            run = match run {
-                Some((prev, _, n)) if self.view.same(&prev, &s) => Some((s, z, n + 1)),
-                _ => Some((s, z, 1)),
-            };
-            if let Some((s, z, n)) = &run
-                && *n >= self.config.confirm.max(1)
-                && expect.is_none_or(|e| self.view.differences(&model, e, s).is_empty())
-            {
-                let mut s = s.clone();
-                if let Some(e) = expect {
-                    refine(&mut s, e);
+            if runs.iter().all(|r| r.1 >= need && r.2 <= 1) {
+                let mut state: Vec<Value> = runs.iter().map(|r| r.0).collect();
+                match expect {
+                    None => return Ok(Confirmed::Agrees(state, z)),
+                    Some(e) if self.view.differences(&model, e, &state).is_empty() => {
+                        refine(&mut state, e);
+                        return Ok(Confirmed::Agrees(state, z));
+                    }
+                    Some(_) => {
+                        confirmed_once = true;
+                        last = Some((state, z));
+                    }
                 }
-                return Ok(Confirmed::Agrees(s, z.clone()));
+            } else {
+                last = None;
             }
         }
-        match (run, expect) {
-            (Some((s, z, n)), Some(e)) if n >= self.config.confirm.max(1) => {
+        match (last, expect) {
+            (Some((mut s, z)), Some(e)) => {
                 let d = self.view.differences(&model, e, &s);
+                refine(&mut s, e);
                 Ok(Confirmed::Deviation(s, z, d))
             }
-            (Some(_), _) => Ok(Confirmed::Unknown(vec!["(reads did not agree)".into()])),
-            (None, _) => Ok(Confirmed::Unknown(last_unknown)),
+            _ => Ok(Confirmed::Unknown(
+                runs.iter()
+                    .zip(&names)
+                    .filter(|(r, _)| r.1 < need || r.2 > 1)
+                    .map(|(_, n)| n.clone())
+                    .collect(),
+            )),
         }
     }
 

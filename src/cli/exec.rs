@@ -350,10 +350,14 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         }
         panels.push(load_panel(name)?);
     }
+    let every: Vec<panelshield_ir::Panel> = ["vfd", "pms", "hcu"]
+        .iter()
+        .map(|n| load_panel(n))
+        .collect::<Result<_, _>>()?;
     let records: Vec<_> = panelshield_bench::dataset::load(
         "instructions.jsonl",
         panelshield_bench::dataset::BUILTIN,
-        |n| panels.iter().find(|p| p.name() == n),
+        |n| every.iter().find(|p| p.name() == n),
     )
     .map_err(|e| CliError(e.to_string()))?
     .into_iter()
