@@ -90,6 +90,7 @@
 
 pub mod edit;
 pub mod evidence;
+pub mod exec;
 pub mod goal;
 pub mod omega;
 #[cfg(feature = "openai")]

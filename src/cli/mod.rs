@@ -15,6 +15,7 @@ use panelshield_ir::text::escape;
 // -- subcommand modules --
 pub mod bench;
 pub mod demo;
+pub mod exec;
 pub mod fsm;
 pub mod lint;
 pub mod ltl;
@@ -306,6 +307,9 @@ pub enum Command {
     Verify(verify::Args),
     /// Plan, verify and repair until safe or out of budget.
     Repair(repair::Args),
+    /// Execute on a device twin under the runtime gate (or open-loop); the
+    /// paper's chained session; the open-loop vs gated benchmark.
+    Exec(exec::Args),
 }
 
 /// Parse arguments, run the command, map the result to an exit code.
@@ -333,6 +337,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => cli.format.text().and_then(|f| run::run(a, f)),
         Command::Verify(a) => cli.format.text().and_then(|f| verify::run(a, f)),
         Command::Repair(a) => cli.format.text().and_then(|f| repair::run(a, f)),
+        Command::Exec(a) => cli.format.text().and_then(|f| exec::run(a, f)),
     };
     match result {
         Ok(Status::Ok) => ExitCode::SUCCESS,
