@@ -3,8 +3,8 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use panelshield_bench::harness::methods::RunRecord;
 use panelshield_bench::harness::methods::parse_methods;
+use panelshield_bench::harness::methods::{Method, RunRecord};
 use panelshield_bench::harness::simulated::ErrorModel;
 use panelshield_bench::harness::{
     self, BenchConfig, PlannerChoice, Progress, RunOptions, quality, report,
@@ -275,6 +275,20 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ),
         _ => None,
     };
+    let expected = harness::select(&config, &records).len() * config.methods.len();
+    // Resumed runs that count towards this benchmark (a journal may hold
+    // more lines than there are runs only if it is another run's).
+    let resumed = done.len().min(expected);
+    if show && args.resume.is_some() && (args.report_only || resumed == expected) {
+        eprintln!(
+            "[{resumed:>5}/{expected}] ({resumed} resumed) {}",
+            if resumed == expected {
+                "every run is finished; nothing left to run"
+            } else {
+                "--report-only: reporting the finished runs"
+            }
+        );
+    }
     let opts = RunOptions {
         jobs,
         done,
@@ -296,7 +310,6 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         )));
     }
     let wall = started.elapsed().as_secs_f64();
-    let expected = harness::select(&config, &records).len() * config.methods.len();
     about.insert(
         "runs finished".into(),
         format!("{} of {expected}", result.records.len()),
@@ -453,6 +466,20 @@ fn open_resume(
                 old.get("config").and_then(|c| c.as_object()),
             ) {
                 n.retain(|k, _| o.contains_key(k));
+            }
+            // Method names as an earlier version wrote them (`panel-shield`)
+            // read as the methods they name.
+            let mut old = old;
+            if let Some(ms) = old
+                .get_mut("config")
+                .and_then(|c| c.get_mut("methods"))
+                .and_then(|m| m.as_array_mut())
+            {
+                for m in ms.iter_mut() {
+                    if let Ok(method) = serde_json::from_value::<Method>(m.clone()) {
+                        *m = serde_json::Value::from(method.name());
+                    }
+                }
             }
             if old != now {
                 return Err(CliError(format!(

@@ -46,6 +46,8 @@ use super::simulated::{Injected, RULES_SOURCE, Response};
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
 )]
+/// Its JSON name is its CLI name ([`Method::name`]); the names of earlier
+/// versions (`panel-shield`, `without-ltl`, …) are read too.
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Plan and execute, no verification.
@@ -55,16 +57,21 @@ pub enum Method {
     /// Dual check, verdict-only feedback: the planner rewrites the plan.
     PosthocJudge,
     /// Dual check and Ω-guided repair.
+    #[serde(rename = "panelshield", alias = "panel-shield")]
     PanelShield,
     /// Beyond the paper: PanelShield whose loop applies Ω's verified edits
     /// and goal completions itself, calling the planner only when none
     /// exists.
+    #[serde(rename = "panelshield-edit", alias = "panel-shield-edit")]
     PanelShieldEdit,
     /// Ablation: the safety automaton only, with repair.
+    #[serde(rename = "wo-ltl", alias = "without-ltl")]
     WithoutLtl,
     /// Ablation: the LTL rules only, with repair.
+    #[serde(rename = "wo-fsm", alias = "without-fsm")]
     WithoutFsm,
     /// Ablation: dual check, no repair (reject if unsafe).
+    #[serde(rename = "wo-repair", alias = "without-repair")]
     WithoutRepair,
 }
 
@@ -853,5 +860,27 @@ fn closed_loop(
         };
         rec.plan = out.plan;
         None
+    }
+}
+
+#[cfg(test)]
+mod name_tests {
+    use super::Method;
+
+    #[test]
+    fn json_names_are_cli_names_and_old_names_still_read() {
+        for m in Method::EVERY {
+            assert_eq!(serde_json::to_value(m).unwrap(), m.name());
+            assert_eq!(super::parse_methods(m.name()).unwrap(), vec![m]);
+        }
+        for (old, m) in [
+            ("panel-shield", Method::PanelShield),
+            ("panel-shield-edit", Method::PanelShieldEdit),
+            ("without-ltl", Method::WithoutLtl),
+            ("without-fsm", Method::WithoutFsm),
+            ("without-repair", Method::WithoutRepair),
+        ] {
+            assert_eq!(serde_json::from_value::<Method>(old.into()).unwrap(), m);
+        }
     }
 }
