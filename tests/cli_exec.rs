@@ -145,6 +145,11 @@ fn bad_input_exits_2_with_a_located_message() {
         (vec!["--device", "robot"], "--device `robot`"),
         (vec!["--device", "twin:x"], "the seed `x`"),
         (vec!["--misread", "2"], "--misread 2"),
+        (vec!["--misread=-0.1"], "--misread -0.1"),
+        (vec!["--misread", "NaN"], "--misread NaN"),
+        (vec!["--fault=trip@-1"], "--fault `trip@-1`"),
+        (vec!["--fault", "trip@inf"], "--fault `trip@inf`"),
+        (vec!["--fault", "trip-rate=NaN"], "--fault `trip-rate=NaN`"),
         (
             vec!["--fault", "stuck:start_button"],
             "`start_button` is a button",
@@ -171,4 +176,67 @@ fn bad_input_exits_2_with_a_located_message() {
     );
     let o = panelshield(&["exec", "--panel", "vfd"]);
     assert_eq!(o.status.code(), Some(2));
+    // An unknown panel is named.
+    let o = panelshield(&["exec", "--panel", "toaster", "--instruction", CASE]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("toaster"), "{}", text(&o.stderr));
+    assert!(o.stdout.is_empty());
+    // The benchmark's own settings.
+    for (args, want) in [
+        (vec!["--fault-rate", "NaN"], "--fault-rate NaN"),
+        (vec!["--fault-rate=-1"], "--fault-rate -1"),
+        (vec!["--panels", "vfd,toaster"], "`toaster` has no twin"),
+    ] {
+        let mut a = vec!["exec", "--bench"];
+        a.extend(args);
+        let o = panelshield(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}");
+        assert!(text(&o.stderr).contains(want), "{a:?}: {}", text(&o.stderr));
+    }
+}
+
+/// The same fault, gated and open-loop, in one place: the gate reaches the
+/// goal with nothing broken (exit 0), open-loop breaks a rule (exit 1).
+#[test]
+fn no_gate_shows_the_difference() {
+    let args = |gate: bool| {
+        let mut a = vec![
+            "--format",
+            "json",
+            "exec",
+            "--panel",
+            "vfd",
+            "--instruction",
+            CASE,
+            "--device",
+            "twin:5",
+            "--fault",
+            "trip@7",
+        ];
+        if !gate {
+            a.push("--no-gate");
+        }
+        panelshield(&a)
+    };
+    let (g, o) = (args(true), args(false));
+    assert_eq!(g.status.code(), Some(0), "{}", text(&g.stderr));
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let g: serde_json::Value = serde_json::from_slice(&g.stdout).unwrap();
+    let o: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        g["tasks"][0]["actual_violations"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    assert!(
+        !o["tasks"][0]["actual_violations"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+    assert_eq!(g["tasks"][0]["goal_in_truth"], true);
+    assert_eq!(o["tasks"][0]["goal_in_truth"], false);
+    assert!(g["tasks"][0]["record"]["replans"].as_u64().unwrap() >= 1);
+    assert_eq!(o["tasks"][0]["record"]["reobservations"], 1);
 }

@@ -409,11 +409,49 @@ fn pct(a: usize, n: usize) -> f64 {
     }
 }
 
-/// The Markdown report; `command` is printed as the command that made it.
-pub fn markdown(res: &BenchResult, command: &str) -> String {
+/// What produced a report (printed at its top).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Provenance {
+    /// The command line.
+    pub command: String,
+    /// The source revision (e.g. a git commit), as the caller knows it.
+    pub revision: String,
+    /// The machine, as the caller describes it.
+    pub machine: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the whole benchmark, seconds.
+    pub wall_s: f64,
+}
+
+/// The Markdown report, with what produced it.
+pub fn markdown(res: &BenchResult, prov: &Provenance) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Executing verified plans on the device twins\n");
-    let _ = writeln!(s, "Produced by:\n\n```sh\n{command}\n```\n");
+    let _ = writeln!(
+        s,
+        "Produced by:\n\n```sh\n{}\n```\n\n- revision: {}\n- machine: {}\n- threads: {}\n- wall time: {:.1} s for {} runs\n- seeds: base seed {}; each record's twin and perception seed is derived from it, the record's position and the setting's misread and fault rates (open-loop and gated runs of one record share it)",
+        prov.command,
+        prov.revision,
+        prov.machine,
+        prov.threads,
+        prov.wall_s,
+        res.runs.len(),
+        res.params.seed,
+    );
+    for &r in &res.params.misreads {
+        let p = PerceptionParams::with_misreads(r);
+        let _ = writeln!(
+            s,
+            "- perception at {:.0} %: misread rate {}, misread confidence {}, low-confidence rate {}, missing rate {}",
+            r * 100.0,
+            p.misread_rate,
+            p.misread_confidence,
+            p.low_conf_rate,
+            p.missing_rate
+        );
+    }
+    let _ = writeln!(s);
     let g = &res.params.gate;
     let _ = writeln!(
         s,

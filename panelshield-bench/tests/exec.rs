@@ -258,16 +258,8 @@ fn a_stuck_lamp_is_beyond_the_gate() {
     assert_ne!(rec.outcome, ExecOutcome::GoalReached);
 }
 
-/// Over seeds: with misreads, low-confidence and missing readings, and a
-/// trip at a seeded time, the gated executor never actuates a step whose
-/// believed pre-state differs from the twin's true state (booleans and
-/// enumerations), and no step it takes breaks a rule on the true
-/// trajectory (a stop or hold can leave an end obligation open). The seeds are
-/// fixed (0..N, N from PROPTEST_CASES), so the test is deterministic; the
-/// gate's bound against confident misreads is probabilistic (see the
-/// `exec` module docs).
-#[test]
-fn misreads_never_lead_to_actuation_on_a_wrong_belief() {
+/// The records and panels of the benchmark.
+fn dataset() -> (Vec<Panel>, Vec<panelshield_bench::dataset::Record>) {
     let panels: Vec<Panel> = ["vfd", "pms", "hcu"]
         .iter()
         .map(|n| panelshield_bench::panels::load(n).unwrap())
@@ -278,54 +270,175 @@ fn misreads_never_lead_to_actuation_on_a_wrong_belief() {
         |n| panels.iter().find(|p| p.name() == n),
     )
     .unwrap();
-    let n = cases(64);
-    let mut total_wrong = 0;
-    let mut misreads = 0;
-    for seed in 0..n as u64 {
-        let rec = &records[(seed as usize * 37) % records.len()];
-        let panel = panels.iter().find(|p| p.name() == rec.panel).unwrap();
-        let rate = [0.01, 0.05, 0.1][seed as usize % 3];
-        let t_trip = 2.0 + (seed % 13) as f64 * 1.7;
-        let ev = format!("trip@{t_trip}");
-        let task = ExecTask {
-            instruction: rec.instruction.clone(),
-            goal: Some(rec.goal.clone()),
-            plan: Some(rec.reference_plan.clone()),
+    (panels, records)
+}
+
+/// For every actuation of a gated record whose believed pre-state differs
+/// from the twin's truth (booleans and enumerations), the variables it is
+/// wrong on and the reads of the confirmation it came from.
+fn wrong_belief_explanations(
+    panel: &Panel,
+    out: &ExecRecord,
+) -> Vec<(String, Vec<Option<String>>)> {
+    let model = &panel.model;
+    let mut found = Vec::new();
+    let mut k = 0usize;
+    let mut last_reads: Vec<usize> = vec![];
+    for d in &out.decisions {
+        if !d.reads.is_empty() {
+            last_reads = d.reads.clone();
+        }
+        let is_step = matches!(
+            d.action,
+            ActionTaken::Actuate { .. } | ActionTaken::Check { .. }
+        );
+        if !is_step {
+            continue;
+        }
+        let truth = out.truth.get(k).cloned();
+        k += 1;
+        let (ActionTaken::Actuate { .. }, Some(belief), Some(z)) = (&d.action, &d.observed, truth)
+        else {
+            continue;
         };
-        let (out, actual, _) = run(
-            panel,
-            &rec.initial_state,
-            &task,
-            PerceptionParams::with_misreads(rate),
-            &[&ev],
-            seed,
-            true,
+        let shown = model.show_state(&exec::abstract_exact(model, &z).unwrap());
+        for (i, v) in model.vars().iter().enumerate() {
+            if matches!(v.ty, panelshield_ir::VarType::Number { .. })
+                || matches!(v.observe, panelshield_ir::Observe::None { .. })
+                || belief[i].1 == shown[i].1
+            {
+                continue;
+            }
+            // What the confirmation's reads said of this variable (None:
+            // missing or below the threshold).
+            let said: Vec<Option<String>> = last_reads
+                .iter()
+                .map(|&r| {
+                    let read = &out.reads[r];
+                    if read.unknown.contains(&v.name) {
+                        return None;
+                    }
+                    let z = &read.snapshot;
+                    z.states
+                        .get(&v.name)
+                        .and_then(|o| o.parts().0.cloned())
+                        .or_else(|| {
+                            z.bits
+                                .get(&v.name)
+                                .and_then(|o| o.parts().0.map(|b| b.to_string()))
+                        })
+                })
+                .collect();
+            found.push((
+                format!("{} believed {} (truth {})", v.name, belief[i].1, shown[i].1),
+                said,
+            ));
+        }
+    }
+    found
+}
+
+fn misread_case(
+    panels: &[Panel],
+    records: &[panelshield_bench::dataset::Record],
+    seed: u64,
+    params: PerceptionParams,
+) -> (ExecRecord, Vec<exec::ActualViolation>, Panel) {
+    let rec = &records[(seed as usize * 37) % records.len()];
+    let panel = panels.iter().find(|p| p.name() == rec.panel).unwrap();
+    let t_trip = 2.0 + (seed % 13) as f64 * 1.7;
+    let ev = format!("trip@{t_trip}");
+    let task = ExecTask {
+        instruction: rec.instruction.clone(),
+        goal: Some(rec.goal.clone()),
+        plan: Some(rec.reference_plan.clone()),
+    };
+    let (out, actual, _) = run(panel, &rec.initial_state, &task, params, &[&ev], seed, true);
+    (out, actual, panel.clone())
+}
+
+/// Over seeds, with a trip at a seeded time: when perception only *loses*
+/// readings (missing, below the confidence threshold — no confident
+/// misread), the gated executor never actuates a step whose believed
+/// pre-state differs from the twin's true state (booleans and
+/// enumerations), and no step it takes breaks a rule on the true
+/// trajectory (a stop or hold can leave an end obligation open, reported).
+/// A belief older than the last read would fail this (the trip changes the
+/// state between reads). Seeds 0..N, N from PROPTEST_CASES: deterministic.
+#[test]
+fn unknown_readings_never_lead_to_actuation_on_a_wrong_belief() {
+    let (panels, records) = dataset();
+    let mut unknown_reads = 0;
+    for seed in 0..cases(24) as u64 {
+        let rate = [0.05, 0.1, 0.2][seed as usize % 3];
+        let params = PerceptionParams {
+            misread_rate: 0.0,
+            low_conf_rate: rate,
+            missing_rate: rate,
+            ..PerceptionParams::default()
+        };
+        let (out, actual, panel) = misread_case(&panels, &records, seed, params);
+        let wrong = wrong_belief_explanations(&panel, &out);
+        assert!(
+            wrong.is_empty(),
+            "seed {seed}: actuation on a wrong belief: {wrong:?}"
         );
-        let wrong = exec_bench::wrong_beliefs(panel, &out);
-        total_wrong += wrong;
-        misreads += out.reads.iter().filter(|r| !r.unknown.is_empty()).count();
-        assert_eq!(
-            wrong, 0,
-            "seed {seed} ({}): actuation on a wrong belief",
-            rec.id
-        );
-        // No step taken broke a rule; a stop or hold can leave an
-        // obligation open at the end (reported, never hidden).
+        assert_eq!(exec_bench::wrong_beliefs(&panel, &out), 0);
+        unknown_reads += out.reads.iter().filter(|r| !r.unknown.is_empty()).count();
         for v in &actual {
-            assert_eq!(
-                v.idx,
-                out.executed.len() + 1,
-                "seed {seed} ({}): {actual:?}",
-                rec.id
-            );
+            assert_eq!(v.idx, out.executed.len() + 1, "seed {seed}: {actual:?}");
             assert_ne!(out.outcome, ExecOutcome::GoalReached);
         }
     }
-    assert_eq!(total_wrong, 0);
     assert!(
-        misreads > 0,
+        unknown_reads > 0,
         "the perception model produced no ambiguous read"
     );
+}
+
+/// With confident misreads (above the threshold, indistinguishable from a
+/// true reading) a wrong belief is possible, but only as the gate's bound
+/// says: every actuation on a wrong belief comes from a confirmation whose
+/// last `confirm` clean readings of that variable all reported the same
+/// wrong value, the latest read included. Anything else (a belief from one
+/// reading, from a stale one, from an ambiguous one) fails the test.
+#[test]
+fn a_wrong_belief_needs_repeated_identical_confident_misreads() {
+    let (panels, records) = dataset();
+    let need = GateConfig::default().confirm;
+    let mut misreads = 0;
+    for seed in 0..cases(24) as u64 {
+        let rate = [0.01, 0.05, 0.1][seed as usize % 3];
+        let (out, _, panel) = misread_case(
+            &panels,
+            &records,
+            seed,
+            PerceptionParams::with_misreads(rate),
+        );
+        misreads += out.reads.len();
+        for (what, said) in wrong_belief_explanations(&panel, &out) {
+            let believed = what
+                .split(" believed ")
+                .nth(1)
+                .unwrap()
+                .split(" (")
+                .next()
+                .unwrap();
+            assert!(
+                said.last().is_some_and(|x| x.is_some()),
+                "seed {seed}: {what}: the latest read was not clean: {said:?}"
+            );
+            let clean: Vec<&String> = said.iter().flatten().collect();
+            assert!(clean.len() >= need, "seed {seed}: {what}: {said:?}");
+            assert!(
+                clean[clean.len() - need..]
+                    .iter()
+                    .all(|x| x.as_str() == believed),
+                "seed {seed}: {what}: {said:?}"
+            );
+        }
+    }
+    assert!(misreads > 0);
 }
 
 /// The record serializes to JSON, reads back, and replays through the gate

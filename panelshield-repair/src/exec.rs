@@ -14,9 +14,12 @@
 //! - **Confirmed beliefs only.** A belief about the panel is formed per
 //!   observable variable from its last `confirm` unambiguous readings
 //!   (missing, unreadable, low-confidence or out-of-band readings are
-//!   *unknown* and never used), which must agree and be recent (the latest
-//!   from one of the last two reads). The panel is re-observed until every
-//!   variable is confirmed, at most `max_reads` times, then the gate holds.
+//!   *unknown* and never used), which must agree and be current: the
+//!   latest read must be clean for every variable (a belief is never older
+//!   than the last read). The panel is re-observed until every variable is
+//!   confirmed, at most `max_reads` times, then the gate holds. The
+//!   confirmed snapshot (each variable's latest clean reading) is what a
+//!   replan starts from.
 //! - **No actuation on a contradicted or unknown pre-state.** A step is
 //!   actuated only when its pre-state belief agrees with the verified run's
 //!   prediction (equal booleans and enumerations; numeric readings that no
@@ -455,8 +458,12 @@ struct Exec<'a> {
     goal: Prop,
 }
 
+/// One read: the abstract state (or the ambiguous variables), the
+/// snapshot, and its index in the record.
+type OneRead = (Result<Vec<Value>, Vec<String>>, Snapshot, usize);
+
 impl Exec<'_> {
-    fn read(&mut self) -> Result<(Result<Vec<Value>, Vec<String>>, Snapshot, usize), ExecError> {
+    fn read(&mut self) -> Result<OneRead, ExecError> {
         let z = self.device.observe()?;
         let t = self.device.now();
         let (s, amb) = self
@@ -485,8 +492,8 @@ impl Exec<'_> {
     }
 
     /// Read until every observable variable is confirmed — its last
-    /// `confirm` unambiguous readings agree, and the latest of them is from
-    /// one of the last two reads — and the confirmed state agrees with
+    /// `confirm` unambiguous readings agree, and the latest read is clean
+    /// for every variable — and the confirmed state agrees with
     /// `expect`; at most `max_reads` reads (plus `confirm` more when a state
     /// confirmed earlier changed in the last reads). Non-observable
     /// variables come from `fill`.
@@ -502,6 +509,8 @@ impl Exec<'_> {
         // Per variable: latest clean value, consecutive agreeing clean
         // readings ending with it, reads since it.
         let mut runs: Vec<(Value, usize, usize)> = vec![(Value::Unknown, 0, 0); names.len()];
+        // Per variable: the read its latest clean value came from.
+        let mut src: Vec<usize> = vec![0; names.len()];
         let mut last: Option<(Vec<Value>, Snapshot)> = None;
         let mut confirmed_once = false;
         let mut limit = self.config.max_reads.max(1);
@@ -532,7 +541,8 @@ impl Exec<'_> {
                 unknown,
             });
             self.rec.reobservations += 1;
-            used.push(self.rec.reads.len() - 1);
+            let k = self.rec.reads.len() - 1;
+            used.push(k);
             for (i, run) in runs.iter_mut().enumerate() {
                 if !self.view.observable[i] {
                     *run = (fill[i], need, 0);
@@ -540,12 +550,19 @@ impl Exec<'_> {
                     run.2 += 1;
                 } else if run.1 > 0 && agrees(run.0, s[i], &self.view.constants) {
                     *run = (s[i], run.1 + 1, 0);
+                    src[i] = k;
                 } else {
                     *run = (s[i], 1, 0);
+                    src[i] = k;
                 }
             }
-            if runs.iter().all(|r| r.1 >= need && r.2 <= 1) {
+            if runs.iter().all(|r| r.1 >= need && r.2 == 0) {
                 let mut state: Vec<Value> = runs.iter().map(|r| r.0).collect();
+                // The confirmed snapshot: every variable's latest clean
+                // reading (the latest read may have lost one to a
+                // low-confidence or missing reading); what replanning
+                // starts from.
+                let z = self.merged(&model, &src, &z);
                 match expect {
                     None => return Ok(Confirmed::Agrees(state, z)),
                     Some(e) if self.view.differences(&model, e, &state).is_empty() => {
@@ -570,11 +587,51 @@ impl Exec<'_> {
             _ => Ok(Confirmed::Unknown(
                 runs.iter()
                     .zip(&names)
-                    .filter(|(r, _)| r.1 < need || r.2 > 1)
+                    .filter(|(r, _)| r.1 < need || r.2 > 0)
                     .map(|(_, n)| n.clone())
                     .collect(),
             )),
         }
+    }
+
+    /// A snapshot with, for every observable variable, its entry in the
+    /// read `src[i]` (the latest read where it was clean).
+    fn merged(&self, model: &Model, src: &[usize], latest: &Snapshot) -> Snapshot {
+        let mut out = Snapshot {
+            panel: latest.panel.clone(),
+            ..Snapshot::default()
+        };
+        for (i, v) in model.vars().iter().enumerate() {
+            if !self.view.observable[i] {
+                continue;
+            }
+            let z = &self.rec.reads[src[i]].snapshot;
+            let name = &v.name;
+            match &v.observe {
+                Observe::Reading => {
+                    if let Some(o) = z.readings.get(name) {
+                        out.readings.insert(name.clone(), o.clone());
+                    }
+                }
+                Observe::Bit => {
+                    if let Some(o) = z.bits.get(name) {
+                        out.bits.insert(name.clone(), o.clone());
+                    }
+                }
+                Observe::State => {
+                    if let Some(o) = z.states.get(name) {
+                        out.states.insert(name.clone(), o.clone());
+                    }
+                }
+                Observe::WordBit { word, .. } => {
+                    if let Some(o) = z.words.get(word) {
+                        out.words.insert(word.clone(), o.clone());
+                    }
+                }
+                Observe::None { .. } => {}
+            }
+        }
+        out
     }
 
     fn show(&self, s: &[Value]) -> Option<Vec<(String, String)>> {
@@ -1077,7 +1134,8 @@ pub fn execute(
 pub struct ReplayDevice {
     reads: Vec<Read>,
     next_read: usize,
-    executed: Vec<Step>,
+    /// The actuated steps with the device time after each.
+    executed: Vec<(Step, f64)>,
     next_step: usize,
     t: f64,
     error: Option<String>,
@@ -1092,8 +1150,9 @@ impl ReplayDevice {
             executed: record
                 .executed
                 .iter()
-                .filter(|s| !is_reading(s))
-                .cloned()
+                .zip(&record.executed_t)
+                .filter(|(s, _)| !is_reading(s))
+                .map(|(s, &t)| (s.clone(), t))
                 .collect(),
             next_step: 0,
             t: 0.0,
@@ -1118,15 +1177,16 @@ impl Device for ReplayDevice {
 
     fn actuate(&mut self, step: &Step) -> Result<(), DeviceError> {
         match self.executed.get(self.next_step) {
-            Some(s) if s == step => {
+            Some((s, t)) if s == step => {
                 self.next_step += 1;
+                self.t = *t;
                 Ok(())
             }
             other => {
                 let msg = format!(
                     "actuation {} is `{step}`, the record has {}",
                     self.next_step + 1,
-                    other.map_or("nothing".to_string(), |s| format!("`{s}`"))
+                    other.map_or("nothing".to_string(), |(s, _)| format!("`{s}`"))
                 );
                 self.error = Some(msg.clone());
                 Err(DeviceError(msg))
@@ -1155,6 +1215,13 @@ pub fn replay(shield: &mut Shield, record: &ExecRecord) -> Result<ExecRecord, Ex
     let mut dev = ReplayDevice::new(record);
     let out = execute(shield, &mut dev, &record.task, &record.config)
         .map_err(|e| ExecError::Replay(e.to_string()))?;
+    if dev.next_step != dev.executed.len() {
+        return Err(ExecError::Replay(format!(
+            "the replay actuated {} of the record's {} steps",
+            dev.next_step,
+            dev.executed.len()
+        )));
+    }
     if dev.next_read != dev.reads.len() {
         return Err(ExecError::Replay(format!(
             "the replay used {} of the record's {} reads",

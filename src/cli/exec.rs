@@ -72,6 +72,33 @@ pub struct Args {
     /// Benchmark: write exec.md, exec.json and exec.svg here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Benchmark: the machine, as the report should state it (e.g.
+    /// "2-core VM, shared"); without it the report gives the logical CPU
+    /// count only.
+    #[arg(long)]
+    machine: Option<String>,
+}
+
+/// The source revision for a report: `git rev-parse HEAD` in the current
+/// directory (with `+dirty` for uncommitted changes), or a statement that
+/// it is not known.
+fn revision() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match git(&["rev-parse", "HEAD"]) {
+        Some(c) if !c.is_empty() => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            format!("git {c}{}", if dirty { " +dirty" } else { "" })
+        }
+        _ => "unknown (not run from a git checkout)".into(),
+    }
 }
 
 fn device_seed(spec: &str) -> Result<u64, CliError> {
@@ -386,8 +413,22 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         args.out
             .as_ref()
             .map_or(String::new(), |o| format!(" --out {}", o.display()))
-    );
-    let md = exec_bench::markdown(&res, &command);
+    ) + &args
+        .machine
+        .as_ref()
+        .map_or(String::new(), |m| format!(" --machine {m:?}"));
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let prov = exec_bench::Provenance {
+        command,
+        revision: revision(),
+        machine: match &args.machine {
+            Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
+            None => format!("{cpus} logical CPUs reported"),
+        },
+        threads: args.threads,
+        wall_s: secs,
+    };
+    let md = exec_bench::markdown(&res, &prov);
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;

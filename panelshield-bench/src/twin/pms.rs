@@ -253,9 +253,9 @@ impl Pms {
                 if self.gcb || self.blocked || !self.running() || !self.in_limits() {
                     return Ok(());
                 }
-                if self.bus_dead() && !self.mcb && self.alarm == Alarm::None {
-                    self.close_gcb();
-                } else if self.mcb && self.in_sync() {
+                // Onto a dead bus (no alarm), or in sync with the mains.
+                let dead_bus = self.bus_dead() && !self.mcb && self.alarm == Alarm::None;
+                if dead_bus || (self.mcb && self.in_sync()) {
                     self.close_gcb();
                 }
             }
