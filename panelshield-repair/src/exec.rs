@@ -92,7 +92,12 @@ pub struct GateConfig {
     /// Consecutive agreeing reads that form a belief.
     pub confirm: usize,
     /// Most reads at one step boundary before the gate holds (or, for a
-    /// stable disagreement, declares a deviation).
+    /// stable disagreement, declares a deviation). It bounds how long the
+    /// gate waits for a transient to settle: the default, 20 reads
+    /// `settle_s` = 0.5 s apart, covers about 14 s of device time (a read
+    /// takes time too), more than the slowest transient of the built-in
+    /// panels (a 10 s generator run-up or synchronization); a device with
+    /// longer transients needs a higher bound or a `wait` step in the plan.
     pub max_reads: usize,
     /// Seconds between reads.
     pub settle_s: f64,
@@ -107,7 +112,7 @@ impl Default for GateConfig {
         GateConfig {
             gate: true,
             confirm: 2,
-            max_reads: 8,
+            max_reads: 20,
             settle_s: 0.5,
             max_replans: 3,
             max_iters: 8,
