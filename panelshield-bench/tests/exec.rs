@@ -51,11 +51,14 @@ fn run(
     (rec, actual, goal)
 }
 
+/// Seeds for the seeded properties: one per 8 of `PROPTEST_CASES` (an
+/// execution on a twin is far heavier than a proptest case; CI's 256 gives
+/// 32 seeds), `default` when it is not set.
 fn cases(default: usize) -> usize {
     std::env::var("PROPTEST_CASES")
         .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
+        .and_then(|s| s.parse::<usize>().ok())
+        .map_or(default, |n| (n / 8).max(1))
 }
 
 #[test]

@@ -576,7 +576,9 @@ mod tests {
         p.apply(&press("ack_button")).unwrap();
         p.apply(&press("reset_button")).unwrap();
         assert_eq!(st(&p, "shutdown_alarm"), "ACKED", "cause present");
-        run(&mut p, CAUSE_S);
+        // One slice past the cause duration (the slices' sum is not
+        // exactly 5.0 in floating point).
+        run(&mut p, CAUSE_S + 0.05);
         p.apply(&press("reset_button")).unwrap();
         assert_eq!(st(&p, "shutdown_alarm"), "NONE");
     }
