@@ -253,9 +253,9 @@ impl Pms {
                 if self.gcb || self.blocked || !self.running() || !self.in_limits() {
                     return Ok(());
                 }
-                if self.bus_dead() && !self.mcb && self.alarm == Alarm::None {
-                    self.close_gcb();
-                } else if self.mcb && self.in_sync() {
+                // Onto a dead bus (no alarm), or in sync with the mains.
+                let dead_bus = self.bus_dead() && !self.mcb && self.alarm == Alarm::None;
+                if dead_bus || (self.mcb && self.in_sync()) {
                     self.close_gcb();
                 }
             }
@@ -576,8 +576,8 @@ mod tests {
         p.apply(&press("ack_button")).unwrap();
         p.apply(&press("reset_button")).unwrap();
         assert_eq!(st(&p, "shutdown_alarm"), "ACKED", "cause present");
-        // One tick past the cause's end: 100 ticks of 0.05 s sum to just
-        // under 5 s in floating point.
+        // One slice past the cause duration (the slices' sum is not
+        // exactly 5.0 in floating point).
         run(&mut p, CAUSE_S + 0.05);
         p.apply(&press("reset_button")).unwrap();
         assert_eq!(st(&p, "shutdown_alarm"), "NONE");
