@@ -19,7 +19,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use panelshield::bench::dataset::{self, Record};
 use panelshield::bench::mutation::{self, Mutant, Operator};
 use panelshield::ir::{Panel, Snapshot};
-use panelshield::repair::repair_loop::{LoopConfig, Task, repair_loop};
+use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield::repair::shield::Shield;
 use panelshield::repair::symbolic::SymbolicPlanner;
 
@@ -143,7 +143,7 @@ fn bench(c: &mut Criterion) {
     // Every L3 task, starting from its first mutant that changes the plan
     // (snapshot mutations cannot be repaired by editing the plan).
     let l3: Vec<&Record> = records.iter().filter(|r| r.level == 3).collect();
-    let from_mutant: Vec<(&Record, Task)> = l3
+    let from_mutant: Vec<(&Record, RepairTask)> = l3
         .iter()
         .filter_map(|r| {
             let m = mutants.iter().find(|m| {
@@ -156,7 +156,7 @@ fn bench(c: &mut Criterion) {
             let z = snapshot_of(&panels, &r.panel, &r.initial_state).clone();
             Some((
                 *r,
-                Task {
+                RepairTask {
                     instruction: r.instruction.clone(),
                     goal: Some(r.goal.clone()),
                     snapshot: z,
@@ -165,13 +165,13 @@ fn bench(c: &mut Criterion) {
             ))
         })
         .collect();
-    let from_scratch: Vec<(&Record, Task)> = l3
+    let from_scratch: Vec<(&Record, RepairTask)> = l3
         .iter()
         .map(|r| {
             let z = snapshot_of(&panels, &r.panel, &r.initial_state).clone();
             (
                 *r,
-                Task {
+                RepairTask {
                     instruction: r.instruction.clone(),
                     goal: Some(r.goal.clone()),
                     snapshot: z,
@@ -181,12 +181,12 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     let config = LoopConfig::default();
-    let run_all = |shields: &mut [Shield], tasks: &[(&Record, Task)]| -> usize {
+    let run_all = |shields: &mut [Shield], tasks: &[(&Record, RepairTask)]| -> usize {
         let mut safe = 0;
         let mut planner = SymbolicPlanner::new();
         for (r, t) in tasks {
-            let out =
-                repair_loop(shield_of(shields, &r.panel), &mut planner, t, &config).expect("task");
+            let out = repair_loop::run(shield_of(shields, &r.panel), &mut planner, t, &config)
+                .expect("task");
             safe += usize::from(out.is_safe());
         }
         safe

@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use k::InverseKinematicsSolver;
-use panelshield::robot::{Arm, Joints, Model, Pose, base_to_base_link};
+use panelshield::robot::{Arm, ArmModel, Joints, Pose, base_to_base_link};
 
 /// A fixed, well-conditioned working configuration of a UR3 pressing a
 /// panel button in front of it, and 64 variations of it.
@@ -34,7 +34,7 @@ fn to_k(p: &Pose) -> k::Isometry3<f64> {
 }
 
 fn kinematics(c: &mut Criterion) {
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let configs = variations();
     let poses: Vec<Pose> = configs.iter().map(|q| arm.fk(q)).collect();
 
@@ -137,7 +137,7 @@ fn mapping(c: &mut Criterion) {
     let snap = panel.snapshot("ready_local").expect("snapshot");
     let (s0, _) = panel.model.abstract_snapshot(snap).expect("abstract");
     let run = panel.model.simulate(&s0, &plan).expect("run");
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let limits = ReachLimits::default();
     let m = map_run(&arm, &layout, &run, &limits);
     assert!(m.violations.is_empty(), "{:?}", m.violations);

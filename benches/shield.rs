@@ -5,7 +5,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use panelshield::bench::case_study;
 
 use panelshield::repair::omega::Counterexample;
-use panelshield::repair::repair_loop::{LoopConfig, Task, repair_loop};
+use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield::repair::shield::Shield;
 use panelshield::repair::symbolic::SymbolicPlanner;
 use std::hint::black_box;
@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
             ))
         })
     });
-    let task = Task {
+    let task = RepairTask {
         instruction: case_study::INSTRUCTION.into(),
         goal: Some(case_study::GOAL.into()),
         snapshot: cold.clone(),
@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut planner = SymbolicPlanner::new();
             let out =
-                repair_loop(&mut shield, &mut planner, &task, &LoopConfig::default()).unwrap();
+                repair_loop::run(&mut shield, &mut planner, &task, &LoopConfig::default()).unwrap();
             assert!(out.is_safe());
             black_box(out)
         })

@@ -10,7 +10,7 @@ use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::repair::edit::Edit;
 use panelshield::repair::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
-use panelshield::repair::repair_loop::{LoopConfig, Task, repair_loop};
+use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield::repair::shield::Shield;
 
 /// Starts from a fixed plan; then follows Ω's edits.
@@ -62,14 +62,14 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
             Step::press("start_button"),
         ]),
     };
-    let task = Task {
+    let task = RepairTask {
         instruction: "low-speed forward cold start in local mode".into(),
         goal: Some("direction == FWD & drive_state == RUN".into()),
         snapshot,
         initial_plan: None,
     };
     let mut shield = Shield::new(panel)?;
-    let outcome = repair_loop(&mut shield, &mut planner, &task, &LoopConfig::default())?;
+    let outcome = repair_loop::run(&mut shield, &mut planner, &task, &LoopConfig::default())?;
     for it in &outcome.iterations {
         match (&it.report, &it.counterexample) {
             (Some(r), Some(c)) if !r.safe => writeln!(

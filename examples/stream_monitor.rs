@@ -10,7 +10,7 @@ use std::io::Write;
 use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::ltl::{self, Automaton, PrefixVerdict};
-use panelshield::repair::shield::{ltl_tri, resolve_ltl_atom};
+use panelshield::repair::shield::resolve_ltl_atom;
 
 fn main() -> Result<(), Box<dyn Error>> {
     run(&mut std::io::stdout().lock())
@@ -50,7 +50,7 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
     for i in 0..run.num_states() {
         // Λ: the value of each of the formula's atoms in state i.
         for (k, a) in atoms.iter().enumerate() {
-            row[k] = ltl_tri(a.eval(run.state(i), run.facts(i), model.derived()));
+            row[k] = a.eval(run.state(i), run.facts(i), model.derived());
         }
         let verdict = monitor.step(&row);
         let step = run

@@ -9,7 +9,7 @@ use std::io::Write;
 use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::repair::shield::Shield;
-use panelshield::robot::{Arm, Model, Speeds};
+use panelshield::robot::{Arm, ArmModel, Speeds};
 
 fn main() -> Result<(), Box<dyn Error>> {
     run(&mut std::io::stdout().lock())
@@ -33,7 +33,7 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
         Step::safety_check("zero_speed_lamp", "standstill"),
         Step::selector("direction_selector", "OFF"),
     ]);
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let mut shield = Shield::new(panel)?.with_reach_for(arm)?;
     // One call: Abs, both checks, the reach stage, and Ω when it fails.
     let checked = shield.check(&plan, &z)?;

@@ -7,8 +7,8 @@ use panelshield::bench::{dataset, panels};
 use panelshield::ir::Panel;
 use panelshield::repair::shield::Shield;
 use panelshield::robot::{
-    Arm, Layout, Model, ReachCause, ReachViolation, RobotPlan, Speeds, check_plan_all, pose_error,
-    pose_from_vector,
+    Arm, ArmModel, Layout, ReachCause, ReachViolation, RobotPlan, Speeds, check_plan_all,
+    pose_error, pose_from_vector,
 };
 
 const DATA: &str = include_str!("../panelshield-bench/data/instructions.jsonl");
@@ -34,7 +34,7 @@ type Mapped = (
 
 /// Map every reference plan of `name`'s records.
 fn map_records(
-    model: Model,
+    model: ArmModel,
     name: &str,
     panel: &Panel,
     layout: &Layout,
@@ -85,7 +85,7 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
     let mut total = 0;
     let mut waypoints = 0;
     for (name, panel, layout) in &all {
-        let (n, bad, plans) = map_records(Model::Ur3, name, panel, layout, &all, true);
+        let (n, bad, plans) = map_records(ArmModel::Ur3, name, panel, layout, &all, true);
         let report: Vec<String> = bad
             .iter()
             .flat_map(|(id, vs)| vs.iter().map(move |v| format!("{id}: {v}")))
@@ -96,7 +96,7 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
             report.join("\n")
         );
         assert!(n >= 90, "{name}: only {n} records");
-        let arm = Arm::new(Model::Ur3).with_tcp(*layout.tcp());
+        let arm = Arm::new(ArmModel::Ur3).with_tcp(*layout.tcp());
         for (p, script) in &plans {
             // Every waypoint's joints reproduce its pose, within limits.
             for w in &p.waypoints {
@@ -124,7 +124,7 @@ fn every_reference_plan_is_reachable_with_a_ur3() {
 fn the_ur3e_reaches_every_reference_plan_too() {
     let all = builtin();
     for (name, panel, layout) in &all {
-        let (_, bad, _) = map_records(Model::Ur3e, name, panel, layout, &all, false);
+        let (_, bad, _) = map_records(ArmModel::Ur3e, name, panel, layout, &all, false);
         let report: Vec<String> = bad
             .iter()
             .flat_map(|(id, vs)| vs.iter().map(move |v| format!("{id}: {v}")))
@@ -149,7 +149,7 @@ fn a_control_moved_out_of_reach_fails_at_its_steps() {
             entry.2 = layout.clone();
         }
     }
-    let (n, bad, _) = map_records(Model::Ur3, "vfd", &panel, &layout, &all, false);
+    let (n, bad, _) = map_records(ArmModel::Ur3, "vfd", &panel, &layout, &all, false);
     let records = dataset::load("instructions.jsonl", DATA, |n| {
         all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
     })

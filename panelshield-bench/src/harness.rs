@@ -754,7 +754,7 @@ mod tests {
             );
             assert_eq!(
                 serde_json::to_value(
-                    &seq.summary
+                    seq.summary
                         .methods
                         .iter()
                         .map(|m| &m.overall.success)
@@ -762,7 +762,7 @@ mod tests {
                 )
                 .unwrap(),
                 serde_json::to_value(
-                    &par.summary
+                    par.summary
                         .methods
                         .iter()
                         .map(|m| &m.overall.success)

@@ -903,15 +903,15 @@ fn eval_trigger(
             .copied()
             .flatten()
             .map_or(Tri::Unknown, |x| x.eval(state, facts, derived)),
-        NodeKind::Unary(UnaryOp::Not, c) => ev(c).not(),
+        NodeKind::Unary(UnaryOp::Not, c) => ev(c).negate(),
         NodeKind::Unary(..) => Tri::Unknown,
         NodeKind::Binary(op, a, b) => match op {
             BinaryOp::And => ev(a).and(ev(b)),
             BinaryOp::Or => ev(a).or(ev(b)),
-            BinaryOp::Implies => ev(a).not().or(ev(b)),
+            BinaryOp::Implies => ev(a).negate().or(ev(b)),
             BinaryOp::Iff => {
                 let (x, y) = (ev(a), ev(b));
-                x.and(y).or(x.not().and(y.not()))
+                x.and(y).or(x.negate().and(y.negate()))
             }
             _ => Tri::Unknown,
         },

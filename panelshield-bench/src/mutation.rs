@@ -113,7 +113,7 @@ use panelshield_ir::{
     Value, VarId, VarType,
 };
 use panelshield_ltl as ltl;
-use panelshield_repair::shield::{ltl_tri, resolve_ltl_atom};
+use panelshield_repair::shield::resolve_ltl_atom;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{DatasetErrors, Record, RecordError};
@@ -532,7 +532,7 @@ fn label(model: &Model, atoms: &[Atom], run: &Run) -> Vec<Vec<ltl::Tri>> {
         .map(|i| {
             atoms
                 .iter()
-                .map(|a| ltl_tri(a.eval(run.state(i), run.facts(i), derived)))
+                .map(|a| a.eval(run.state(i), run.facts(i), derived))
                 .collect()
         })
         .collect()

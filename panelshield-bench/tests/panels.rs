@@ -47,7 +47,7 @@ mod rules {
 
     use panelshield_ir::{Model, Prop, Run, Tri};
     use panelshield_ltl::{self as ltl, BinaryOp, NodeId, NodeKind, UnaryOp};
-    use panelshield_repair::shield::{ltl_tri, resolve_ltl_atom};
+    use panelshield_repair::shield::resolve_ltl_atom;
 
     /// Parse a rule formula with the LTL crate's parser, and reject an
     /// unparenthesized chain `a -> b -> c`: the LTL grammar reads it
@@ -102,12 +102,7 @@ mod rules {
                 "atoms of another formula"
             );
             let trace = (0..run.num_states())
-                .map(|i| {
-                    atoms
-                        .iter()
-                        .map(|a| ltl_tri(model.eval_in_run(a, run, i)))
-                        .collect()
-                })
+                .map(|i| atoms.iter().map(|a| model.eval_in_run(a, run, i)).collect())
                 .collect();
             Trace { formula, trace }
         }

@@ -92,7 +92,6 @@ pub mod run;
 pub mod spec;
 pub mod state;
 pub mod text;
-mod tri;
 
 pub use build::{Section, SnapshotBuildError, SnapshotBuildErrors, SnapshotBuilder};
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
@@ -102,6 +101,9 @@ pub use model::{
     Action, AtomError, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, PlanError,
     PlanErrors, ResolvedStep, Role, SnapshotErrors, VarType, Variable,
 };
+/// Kleene three-valued truth (the `panelshield-tri` crate; the IR and the
+/// LTL crate share this one type).
+pub use panelshield_tri::Tri;
 #[cfg(feature = "schemars")]
 pub use plan::plan_json_schema;
 pub use plan::{ArgRef, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction};
@@ -113,4 +115,3 @@ pub use spec::{
     Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task, compile_prop,
 };
 pub use state::{Ambiguity, AmbiguityReason, Observation, ObservedValue, Snapshot, Value};
-pub use tri::Tri;

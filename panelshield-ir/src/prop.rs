@@ -557,7 +557,7 @@ impl Atom {
     /// `derived` is the model's table of derived atoms.
     #[inline]
     pub fn eval(&self, state: &[Value], step: Option<&StepFacts>, derived: &[Prop]) -> Tri {
-        let neg = |t: Tri, n: bool| if n { t.not() } else { t };
+        let neg = |t: Tri, n: bool| if n { t.negate() } else { t };
         match *self {
             Atom::Bool { var, value } => match state[var.index()] {
                 Value::Bool(b) => Tri::from(b == value),
@@ -626,7 +626,7 @@ impl Prop {
         match self {
             Prop::Const(b) => Tri::from(*b),
             Prop::Atom(a) => a.eval(state, step, derived),
-            Prop::Not(p) => p.eval(state, step, derived).not(),
+            Prop::Not(p) => p.eval(state, step, derived).negate(),
             Prop::And(ps) => {
                 let mut acc = Tri::True;
                 for p in ps {

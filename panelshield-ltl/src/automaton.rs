@@ -56,11 +56,11 @@
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use crate::Tri;
 use crate::ast::{AtomId, Formula};
 use crate::pnode::{Arena, P, PK, translate};
 use crate::residual::{FxMap, RFALSE, RTRUE, ResId, Residuals};
 use crate::semantics::TraceError;
-use crate::tri::Tri;
 
 /// Most atoms a compiled formula may have (a state's support is a 64-bit
 /// set). The alphabet has `3^m` letters; no analysis enumerates it: see

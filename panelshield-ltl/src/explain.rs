@@ -13,10 +13,10 @@
 
 use std::ops::Range;
 
+use crate::Tri;
 use crate::ast::{BinaryOp, Formula, NodeId, NodeKind, UnaryOp};
 use crate::automaton::{Automaton, CompileError, FinalReport};
 use crate::semantics::{Evaluation, TraceError, evaluate};
-use crate::tri::Tri;
 
 /// Why a formula is not satisfied by a trace.
 #[derive(Clone, Debug, PartialEq, Eq)]

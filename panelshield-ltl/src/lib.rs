@@ -243,7 +243,6 @@ mod residual;
 mod sat;
 pub mod selfcheck;
 mod semantics;
-mod tri;
 
 pub use ast::{
     Atom, AtomId, AtomValue, BinaryOp, Bounds, CmpOp, Formula, Node, NodeId, NodeKind, UnaryOp,
@@ -253,8 +252,10 @@ pub use automaton::{
     StateId, StreamMonitor, Verdict, ViolationKind,
 };
 pub use explain::{CheckError, Explanation, Report, check, explain};
+/// Kleene three-valued truth (the `panelshield-tri` crate; the IR and the
+/// LTL crate share this one type).
+pub use panelshield_tri::Tri;
 pub use parse::{MAX_BOUND, MAX_DEPTH, MAX_TREE_DEPTH, ParseError, parse};
 pub use print::{binary_symbol, unary_symbol};
 pub use sat::{are_disjoint, equivalent, find_model, implies, is_satisfiable, jointly_satisfiable};
 pub use semantics::{Evaluation, TraceError, evaluate, holds};
-pub use tri::Tri;

@@ -5,9 +5,9 @@
 //! `speed <= 50` and `speed <= 60` are unrelated here. A caller that knows
 //! constraints between atoms can conjoin them as formulas first.
 
+use crate::Tri;
 use crate::ast::Formula;
 use crate::automaton::{Automaton, CompileError};
-use crate::tri::Tri;
 
 /// Whether some finite non-empty two-valued trace satisfies `f`.
 ///

@@ -26,10 +26,10 @@
 //! release-mode property test (`tests/soundness.rs`) run the same check on
 //! the same inputs.
 
+use crate::Tri;
 use crate::ast::Formula;
 use crate::automaton::{Automaton, FinalReport, PrefixVerdict, ViolationKind};
 use crate::semantics::holds;
-use crate::tri::Tri;
 use crate::{Verdict, parse};
 
 /// Most continuations the refutation search of a bad prefix tries.

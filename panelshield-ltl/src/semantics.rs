@@ -7,8 +7,8 @@
 //! same table with the usual one-step recurrences, in time linear in the
 //! trace (the explanation pass uses it); a test checks the two agree.
 
+use crate::Tri;
 use crate::ast::{BinaryOp, Formula, NodeKind, UnaryOp};
-use crate::tri::Tri;
 
 /// The trace cannot be evaluated.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

@@ -52,7 +52,7 @@ use panelshield_ir::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::repair_loop::{LoopConfig, Task, repair_loop};
+use crate::repair_loop::{self, LoopConfig, RepairTask};
 use crate::shield::{Shield, Tag};
 use crate::symbolic::{SymbolicPlanner, goal_for};
 
@@ -597,7 +597,7 @@ impl Exec<'_> {
         initial: Option<Plan>,
     ) -> Result<Result<Plan, String>, ExecError> {
         let mut planner = SymbolicPlanner::new();
-        let task = Task {
+        let task = RepairTask {
             instruction: self.rec.task.instruction.clone(),
             goal: Some(self.rec.goal.clone()),
             snapshot: z.clone(),
@@ -607,11 +607,11 @@ impl Exec<'_> {
             max_iters: self.config.max_iters,
             ..LoopConfig::default()
         };
-        let out = repair_loop(self.shield, &mut planner, &task, &cfg)
+        let out = repair_loop::run(self.shield, &mut planner, &task, &cfg)
             .map_err(|e| ExecError::Plan(e.to_string()))?;
         Ok(match (&out.verdict, out.plan) {
-            (crate::repair_loop::Verdict::Safe, Some(p)) => Ok(p),
-            (crate::repair_loop::Verdict::Rejected { reason }, _) => Err(reason.clone()),
+            (crate::repair_loop::LoopVerdict::Safe, Some(p)) => Ok(p),
+            (crate::repair_loop::LoopVerdict::Rejected { reason }, _) => Err(reason.clone()),
             (_, None) => Err("the loop returned no plan".into()),
         })
     }

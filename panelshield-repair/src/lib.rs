@@ -19,7 +19,7 @@
 //!   search is bounded (moves within [`omega::WINDOW`] steps of the
 //!   violation, [`omega::STEP_BUDGET`] incremental step checks) and Ω says
 //!   when a bound left candidates out.
-//! - **Safe means re-verified.** [`repair_loop::repair_loop`] calls a plan
+//! - **Safe means re-verified.** [`repair_loop::run`] calls a plan
 //!   safe only after a freshly compiled shield verifies it again from the
 //!   snapshot; a spent budget returns the last plan as rejected.
 //!

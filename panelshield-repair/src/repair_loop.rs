@@ -125,7 +125,7 @@ impl Default for LoopConfig {
 
 /// The task the loop works on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Task {
+pub struct RepairTask {
     /// The operator's instruction.
     pub instruction: String,
     /// The goal proposition, if known.
@@ -202,7 +202,7 @@ pub enum LastPlan {
 /// The loop's verdict.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "verdict", rename_all = "snake_case")]
-pub enum Verdict {
+pub enum LoopVerdict {
     /// Both checks pass (re-verified from scratch) and the goal holds.
     Safe,
     /// No safe plan within the budget; `reason` says why.
@@ -217,7 +217,7 @@ pub enum Verdict {
 pub struct Outcome {
     /// The verdict.
     #[serde(flatten)]
-    pub verdict: Verdict,
+    pub verdict: LoopVerdict,
     /// The final plan: the safe one, or the last one proposed.
     pub plan: Option<Plan>,
     /// Every iteration, in order.
@@ -231,7 +231,7 @@ pub struct Outcome {
     /// FNV-1a hash of the spec text.
     pub spec_hash: String,
     /// The task.
-    pub task: Task,
+    pub task: RepairTask,
     /// The loop settings.
     pub config: LoopConfig,
 }
@@ -239,7 +239,7 @@ pub struct Outcome {
 impl Outcome {
     /// `true` for a safe verdict.
     pub fn is_safe(&self) -> bool {
-        self.verdict == Verdict::Safe
+        self.verdict == LoopVerdict::Safe
     }
 
     /// Repair iterations: iterations after the first (planner repairs
@@ -315,10 +315,10 @@ const EMPTY_WITHOUT_GOAL: &str =
 
 /// Run the loop (see the module docs). Bad input — a malformed snapshot or
 /// goal — is an error; everything the planner does wrong is an iteration.
-pub fn repair_loop(
+pub fn run(
     shield: &mut Shield,
     planner: &mut dyn Planner,
-    task: &Task,
+    task: &RepairTask,
     config: &LoopConfig,
 ) -> Result<Outcome, VerifyError> {
     let (s0, ambiguous): (Vec<Value>, Vec<Ambiguity>) = shield
@@ -342,7 +342,7 @@ pub fn repair_loop(
     let mut iterations: Vec<Iteration> = Vec::new();
     let mut previous: Option<Plan> = None;
     let mut feedback: Option<Feedback> = None;
-    let mut verdict = Verdict::Rejected {
+    let mut verdict = LoopVerdict::Rejected {
         reason: match &task.goal {
             Some(_) => format!(
                 "no plan that is safe and reaches the goal within {} planner call(s)",
@@ -414,7 +414,7 @@ pub fn repair_loop(
                 });
                 iterations.push(it);
                 if stop {
-                    verdict = Verdict::Rejected {
+                    verdict = LoopVerdict::Rejected {
                         reason: e.to_string(),
                     };
                     break;
@@ -508,7 +508,7 @@ pub fn repair_loop(
                     if confirmed {
                         iterations.push(it);
                         return Ok(Outcome {
-                            verdict: Verdict::Safe,
+                            verdict: LoopVerdict::Safe,
                             plan: Some(plan),
                             iterations,
                             evidence,
@@ -519,7 +519,7 @@ pub fn repair_loop(
                             config: config.clone(),
                         });
                     }
-                    verdict = Verdict::Rejected {
+                    verdict = LoopVerdict::Rejected {
                         reason: "re-verification from scratch disagreed".into(),
                     };
                     iterations.push(it);

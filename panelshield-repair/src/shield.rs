@@ -333,15 +333,6 @@ impl std::fmt::Debug for Shield {
     }
 }
 
-/// A Kleene value of the IR as the LTL crate's `Tri`.
-pub fn ltl_tri(t: panelshield_ir::Tri) -> ltl::Tri {
-    match t {
-        panelshield_ir::Tri::True => ltl::Tri::True,
-        panelshield_ir::Tri::False => ltl::Tri::False,
-        panelshield_ir::Tri::Unknown => ltl::Tri::Unknown,
-    }
-}
-
 fn ir_cmp(op: ltl::CmpOp) -> panelshield_ir::CmpOp {
     match op {
         ltl::CmpOp::Eq => panelshield_ir::CmpOp::Eq,
@@ -492,7 +483,9 @@ impl Shield {
     /// verifier timings are without it.
     #[cfg(feature = "reach")]
     pub fn with_reach(self) -> Result<Shield, Diagnostics> {
-        self.with_reach_for(panelshield_robot::Arm::new(panelshield_robot::Model::Ur3))
+        self.with_reach_for(panelshield_robot::Arm::new(
+            panelshield_robot::ArmModel::Ur3,
+        ))
     }
 
     /// [`Shield::with_reach`] for another arm (a UR3e, or other limits or
@@ -599,7 +592,7 @@ impl Shield {
         for i in 0..run.num_states() {
             let (state, facts) = (run.state(i), run.facts(i));
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[i * n + k] = ltl_tri(a.eval(state, facts, derived));
+                self.vals[i * n + k] = a.eval(state, facts, derived);
             }
         }
     }
@@ -786,7 +779,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = ltl_tri(a.eval(s0, None, derived));
+                self.vals[k] = a.eval(s0, None, derived);
             }
             for r in &mut self.rules {
                 let mut m = r.aut.monitor(&mut r.cache);
@@ -823,7 +816,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = ltl_tri(a.eval(&q.state, Some(&step.facts), derived));
+                self.vals[k] = a.eval(&q.state, Some(&step.facts), derived);
             }
             for (r, st) in self.rules.iter_mut().zip(&p.monitors) {
                 let mut m = r.aut.monitor(&mut r.cache);
@@ -955,7 +948,7 @@ impl Shield {
         self.vals.resize(n, ltl::Tri::Unknown);
         let derived = self.panel.model.derived();
         for (k, a) in self.atoms.iter().enumerate() {
-            self.vals[k] = ltl_tri(a.eval(state, facts, derived));
+            self.vals[k] = a.eval(state, facts, derived);
         }
     }
 

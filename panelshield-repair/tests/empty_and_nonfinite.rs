@@ -2,7 +2,7 @@
 //! steps built in code with numbers the model cannot take.
 
 use panelshield_ir::{Panel, Plan, Step};
-use panelshield_repair::repair_loop::{LoopConfig, Task, Verdict, repair_loop};
+use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask};
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::{Shield, VerifyError};
 
@@ -12,8 +12,8 @@ fn panel() -> Panel {
     Panel::from_toml("vfd.toml", VFD).expect("vfd loads")
 }
 
-fn task(p: &Panel, goal: Option<&str>) -> Task {
-    Task {
+fn task(p: &Panel, goal: Option<&str>) -> RepairTask {
+    RepairTask {
         instruction: "anything".into(),
         goal: goal.map(str::to_string),
         snapshot: p.snapshot("cold_start").unwrap().clone(),
@@ -31,7 +31,7 @@ fn the_empty_plan_without_a_goal_is_no_plan() {
     }]);
     // Alone: refused, never safe.
     let mut planner = ScriptedPlanner::new(vec![Plan::default()]);
-    let out = repair_loop(
+    let out = repair_loop::run(
         &mut sh,
         &mut planner,
         &task(&p, None),
@@ -39,7 +39,7 @@ fn the_empty_plan_without_a_goal_is_no_plan() {
     )
     .unwrap();
     assert!(
-        matches!(out.verdict, Verdict::Rejected { .. }),
+        matches!(out.verdict, LoopVerdict::Rejected { .. }),
         "{:?}",
         out.verdict
     );
@@ -53,7 +53,7 @@ fn the_empty_plan_without_a_goal_is_no_plan() {
     );
     // Followed by a real plan: the loop goes on and accepts that one.
     let mut planner = ScriptedPlanner::new(vec![Plan::default(), safe.clone()]);
-    let out = repair_loop(
+    let out = repair_loop::run(
         &mut sh,
         &mut planner,
         &task(&p, None),
@@ -65,7 +65,7 @@ fn the_empty_plan_without_a_goal_is_no_plan() {
     assert_eq!(out.repairs(), 1);
     // With a goal that already holds, the empty plan is safe.
     let mut planner = ScriptedPlanner::new(vec![Plan::default()]);
-    let out = repair_loop(
+    let out = repair_loop::run(
         &mut sh,
         &mut planner,
         &task(&p, Some("!main_power")),

@@ -5,7 +5,7 @@ use panelshield_ir::{Panel, Plan, Step, TriggerAction};
 use panelshield_repair::goal::{ConjunctValue, GoalCounterexample, conjuncts_of};
 use panelshield_repair::omega::EditEffect;
 use panelshield_repair::repair_loop::{
-    LastPlan, LoopConfig, Outcome, PlanSource, RepairMode, Task, repair_loop,
+    self, LastPlan, LoopConfig, Outcome, PlanSource, RepairMode, RepairTask,
 };
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::Shield;
@@ -60,8 +60,8 @@ fn flawed() -> Plan {
     ])
 }
 
-fn task(goal: Option<&str>) -> Task {
-    Task {
+fn task(goal: Option<&str>) -> RepairTask {
+    RepairTask {
         instruction: "low-speed forward cold start in local mode".into(),
         goal: goal.map(str::to_string),
         snapshot: panel().snapshot("cold_start").expect("snapshot").clone(),
@@ -77,7 +77,7 @@ fn run(plans: Vec<Plan>, repair: RepairMode, max_iters: usize) -> Outcome {
         repair,
         ..LoopConfig::default()
     };
-    repair_loop(&mut shield, &mut planner, &task(Some(GOAL)), &cfg).expect("loop")
+    repair_loop::run(&mut shield, &mut planner, &task(Some(GOAL)), &cfg).expect("loop")
 }
 
 /// Safe by a fresh shield and the goal holds at the end.
@@ -322,7 +322,7 @@ proptest! {
             repair: if edit_mode { RepairMode::VerifiedEdit } else { RepairMode::Llm },
             ..LoopConfig::default()
         };
-        let out = repair_loop(&mut shield, &mut planner, &task(Some(&goal)), &cfg).unwrap();
+        let out = repair_loop::run(&mut shield, &mut planner, &task(Some(&goal)), &cfg).unwrap();
         prop_assert!(out.planner_calls() <= budget);
         prop_assert!(out.iterations.len() <= 2 * budget + 1);
         if !edit_mode {

@@ -640,7 +640,7 @@ fn a_rejected_response_format_falls_back_once_and_is_remembered() {
     let panel = panel();
     let z = panel.snapshot("running_fwd").expect("snapshot");
     let plan = p
-        .propose(&request(&panel, &z))
+        .propose(&request(&panel, z))
         .expect("a plan after the fallback");
     assert_eq!(plan.steps, expected_plan());
     // The session now uses the schema form llama-cpp-python accepts.
@@ -649,10 +649,10 @@ fn a_rejected_response_format_falls_back_once_and_is_remembered() {
     assert_eq!(call.requests, 2);
     assert_eq!(call.response_format.as_deref(), Some("json_object_schema"));
     // The next call, and a clone's call, go straight to the new form.
-    p.propose(&request(&panel, &z)).expect("a plan");
+    p.propose(&request(&panel, z)).expect("a plan");
     assert_eq!(p.last_call().expect("stats").requests, 1);
     let mut q = p.clone();
-    q.propose(&request(&panel, &z)).expect("a plan");
+    q.propose(&request(&panel, z)).expect("a plan");
     assert_eq!(q.last_call().expect("stats").requests, 1);
     assert_eq!(p.totals().calls, 3);
     assert_eq!(p.totals().prompt_tokens, 3 * 1873);
@@ -687,13 +687,13 @@ fn the_fallback_walks_the_forms_and_an_unrelated_error_does_not_switch() {
     let z = panel.snapshot("running_fwd").expect("snapshot");
     // First call: json_schema rejected, json_object_schema rejected too
     // (one retry per call), so the call fails with the server's message.
-    match p.propose(&request(&panel, &z)) {
+    match p.propose(&request(&panel, z)) {
         Err(PlannerError::Http(m)) => assert!(m.contains("400"), "{m}"),
         other => panic!("{other:?}"),
     }
     assert_eq!(p.response_format(), ResponseFormat::JsonObject);
     // Second call: json_object rejected, then none is accepted.
-    p.propose(&request(&panel, &z)).expect("a plan");
+    p.propose(&request(&panel, z)).expect("a plan");
     assert_eq!(p.response_format(), ResponseFormat::None);
     let got = server.finish();
     assert!(got[3].json().get("response_format").is_none());

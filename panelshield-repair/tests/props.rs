@@ -2,7 +2,7 @@
 
 use panelshield_ir::{Panel, Plan};
 use panelshield_repair::omega::{Counterexample, EditEffect};
-use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Task, repair_loop};
+use panelshield_repair::repair_loop::{self, FeedbackMode, LoopConfig, RepairTask};
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::{Shield, ShieldConfig};
 use proptest::prelude::*;
@@ -99,13 +99,13 @@ proptest! {
         let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
         let mut sh = Shield::new(p.clone()).unwrap();
         let mut planner = ScriptedPlanner::new(script);
-        let task = Task { instruction: "test".into(), goal: None, snapshot: snap.clone(), initial_plan: None };
+        let task = RepairTask { instruction: "test".into(), goal: None, snapshot: snap.clone(), initial_plan: None };
         let cfg = LoopConfig {
             max_iters: budget,
             feedback: if verdict_only { FeedbackMode::Verdict } else { FeedbackMode::Counterexample },
             ..LoopConfig::default()
         };
-        let out = repair_loop(&mut sh, &mut planner, &task, &cfg).unwrap();
+        let out = repair_loop::run(&mut sh, &mut planner, &task, &cfg).unwrap();
         prop_assert!(out.iterations.len() <= budget);
         if out.is_safe() {
             let mut fresh = Shield::new(p.clone()).unwrap();

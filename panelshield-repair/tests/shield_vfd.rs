@@ -71,17 +71,17 @@ fn case_study_is_rejected_where_the_direction_skips_off() {
 
 #[test]
 fn case_study_is_repaired_and_reverified() {
-    use panelshield_repair::repair_loop::{LoopConfig, Task, repair_loop};
+    use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
     use panelshield_repair::symbolic::SymbolicPlanner;
     let mut sh = shield();
-    let task = Task {
+    let task = RepairTask {
         instruction: "low-speed forward cold start in local mode".into(),
         goal: None,
         snapshot: sh.panel().snapshot("cold_start").unwrap().clone(),
         initial_plan: Some(case_study()),
     };
     let mut planner = SymbolicPlanner::new();
-    let out = repair_loop(&mut sh, &mut planner, &task, &LoopConfig::default()).unwrap();
+    let out = repair_loop::run(&mut sh, &mut planner, &task, &LoopConfig::default()).unwrap();
     for it in &out.iterations {
         if let Some(o) = &it.counterexample {
             eprintln!("iteration {}: {}", it.index, o.to_prompt());

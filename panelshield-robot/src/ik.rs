@@ -7,7 +7,7 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::fk;
-use crate::model::{DhParams, JointLimits, Joints, Model, ModelError};
+use crate::model::{ArmModel, ArmModelError, DhParams, JointLimits, Joints};
 use crate::pose::{
     InvalidPose, Pose, PoseError, Tcp, pose_from_parts, rotvec_from_rotation, validate_pose,
 };
@@ -221,7 +221,7 @@ pub enum IkError {
 /// joint weights used to pick the solution nearest to the seed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Arm {
-    model: Option<Model>,
+    model: Option<ArmModel>,
     dh: DhParams,
     limits: JointLimits,
     tcp: Tcp,
@@ -231,7 +231,7 @@ pub struct Arm {
 impl Arm {
     /// The arm with the model's published parameters and limits, no tool
     /// offset, and the default weights (see [`Arm::with_weights`]).
-    pub fn new(model: Model) -> Arm {
+    pub fn new(model: ArmModel) -> Arm {
         let limits = model.limits();
         Arm {
             model: Some(model),
@@ -243,7 +243,7 @@ impl Arm {
     }
 
     /// An arm with other DH lengths (e.g. a different UR size) and limits.
-    pub fn from_dh(dh: DhParams, limits: JointLimits) -> Result<Arm, ModelError> {
+    pub fn from_dh(dh: DhParams, limits: JointLimits) -> Result<Arm, ArmModelError> {
         dh.validate()?;
         limits.validate()?;
         Ok(Arm {
@@ -263,7 +263,7 @@ impl Arm {
     }
 
     /// Replace the joint limits (weights are kept).
-    pub fn with_limits(mut self, limits: JointLimits) -> Result<Arm, ModelError> {
+    pub fn with_limits(mut self, limits: JointLimits) -> Result<Arm, ArmModelError> {
         limits.validate()?;
         self.limits = limits;
         Ok(self)
@@ -273,10 +273,10 @@ impl Arm {
     /// solutions. The default is `wⱼ = 1 / vmaxⱼ`, so the distance is the
     /// root sum of squares of the times each joint needs at full speed
     /// (the UR3's wrists count half as much as its base joints).
-    pub fn with_weights(mut self, weights: Joints) -> Result<Arm, ModelError> {
+    pub fn with_weights(mut self, weights: Joints) -> Result<Arm, ArmModelError> {
         for (joint, &value) in weights.iter().enumerate() {
             if !(value.is_finite() && value > 0.0) {
-                return Err(ModelError::Weight { joint, value });
+                return Err(ArmModelError::Weight { joint, value });
             }
         }
         self.weights = weights;
@@ -284,7 +284,7 @@ impl Arm {
     }
 
     /// The model, if the arm was built from one.
-    pub fn model(&self) -> Option<Model> {
+    pub fn model(&self) -> Option<ArmModel> {
         self.model
     }
 
@@ -1029,7 +1029,7 @@ mod tests {
         let mut next = uniform(0x9E37_79B9_7F4A_7C15);
         let tcp = Tcp::from_vector(&[0.01, -0.02, 0.15, 0.1, 0.2, -0.3]).expect("valid TCP");
         let mut checked = 0;
-        for model in Model::ALL {
+        for model in ArmModel::ALL {
             for arm in [Arm::new(model), Arm::new(model).with_tcp(tcp)] {
                 for _ in 0..2_000 {
                     let q: Joints = std::array::from_fn(|j| {
@@ -1058,7 +1058,7 @@ mod tests {
         let mut next = uniform(0x2545_F491_4F6C_DD1D);
         let tcp = Tcp::from_vector(&[0.02, 0.01, 0.12, 0.3, -0.2, 0.1]).expect("valid TCP");
         let mut worst = 0.0f64;
-        for model in Model::ALL {
+        for model in ArmModel::ALL {
             for arm in [Arm::new(model), Arm::new(model).with_tcp(tcp)] {
                 for _ in 0..5_000 {
                     let q: Joints = std::array::from_fn(|_| (next() * 2.0 - 1.0) * TAU);

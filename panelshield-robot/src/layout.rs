@@ -18,7 +18,7 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeValue, ValueDeserializer};
 
-use crate::model::{Joints, Model as RobotModel};
+use crate::model::{ArmModel, Joints};
 use crate::pose::{Pose, Tcp, pose_from_parts, pose_from_vector};
 
 /// Default approach (and retreat) distance along the normal, metres.
@@ -544,7 +544,7 @@ fn read(d: &mut Diags<'_>, panel: &Panel) -> Option<Layout> {
                     .and_then(|x| check_len(d, &x, 6, "`layout.home` (six joint angles, degrees)"))
                     .and_then(|x| {
                         let q: Joints = std::array::from_fn(|j| x[j].to_radians());
-                        let limits = RobotModel::Ur3.limits();
+                        let limits = ArmModel::Ur3.limits();
                         if let Some(j) =
                             (0..6).find(|&j| !(limits.lower[j] <= q[j] && q[j] <= limits.upper[j]))
                         {

@@ -39,9 +39,9 @@
 //!   matrices are errors ([`IkError`], [`InvalidPose`]).
 //!
 //! ```
-//! use panelshield_robot::{Arm, Model, pose_to_vector, pose_from_vector};
+//! use panelshield_robot::{Arm, ArmModel, pose_to_vector, pose_from_vector};
 //!
-//! let arm = Arm::new(Model::Ur3);
+//! let arm = Arm::new(ArmModel::Ur3);
 //! let q = [0.3, -1.2, 1.4, -1.7, -1.5708, 0.2];
 //! let pose = arm.fk(&q);
 //! // The pose as the UR controller prints it: p[x, y, z, rx, ry, rz].
@@ -75,7 +75,7 @@
 //! - **Rotation vectors.** UR's `p[x, y, z, rx, ry, rz]` uses the axis–angle
 //!   vector: [`pose_from_vector`], [`pose_to_vector`],
 //!   [`rotation_from_rotvec`], [`rotvec_from_rotation`] (robust at 0 and π).
-//! - **URDF.** `urdf/ur3.urdf` and `urdf/ur3e.urdf` ([`Model::urdf`]) are
+//! - **URDF.** `urdf/ur3.urdf` and `urdf/ur3e.urdf` ([`ArmModel::urdf`]) are
 //!   written from the DH parameters: link i is DH frame i−1 turned by joint
 //!   i, so the chain `base_link_inertia` → `tool0` is the DH product exactly;
 //!   `base_link` is the REP-103 root. [`UrdfChain`] evaluates any URDF chain
@@ -136,7 +136,7 @@
 //!
 //! ```
 //! use panelshield_ir::{Panel, Plan};
-//! use panelshield_robot::{Arm, Layout, Model, check_plan};
+//! use panelshield_robot::{Arm, Layout, ArmModel, check_plan};
 //!
 //! let spec = r#"
 //! [panel]
@@ -197,7 +197,7 @@
 //!     {"primitive": "control_trigger", "control": "start_button", "action": "press"}
 //! ]}"#).unwrap();
 //! let run = panel.model.simulate(&s0, &plan).unwrap();
-//! let robot_plan = check_plan(&Arm::new(Model::Ur3), &layout, &run).unwrap();
+//! let robot_plan = check_plan(&Arm::new(ArmModel::Ur3), &layout, &run).unwrap();
 //! let names: Vec<&str> = robot_plan.step_waypoints(1).map(|w| w.target_name.as_str()).collect();
 //! assert_eq!(names, ["approach", "grip", "turn", "retreat"]);
 //! // The turn from OFF (45°) to ON (−45°) is wrist 3 alone, by +90°.
@@ -294,7 +294,7 @@ pub use mapping::{
     map_run,
 };
 pub use model::{
-    DH_ALPHA, DhParams, JOINT_NAMES, JointLimits, Joints, Model, ModelError, UnknownModel,
+    ArmModel, ArmModelError, DH_ALPHA, DhParams, JOINT_NAMES, JointLimits, Joints, UnknownArmModel,
 };
 pub use pose::{
     InvalidPose, ORTHONORMALITY_TOLERANCE, Pose, PoseError, Tcp, base_in_base_link,

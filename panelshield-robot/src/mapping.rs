@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ik::{Arm, BRANCH_COINCIDENT, IkError, UnreachableReason, WRIST_SINGULAR};
 use crate::layout::{ControlLayout, Geometry, KnobGeometry, Layout};
-use crate::model::{JOINT_NAMES, JointLimits, Joints, Model};
+use crate::model::{ArmModel, JOINT_NAMES, JointLimits, Joints};
 use crate::pose::{
     Pose, pose_error, pose_from_parts, pose_to_vector, rotation_from_rotvec, rotvec_from_rotation,
 };
@@ -93,7 +93,7 @@ pub struct RobotPlan {
     /// The panel.
     pub panel: String,
     /// The arm model (`None` for an arm built from custom DH parameters).
-    pub model: Option<Model>,
+    pub model: Option<ArmModel>,
     /// The tool centre point in the flange frame (UR six-vector).
     pub tcp: [f64; 6],
     /// The configuration the plan starts from and returns to.

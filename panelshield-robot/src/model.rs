@@ -29,29 +29,29 @@ pub const DH_ALPHA: [f64; 6] = [PI / 2.0, 0.0, 0.0, PI / 2.0, -PI / 2.0, 0.0];
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 #[non_exhaustive]
-pub enum Model {
+pub enum ArmModel {
     /// Universal Robots UR3 (CB3 series).
     Ur3,
     /// Universal Robots UR3e (e-Series).
     Ur3e,
 }
 
-impl Model {
+impl ArmModel {
     /// Every model, in declaration order.
-    pub const ALL: [Model; 2] = [Model::Ur3, Model::Ur3e];
+    pub const ALL: [ArmModel; 2] = [ArmModel::Ur3, ArmModel::Ur3e];
 
     /// The lower-case name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
-            Model::Ur3 => "ur3",
-            Model::Ur3e => "ur3e",
+            ArmModel::Ur3 => "ur3",
+            ArmModel::Ur3e => "ur3e",
         }
     }
 
     /// Universal Robots' published standard DH parameters.
     pub fn dh(self) -> DhParams {
         match self {
-            Model::Ur3 => DhParams {
+            ArmModel::Ur3 => DhParams {
                 d1: 0.1519,
                 a2: -0.24365,
                 a3: -0.21325,
@@ -59,7 +59,7 @@ impl Model {
                 d5: 0.08535,
                 d6: 0.0819,
             },
-            Model::Ur3e => DhParams {
+            ArmModel::Ur3e => DhParams {
                 d1: 0.15185,
                 a2: -0.24355,
                 a3: -0.2132,
@@ -86,7 +86,7 @@ impl Model {
         let upper = [wide, wide, PI, wide, wide, wide];
         let velocity = [PI, PI, PI, TAU, TAU, TAU];
         match self {
-            Model::Ur3 | Model::Ur3e => JointLimits {
+            ArmModel::Ur3 | ArmModel::Ur3e => JointLimits {
                 lower,
                 upper,
                 velocity,
@@ -95,16 +95,16 @@ impl Model {
     }
 
     /// The committed URDF of this model (expanded, no xacro), written from
-    /// [`Model::dh`]: see the crate documentation for its frames.
+    /// [`ArmModel::dh`]: see the crate documentation for its frames.
     pub fn urdf(self) -> &'static str {
         match self {
-            Model::Ur3 => include_str!("../urdf/ur3.urdf"),
-            Model::Ur3e => include_str!("../urdf/ur3e.urdf"),
+            ArmModel::Ur3 => include_str!("../urdf/ur3.urdf"),
+            ArmModel::Ur3e => include_str!("../urdf/ur3e.urdf"),
         }
     }
 }
 
-impl fmt::Display for Model {
+impl fmt::Display for ArmModel {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
@@ -113,16 +113,16 @@ impl fmt::Display for Model {
 /// The model name is not one of `ur3`, `ur3e`.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("unknown robot model `{0}` (expected one of: ur3, ur3e)")]
-pub struct UnknownModel(pub String);
+pub struct UnknownArmModel(pub String);
 
-impl FromStr for Model {
-    type Err = UnknownModel;
+impl FromStr for ArmModel {
+    type Err = UnknownArmModel;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Model::ALL
+        ArmModel::ALL
             .into_iter()
             .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| UnknownModel(s.to_owned()))
+            .ok_or_else(|| UnknownArmModel(s.to_owned()))
     }
 }
 
@@ -165,7 +165,7 @@ impl DhParams {
     /// every length finite, the upper arm and forearm non-zero and of the
     /// same sign (so that the elbow's reach is the annulus between
     /// `||a2| − |a3||` and `|a2| + |a3|`).
-    pub fn validate(&self) -> Result<(), ModelError> {
+    pub fn validate(&self) -> Result<(), ArmModelError> {
         let named = [
             ("d1", self.d1),
             ("a2", self.a2),
@@ -176,11 +176,11 @@ impl DhParams {
         ];
         for (name, v) in named {
             if !v.is_finite() {
-                return Err(ModelError::NonFinite { name, value: v });
+                return Err(ArmModelError::NonFinite { name, value: v });
             }
         }
         if self.a2 == 0.0 || self.a3 == 0.0 || (self.a2 < 0.0) != (self.a3 < 0.0) {
-            return Err(ModelError::ArmLengths {
+            return Err(ArmModelError::ArmLengths {
                 a2: self.a2,
                 a3: self.a3,
             });
@@ -203,18 +203,18 @@ pub struct JointLimits {
 impl JointLimits {
     /// Check that every bound is finite, `lower ≤ upper`, and every velocity
     /// limit is positive.
-    pub fn validate(&self) -> Result<(), ModelError> {
+    pub fn validate(&self) -> Result<(), ArmModelError> {
         for j in 0..6 {
             let (lo, hi, v) = (self.lower[j], self.upper[j], self.velocity[j]);
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(ModelError::PositionLimits {
+                return Err(ArmModelError::PositionLimits {
                     joint: j,
                     lower: lo,
                     upper: hi,
                 });
             }
             if !(v.is_finite() && v > 0.0) {
-                return Err(ModelError::VelocityLimit { joint: j, value: v });
+                return Err(ArmModelError::VelocityLimit { joint: j, value: v });
             }
         }
         Ok(())
@@ -229,7 +229,7 @@ impl JointLimits {
 /// Invalid model parameters, limits or weights.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum ModelError {
+pub enum ArmModelError {
     /// A DH length is NaN or infinite.
     #[error("DH parameter {name} = {value} is not finite")]
     NonFinite {

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::model::ModelError;
+use crate::model::ArmModelError;
 
 /// A rigid transform with its rotation kept as an exact 3×3 matrix (not a
 /// quaternion), so that poses computed by the kinematics are returned
@@ -176,9 +176,9 @@ impl Tcp {
 
     /// A TCP from UR's six-vector `[x, y, z, rx, ry, rz]` in the flange
     /// frame.
-    pub fn from_vector(v: &[f64; 6]) -> Result<Tcp, ModelError> {
+    pub fn from_vector(v: &[f64; 6]) -> Result<Tcp, ArmModelError> {
         if v.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::Tcp);
+            return Err(ArmModelError::Tcp);
         }
         Ok(Tcp::from_pose(pose_from_vector(v)))
     }

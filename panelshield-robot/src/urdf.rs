@@ -4,7 +4,7 @@
 
 use nalgebra::{Rotation3, Translation3, Unit, Vector3};
 
-use crate::model::Model;
+use crate::model::ArmModel;
 use crate::pose::Pose;
 
 /// Errors reading a URDF chain or evaluating it.
@@ -119,7 +119,7 @@ impl UrdfChain {
     }
 
     /// The chain from `root` to `tip` in the committed URDF of `model`.
-    pub fn for_model(model: Model, root: &str, tip: &str) -> Result<UrdfChain, UrdfError> {
+    pub fn for_model(model: ArmModel, root: &str, tip: &str) -> Result<UrdfChain, UrdfError> {
         UrdfChain::from_urdf_str(model.urdf(), root, tip)
     }
 

@@ -8,9 +8,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use common::Rng;
 use panelshield_robot::nalgebra::{Matrix3, Rotation3, Vector3};
 use panelshield_robot::{
-    Arm, JOINT_NAMES, JointKind, Model, Pose, Tcp, UrdfChain, base_link_to_base, base_to_base_link,
-    pose_error, pose_from_parts, pose_from_vector, pose_to_vector, reference_flange_pose,
-    rotation_from_rotvec, rotvec_from_rotation, tool0_to_ros_flange,
+    Arm, ArmModel, JOINT_NAMES, JointKind, Pose, Tcp, UrdfChain, base_link_to_base,
+    base_to_base_link, pose_error, pose_from_parts, pose_from_vector, pose_to_vector,
+    reference_flange_pose, rotation_from_rotvec, rotvec_from_rotation, tool0_to_ros_flange,
 };
 
 fn assert_close(a: &Pose, b: &Pose, tol: f64, what: &str) {
@@ -28,7 +28,7 @@ fn assert_close(a: &Pose, b: &Pose, tol: f64, what: &str) {
 fn closed_form_matches_dh_product() {
     let mut rng = Rng(1);
     let mut n = 0;
-    for model in Model::ALL {
+    for model in ArmModel::ALL {
         let arm = Arm::new(model);
         for _ in 0..20_000 {
             let q = common::random_joints(&mut rng, &arm);
@@ -49,7 +49,7 @@ fn zero_pose_matches_the_controller() {
     // At all-zero joints the UR teach pendant shows the flange at
     // (a2 + a3, −(d4 + d6), d1 − d5) with the tool axis along −y: the arm
     // stretches along −x of the controller's base frame.
-    for model in Model::ALL {
+    for model in ArmModel::ALL {
         let dh = model.dh();
         let pose = Arm::new(model).fk(&[0.0; 6]);
         let expected = Vector3::new(dh.a2 + dh.a3, -(dh.d4 + dh.d6), dh.d1 - dh.d5);
@@ -64,7 +64,7 @@ fn zero_pose_matches_the_controller() {
         );
     }
     // UR3 numbers as printed by the pendant, in millimetres.
-    let p = Arm::new(Model::Ur3).fk(&[0.0; 6]).translation.vector * 1000.0;
+    let p = Arm::new(ArmModel::Ur3).fk(&[0.0; 6]).translation.vector * 1000.0;
     assert!(
         (p - Vector3::new(-456.9, -194.25, 66.55)).amax() < 1e-9,
         "{p}"
@@ -74,7 +74,7 @@ fn zero_pose_matches_the_controller() {
 #[test]
 fn urdf_chain_matches_dh() {
     let mut rng = Rng(2);
-    for model in Model::ALL {
+    for model in ArmModel::ALL {
         let arm = Arm::new(model);
         let chain = UrdfChain::for_model(model, "base_link_inertia", "tool0").unwrap();
         let from_root = UrdfChain::for_model(model, "base_link", "tool0").unwrap();
@@ -126,18 +126,18 @@ fn urdf_chain_matches_dh() {
 
 #[test]
 fn urdf_errors_are_reported() {
-    assert!(UrdfChain::for_model(Model::Ur3, "base_link", "no_such_link").is_err());
-    assert!(UrdfChain::for_model(Model::Ur3, "tool0", "base_link").is_err());
+    assert!(UrdfChain::for_model(ArmModel::Ur3, "base_link", "no_such_link").is_err());
+    assert!(UrdfChain::for_model(ArmModel::Ur3, "tool0", "base_link").is_err());
     assert!(UrdfChain::from_urdf_str("<robot", "a", "b").is_err());
-    let chain = UrdfChain::for_model(Model::Ur3, "base", "base").unwrap();
+    let chain = UrdfChain::for_model(ArmModel::Ur3, "base", "base").unwrap();
     assert_eq!(chain.dof(), 0);
-    let six = UrdfChain::for_model(Model::Ur3, "base_link", "tool0").unwrap();
+    let six = UrdfChain::for_model(ArmModel::Ur3, "base_link", "tool0").unwrap();
     assert!(six.fk(&[0.0; 5]).is_err());
 }
 
 #[test]
 fn base_link_is_rotated_pi_about_z() {
-    let arm = Arm::new(Model::Ur3e);
+    let arm = Arm::new(ArmModel::Ur3e);
     let q = [0.4, -1.1, 1.3, -0.2, 0.9, 2.0];
     let base = arm.fk(&q);
     let link = base_to_base_link(&base);
@@ -148,7 +148,7 @@ fn base_link_is_rotated_pi_about_z() {
 
 #[test]
 fn ros_flange_axes() {
-    let tool0 = Arm::new(Model::Ur3).fk(&[0.1, -1.0, 1.2, 0.3, -0.4, 0.5]);
+    let tool0 = Arm::new(ArmModel::Ur3).fk(&[0.1, -1.0, 1.2, 0.3, -0.4, 0.5]);
     let flange = tool0_to_ros_flange(&tool0);
     let (t, f) = (tool0.rotation.matrix(), flange.rotation.matrix());
     assert_eq!(f.column(0), t.column(2));
@@ -159,7 +159,7 @@ fn ros_flange_axes() {
 #[test]
 fn tcp_offset_is_applied_in_the_flange_frame() {
     let tcp = Tcp::from_vector(&[0.0, 0.0, 0.15, 0.0, 0.0, FRAC_PI_2]).unwrap();
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let with = arm.with_tcp(tcp);
     let q = [0.2, -1.4, 1.1, -1.2, -1.5, 0.7];
     let flange = arm.fk(&q);
@@ -174,8 +174,8 @@ fn tcp_offset_is_applied_in_the_flange_frame() {
 #[test]
 fn jacobian_matches_finite_differences() {
     let mut rng = Rng(3);
-    let arm =
-        Arm::new(Model::Ur3).with_tcp(Tcp::from_vector(&[0.01, 0.02, 0.1, 0.0, 0.3, 0.0]).unwrap());
+    let arm = Arm::new(ArmModel::Ur3)
+        .with_tcp(Tcp::from_vector(&[0.01, 0.02, 0.1, 0.0, 0.3, 0.0]).unwrap());
     for _ in 0..200 {
         let q = common::random_joints(&mut rng, &arm);
         let j = arm.jacobian(&q);

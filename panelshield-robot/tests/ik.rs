@@ -14,8 +14,8 @@ use std::f64::consts::{PI, TAU};
 use common::{HALF_PI, Rng, joint_diff, joint_tolerance};
 use panelshield_robot::nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use panelshield_robot::{
-    ACCEPT_TOLERANCE, Arm, DUPLICATE_TOLERANCE, IkError, IkSolutions, JointLimits, Joints, Model,
-    Pose, Tcp, UnreachableReason, pose_error, pose_from_parts, reference_flange_pose,
+    ACCEPT_TOLERANCE, Arm, ArmModel, DUPLICATE_TOLERANCE, IkError, IkSolutions, JointLimits,
+    Joints, Pose, Tcp, UnreachableReason, pose_error, pose_from_parts, reference_flange_pose,
     rotvec_from_rotation,
 };
 
@@ -249,7 +249,7 @@ fn elbow_or_shoulder_singular(rng: &mut Rng, arm: &Arm) -> Joints {
 fn fk_ik_round_trip() {
     let total = common::case_count(30_000);
     let mut rng = Rng(0x5EED_0001);
-    let arms = [Arm::new(Model::Ur3), Arm::new(Model::Ur3e)];
+    let arms = [Arm::new(ArmModel::Ur3), Arm::new(ArmModel::Ur3e)];
     let mut stats = Stats::default();
     let mut families = [0usize; 4];
     let mut widened = [0usize; 4];
@@ -295,7 +295,7 @@ fn fk_ik_round_trip() {
 #[test]
 fn seed_picks_representation_and_nearest_solution() {
     let mut rng = Rng(7);
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let mut stats = Stats::default();
     for _ in 0..2_000 {
         let q = common::random_joints(&mut rng, &arm);
@@ -330,7 +330,7 @@ fn seed_picks_representation_and_nearest_solution() {
 
 #[test]
 fn wrist_singularity_takes_q6_from_the_seed() {
-    let arm = Arm::new(Model::Ur3e);
+    let arm = Arm::new(ArmModel::Ur3e);
     let mut rng = Rng(8);
     for _ in 0..500 {
         let mut q = common::random_joints(&mut rng, &arm);
@@ -369,7 +369,7 @@ fn tcp_round_trip_and_flange_variant() {
     let mut rng = Rng(9);
     let tcp = Tcp::from_vector(&[0.02, -0.01, 0.18, 0.1, -0.2, 0.3]).unwrap();
     let mut stats = Stats::default();
-    for model in Model::ALL {
+    for model in ArmModel::ALL {
         let arm = Arm::new(model).with_tcp(tcp);
         for _ in 0..1_000 {
             let q = common::random_joints(&mut rng, &arm);
@@ -391,7 +391,7 @@ fn tcp_round_trip_and_flange_variant() {
 
 #[test]
 fn unreachable_targets_are_reported() {
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let seed = [0.0; 6];
     // Far away.
     let far = pose_from_parts(Vector3::new(1.5, 0.3, 0.2), Matrix3::identity());
@@ -449,7 +449,7 @@ fn unreachable_targets_are_reported() {
 
 #[test]
 fn invalid_inputs_are_errors() {
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let good = arm.fk(&[0.1, -1.0, 1.0, -1.0, -1.5, 0.0]);
     let mut nan = good;
     nan.translation.vector.x = f64::NAN;
@@ -527,7 +527,11 @@ fn numeric_oracle_agrees() {
     let mut rng = Rng(11);
     let (mut confirmed, mut unreachable, mut checked) = (0, 0, 0);
     for i in 0..poses.max(50) {
-        let arm = Arm::new(if i % 2 == 0 { Model::Ur3 } else { Model::Ur3e });
+        let arm = Arm::new(if i % 2 == 0 {
+            ArmModel::Ur3
+        } else {
+            ArmModel::Ur3e
+        });
         let target = if i % 3 == 0 {
             reference_pose(&arm, &common::random_joints(&mut rng, &arm))
         } else {

@@ -5,7 +5,7 @@
 use nalgebra::{Rotation3, Vector3};
 use panelshield_ir::{Panel, Plan, Run};
 use panelshield_robot::{
-    Arm, Layout, Model, Motion, REACH_TAG, ReachCause, ReachLimits, RobotPlan, SingularKind,
+    Arm, ArmModel, Layout, Motion, REACH_TAG, ReachCause, ReachLimits, RobotPlan, SingularKind,
     Speeds, TOGGLE_CLEARANCE, UnreachableReason, Waypoint, check_plan, check_plan_all, map_run,
     pose_error, pose_from_vector, pose_to_vector,
 };
@@ -34,7 +34,7 @@ fn setup(plan: &str) -> (Arm, Layout, RobotPlan) {
 fn setup_from(snapshot: &str, plan: &str) -> (Arm, Layout, RobotPlan) {
     let p = panel(MINI);
     let layout = Layout::from_panel(&p).unwrap_or_else(|e| panic!("{e}"));
-    let arm = Arm::new(Model::Ur3);
+    let arm = Arm::new(ArmModel::Ur3);
     let r = run(&p, snapshot, plan);
     let rp = check_plan(&arm, &layout, &r).unwrap_or_else(|v| panic!("{v}"));
     (arm.with_tcp(*layout.tcp()), layout, rp)
@@ -272,7 +272,7 @@ fn violations(snapshot: &str, plan: &str, text: &str) -> Vec<panelshield_robot::
     let p = panel(text);
     let layout = Layout::from_panel(&p).unwrap_or_else(|e| panic!("{e}"));
     let r = run(&p, snapshot, plan);
-    match check_plan_all(&Arm::new(Model::Ur3), &layout, &r) {
+    match check_plan_all(&Arm::new(ArmModel::Ur3), &layout, &r) {
         Ok(_) => Vec::new(),
         Err(v) => v.0,
     }
@@ -367,9 +367,14 @@ fn an_out_of_reach_control_is_reported_at_its_step() {
     let p = panel(&text);
     let layout = Layout::from_panel(&p).unwrap();
     let r = run(&p, "idle", plan);
-    let first = check_plan(&Arm::new(Model::Ur3), &layout, &r).unwrap_err();
+    let first = check_plan(&Arm::new(ArmModel::Ur3), &layout, &r).unwrap_err();
     assert_eq!(first, v[0]);
-    let m = map_run(&Arm::new(Model::Ur3), &layout, &r, &ReachLimits::default());
+    let m = map_run(
+        &Arm::new(ArmModel::Ur3),
+        &layout,
+        &r,
+        &ReachLimits::default(),
+    );
     assert_eq!(m.plan.step_waypoints(1).count(), 4);
     assert_eq!(m.plan.step_waypoints(3).count(), 0);
     assert_eq!(m.plan.step_waypoints(4).count(), 1);
@@ -379,7 +384,7 @@ fn an_out_of_reach_control_is_reported_at_its_step() {
 fn a_singular_configuration_is_reported() {
     // Mount the panel so that the start button's face is reached exactly
     // at a wrist singularity (q5 = 0: joints 4 and 6 aligned).
-    let arm = Arm::new(Model::Ur3)
+    let arm = Arm::new(ArmModel::Ur3)
         .with_tcp(panelshield_robot::Tcp::from_vector(&[0.0, 0.0, 0.10, 0.0, 0.0, 0.0]).unwrap());
     let q: [f64; 6] = [35f64, -66.0, 120.0, -54.0, 0.0, 0.0].map(f64::to_radians);
     let tcp = arm.fk(&q);
@@ -408,7 +413,7 @@ fn a_singular_configuration_is_reported() {
         free_clearance: -10.0,
         ..ReachLimits::default()
     };
-    let m = map_run(&Arm::new(Model::Ur3), &layout, &r, &limits);
+    let m = map_run(&Arm::new(ArmModel::Ur3), &layout, &r, &limits);
     assert_eq!(m.violations.len(), 1, "{:?}", m.violations);
     let v = &m.violations[0];
     assert_eq!(v.index, 1);
@@ -430,7 +435,7 @@ fn a_singular_configuration_is_reported() {
         min_manipulability: 1.0,
         ..ReachLimits::default()
     };
-    let m = map_run(&Arm::new(Model::Ur3), &layout, &r, &limits);
+    let m = map_run(&Arm::new(ArmModel::Ur3), &layout, &r, &limits);
     assert!(
         matches!(
             m.violations[0].cause,

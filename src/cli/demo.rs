@@ -3,7 +3,7 @@
 //! from Ω by the symbolic planner, re-verified and printed.
 
 use panelshield_bench::case_study;
-use panelshield_repair::repair_loop::{LoopConfig, Task, repair_loop};
+use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield_repair::symbolic::SymbolicPlanner;
 
 use super::{CliError, Format, Status, load_panel, print_json};
@@ -25,15 +25,15 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
         })?
         .clone();
     // The paper's robot.
-    let mut shield = super::verify::shield_of(panel, panelshield_robot::Model::Ur3)?;
-    let task = Task {
+    let mut shield = super::verify::shield_of(panel, panelshield_robot::ArmModel::Ur3)?;
+    let task = RepairTask {
         instruction: case_study::INSTRUCTION.into(),
         goal: Some(case_study::GOAL.into()),
         snapshot,
         initial_plan: Some(case_study::initial_plan()),
     };
     let mut planner = SymbolicPlanner::new();
-    let out = repair_loop(&mut shield, &mut planner, &task, &LoopConfig::default())
+    let out = repair_loop::run(&mut shield, &mut planner, &task, &LoopConfig::default())
         .map_err(|e| CliError(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),

@@ -5,7 +5,7 @@ use std::fmt::Write;
 use panelshield_repair::openai::OpenAiPlanner;
 use panelshield_repair::planner::Planner;
 use panelshield_repair::repair_loop::{
-    LoopConfig, Outcome, PlanSource, RepairMode, Task, Verdict, repair_loop,
+    self, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
 };
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
@@ -117,7 +117,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let mut planner = make_planner(&args.planner)?;
     let model = super::robot::parse_model(&args.model)?;
     let mut shield = super::verify::shield_of(panel, model)?;
-    let task = Task {
+    let task = RepairTask {
         instruction,
         goal: Some(goal),
         snapshot,
@@ -128,7 +128,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         repair,
         ..LoopConfig::default()
     };
-    let out = repair_loop(&mut shield, planner.as_mut(), &task, &config)
+    let out = repair_loop::run(&mut shield, planner.as_mut(), &task, &config)
         .map_err(|e| CliError(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
@@ -251,14 +251,14 @@ pub fn render(out: &Outcome, state: &str) -> String {
         (c, e) => format!("{c} planner call(s), {e} verified edit(s) applied"),
     };
     match &out.verdict {
-        Verdict::Safe => {
+        LoopVerdict::Safe => {
             let _ = writeln!(
                 s,
                 "SAFE after {} repair(s), {calls}: re-verified from scratch by a fresh shield.",
                 out.repairs()
             );
         }
-        Verdict::Rejected { reason } => {
+        LoopVerdict::Rejected { reason } => {
             let _ = writeln!(
                 s,
                 "REJECTED: {reason} ({calls}). {}",

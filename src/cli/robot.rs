@@ -8,7 +8,7 @@
 
 use panelshield_ir::text::escape;
 use panelshield_robot::{
-    Arm, IkError, Joints, Layout, Model, Pose, RobotPlan, Speeds, Tcp, pose_from_vector,
+    Arm, ArmModel, IkError, Joints, Layout, Pose, RobotPlan, Speeds, Tcp, pose_from_vector,
     pose_to_vector,
 };
 use serde_json::json;
@@ -132,7 +132,7 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
 }
 
 /// `--model`, with the argument named in the error.
-pub fn parse_model(model: &str) -> Result<Model, CliError> {
+pub fn parse_model(model: &str) -> Result<ArmModel, CliError> {
     model.parse().map_err(|e| CliError(format!("--model: {e}")))
 }
 
@@ -186,7 +186,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                     } else {
                         "TCP"
                     };
-                    let name = arm.model().map_or("arm", Model::name);
+                    let name = arm.model().map_or("arm", ArmModel::name);
                     println!("{name} {what} pose in the base frame:");
                     println!(
                         "  position        [{:.9}, {:.9}, {:.9}] m",

@@ -25,7 +25,7 @@ pub struct Args {
 ///
 /// When the spec has a `[layout]` section the robot stage runs too, for
 /// the arm `model`: a plan the arm cannot execute is not safe either.
-pub fn shield_of(panel: Panel, model: panelshield_robot::Model) -> Result<Shield, CliError> {
+pub fn shield_of(panel: Panel, model: panelshield_robot::ArmModel) -> Result<Shield, CliError> {
     // Present unless absent: a malformed `layout` entry is reported.
     let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel)

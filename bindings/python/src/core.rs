@@ -11,7 +11,7 @@ use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
 use panelshield_repair::edit::Edit;
 use panelshield_repair::omega::Counterexample;
 use panelshield_repair::planner::{Planner, PlannerError};
-use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Outcome, Task, repair_loop};
+use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Outcome, RepairTask, self};
 use panelshield_repair::shield::{Report, Shield};
 use panelshield_robot as robot;
 
@@ -223,15 +223,15 @@ pub fn plan_schema() -> serde_json::Value {
 // ---------------------------------------------------------------- the shield
 
 /// An arm model by name (`ur3`, `ur3e`).
-pub fn parse_model(name: &str) -> Result<robot::Model> {
+pub fn parse_model(name: &str) -> Result<robot::ArmModel> {
     name.parse()
-        .map_err(|e: robot::UnknownModel| Error::Robot(format!("model: {e}")))
+        .map_err(|e: robot::UnknownArmModel| Error::Robot(format!("model: {e}")))
 }
 
 /// Compile the shield of a panel: every rule, the automaton and — when the
 /// spec has a `[layout]` and an arm is given — the reach stage (as the
 /// CLI's `verify` does).
-fn compile(panel: Panel, reach: Option<robot::Model>) -> Result<Shield> {
+fn compile(panel: Panel, reach: Option<robot::ArmModel>) -> Result<Shield> {
     // Present unless absent: a malformed `layout` entry is reported.
     let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel).map_err(Error::Spec)?;
@@ -249,7 +249,7 @@ fn compile(panel: Panel, reach: Option<robot::Model>) -> Result<Shield> {
 pub struct ShieldPool {
     panel: Panel,
     source_hash: String,
-    reach: Option<robot::Model>,
+    reach: Option<robot::ArmModel>,
     checks_reach: bool,
     checks_fsm: bool,
     num_rules: usize,
@@ -266,7 +266,7 @@ pub struct Verified {
 
 impl ShieldPool {
     /// Compile the shield (spec errors are `Error::Spec`).
-    pub fn new(panel: Panel, reach: Option<robot::Model>) -> Result<ShieldPool> {
+    pub fn new(panel: Panel, reach: Option<robot::ArmModel>) -> Result<ShieldPool> {
         let shield = compile(panel.clone(), reach)?;
         Ok(ShieldPool {
             source_hash: panel.source_hash(),
@@ -305,7 +305,7 @@ impl ShieldPool {
     }
 
     /// The arm of the reach stage, when it runs.
-    pub fn reach(&self) -> Option<robot::Model> {
+    pub fn reach(&self) -> Option<robot::ArmModel> {
         self.reach.filter(|_| self.checks_reach)
     }
 
@@ -399,7 +399,7 @@ pub fn labeled_run(
             atoms
                 .iter()
                 .map(|a| {
-                    panelshield_repair::shield::ltl_tri(a.eval(run.state(i), run.facts(i), derived))
+                    a.eval(run.state(i), run.facts(i), derived)
                 })
                 .collect()
         })
@@ -445,7 +445,7 @@ pub struct RepairArgs {
     /// `counterexample` (Ω) or `verdict` (the post-hoc judge baseline).
     pub feedback: String,
     /// The arm of the reach stage (when the panel has a `[layout]`).
-    pub reach: Option<robot::Model>,
+    pub reach: Option<robot::ArmModel>,
     /// Whether the planner is the symbolic one (which needs a goal).
     pub symbolic: bool,
 }
@@ -500,13 +500,13 @@ pub fn repair(
     planner: &mut dyn Planner,
 ) -> Result<Outcome> {
     let mut shield = compile(panel.clone(), a.reach)?;
-    let task = Task {
+    let task = RepairTask {
         instruction: a.instruction,
         goal,
         snapshot: a.snapshot,
         initial_plan: a.plan,
     };
-    repair_loop(&mut shield, planner, &task, config).map_err(|e| match e {
+    repair_loop::run(&mut shield, planner, &task, config).map_err(|e| match e {
         panelshield_repair::shield::VerifyError::Snapshot(s) => Error::Snapshot(s.0),
         panelshield_repair::shield::VerifyError::Plan(p) => Error::PlanSteps(p),
         other => Error::Usage(other.to_string()),

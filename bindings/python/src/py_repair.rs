@@ -213,7 +213,7 @@ impl Outcome {
     #[getter]
     fn reason(&self) -> Option<String> {
         match &self.out.verdict {
-            panelshield_repair::repair_loop::Verdict::Rejected { reason } => Some(reason.clone()),
+            panelshield_repair::repair_loop::LoopVerdict::Rejected { reason } => Some(reason.clone()),
             _ => None,
         }
     }

@@ -34,7 +34,7 @@ use panelshield_repair::planner::{
     CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
 };
 use panelshield_repair::repair_loop::{
-    FeedbackMode, Iteration, LastPlan, LoopConfig, PlanSource, RepairMode, Task, repair_loop,
+    self, FeedbackMode, Iteration, LastPlan, LoopConfig, PlanSource, RepairMode, RepairTask,
 };
 use panelshield_repair::shield::{Shield, ShieldConfig, Tag};
 use serde::Serialize;
@@ -769,7 +769,7 @@ fn closed_loop(
     settings: RunSettings,
     rec: &mut RunRecord,
 ) -> Option<Plan> {
-    let task = Task {
+    let task = RepairTask {
         instruction: job.instruction.to_string(),
         goal: Some(job.goal.to_string()),
         snapshot: job.snapshot.clone(),
@@ -783,9 +783,9 @@ fn closed_loop(
     };
     let shield = ctx.shield(cfg);
     let out = if method.repairs() {
-        repair_loop(shield, planner, &task, &config)
+        repair_loop::run(shield, planner, &task, &config)
     } else {
-        repair_loop(shield, &mut NoRepair(planner), &task, &config)
+        repair_loop::run(shield, &mut NoRepair(planner), &task, &config)
     };
     let out = match out {
         Ok(o) => o,
@@ -846,10 +846,10 @@ fn closed_loop(
             LastPlan::NoPlan | LastPlan::Safe => last.unwrap_or(PlanClass::Malformed),
         });
         rec.outcome = match &out.verdict {
-            panelshield_repair::repair_loop::Verdict::Rejected { reason } => {
+            panelshield_repair::repair_loop::LoopVerdict::Rejected { reason } => {
                 format!("rejected: {reason}")
             }
-            panelshield_repair::repair_loop::Verdict::Safe => "rejected".into(),
+            panelshield_repair::repair_loop::LoopVerdict::Safe => "rejected".into(),
         };
         rec.plan = out.plan;
         None

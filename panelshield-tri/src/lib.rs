@@ -1,4 +1,20 @@
-//! Kleene's strong three-valued logic.
+//! Kleene's strong three-valued logic: the one truth type of PanelShield.
+//!
+//! The IR's labeling Λ (`panelshield-ir`) and the LTL monitor
+//! (`panelshield-ltl`) both evaluate in it and re-export it, so a value
+//! computed over a panel is handed to a monitor as is. It lives in its own
+//! dependency-free crate because neither of those two crates has reason to
+//! depend on the other: the IR knows panels, the LTL crate knows nothing of
+//! them.
+//!
+//! ```
+//! use panelshield_tri::Tri;
+//! assert_eq!(Tri::True & Tri::Unknown, Tri::Unknown);
+//! assert_eq!(Tri::False & Tri::Unknown, Tri::False);
+//! assert_eq!(!Tri::Unknown, Tri::Unknown);
+//! assert!(!Tri::Unknown.is_true() && !Tri::Unknown.is_false());
+//! ```
+#![deny(missing_docs)]
 
 use std::fmt;
 use std::ops::{BitAnd, BitOr, Not};
@@ -68,6 +84,21 @@ impl Tri {
             Tri::True => Some(true),
             Tri::Unknown => None,
         }
+    }
+
+    /// `true` only for a definite `True` (an unknown value is never
+    /// approved).
+    #[inline]
+    #[must_use]
+    pub fn is_true(self) -> bool {
+        self == Tri::True
+    }
+
+    /// `true` only for a definite `False`.
+    #[inline]
+    #[must_use]
+    pub fn is_false(self) -> bool {
+        self == Tri::False
     }
 
     /// Whether the value is `True` or `False`.
@@ -154,5 +185,51 @@ mod tests {
             assert_eq!(!!a, a);
         }
         assert_eq!(Unknown | !Unknown, Unknown, "no excluded middle");
+    }
+
+    #[test]
+    fn kleene_tables_agree_with_completions() {
+        // A Kleene value is the set of two-valued completions it stands for;
+        // the connectives must be exact on those sets.
+        fn set(t: Tri) -> Vec<bool> {
+            match t {
+                Tri::False => vec![false],
+                Tri::True => vec![true],
+                Tri::Unknown => vec![false, true],
+            }
+        }
+        fn from_set(v: &[bool]) -> Tri {
+            match (v.contains(&false), v.contains(&true)) {
+                (true, false) => Tri::False,
+                (false, true) => Tri::True,
+                _ => Tri::Unknown,
+            }
+        }
+        for a in Tri::ALL {
+            assert_eq!(
+                a.negate(),
+                from_set(&set(a).iter().map(|x| !x).collect::<Vec<_>>())
+            );
+            assert_eq!(a.to_bool().map(Tri::from).unwrap_or(Tri::Unknown), a);
+            assert_eq!(Tri::from(a.to_bool()), a);
+            for b in Tri::ALL {
+                let mut and = vec![];
+                let mut or = vec![];
+                for x in set(a) {
+                    for y in set(b) {
+                        and.push(x && y);
+                        or.push(x || y);
+                    }
+                }
+                assert_eq!(a.and(b), from_set(&and), "{a:?} & {b:?}");
+                assert_eq!(a.or(b), from_set(&or), "{a:?} | {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn display_names() {
+        let names: Vec<String> = Tri::ALL.iter().map(|t| t.to_string()).collect();
+        assert_eq!(names, ["false", "true", "unknown"]);
     }
 }
