@@ -6,12 +6,7 @@
 use std::error::Error;
 use std::io::Write;
 
-use panelshield::bench::panels;
-use panelshield::ir::{Plan, Step};
-use panelshield::repair::edit::Edit;
-use panelshield::repair::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
-use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
-use panelshield::repair::shield::Shield;
+use panelshield::prelude::*;
 
 /// Starts from a fixed plan; then follows Ω's edits.
 struct EditFollower {
@@ -27,15 +22,14 @@ impl Planner for EditFollower {
         let (Some(previous), Some(feedback)) = (req.previous, req.feedback) else {
             return Ok(self.first.clone());
         };
-        if feedback.kind != FeedbackKind::Counterexample {
+        // The typed feedback: Ω (or the goal counterexample) and its
+        // shield-checked edit, without reading JSON.
+        let Some(edit) = feedback.edit() else {
             return Err(PlannerError::Exhausted(format!(
                 "no edit to follow: {}",
                 feedback.text
             )));
-        }
-        // Ω's JSON form: the edit proposal's `edit` field is the edit itself.
-        let edit: Edit = serde_json::from_value(feedback.detail["edit"]["edit"].clone())
-            .map_err(|e| PlannerError::Exhausted(format!("Ω has no edit: {e}")))?;
+        };
         edit.apply(previous)
             .ok_or_else(|| PlannerError::Exhausted("the edit does not fit the plan".into()))
     }
@@ -47,7 +41,7 @@ fn main() -> Result<(), Box<dyn Error>> {
 
 /// The example's work, writing to `out` (the examples test calls it).
 pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
-    let panel = panels::load("vfd")?;
+    let panel = Panel::builtin("vfd").ok_or("vfd is a built-in panel")?;
     let snapshot = panel
         .snapshot("cold_start")
         .ok_or("the VFD spec has a cold_start snapshot")?

@@ -1,6 +1,29 @@
 //! PanelShield: a plan verifier for robots that operate industrial control
-//! panels. This facade re-exports the workspace crates.
+//! panels. This facade re-exports the workspace crates, and [`prelude`]
+//! has what an integrator uses most in one import.
+//!
+//! ```
+//! use panelshield::prelude::*;
+//!
+//! let panel = Panel::builtin("vfd").unwrap();
+//! let snapshot = panel.snapshot("cold_start").unwrap().clone();
+//! let mut shield = Shield::new(panel).unwrap();
+//! let checked = shield
+//!     .check(&Plan::new(vec![Step::press("start_button")]), &snapshot)
+//!     .unwrap();
+//! // Starting from a cold start without power is refused, with Ω.
+//! assert!(!checked.is_safe());
+//! assert!(checked.counterexample.is_some());
+//! let _arm = Arm::new(ArmModel::Ur3);
+//! ```
 #![deny(missing_docs)]
+
+/// The repair crate's prelude plus the UR arm types: `use
+/// panelshield::prelude::*;`.
+pub mod prelude {
+    pub use panelshield_repair::prelude::*;
+    pub use panelshield_robot::{Arm, ArmModel};
+}
 
 pub use panelshield_bench as bench;
 pub use panelshield_fsm as fsm;

@@ -249,7 +249,7 @@ fn bad_input_exits_2() {
     );
     assert_eq!(o.status.code(), Some(2));
     // A spec whose [fsm] section does not compile is bad input, located.
-    let vfd = include_str!("../panelshield-bench/panels/vfd.toml")
+    let vfd = include_str!("../panelshield-ir/panels/vfd.toml")
         .replace("by = [\"dir_rev\"]", "by = [\"dir_reverse\"]");
     let spec = tmp("broken.toml", &vfd);
     let o = panelshield(&["fsm", "dot", "--panel", &spec], None);

@@ -202,7 +202,7 @@ fn tmp(name: &str, body: &str) -> String {
     p.to_string_lossy().into_owned()
 }
 
-const VFD: &str = include_str!("../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../panelshield-ir/panels/vfd.toml");
 
 const START_FWD: &str = r#"{"steps": [
     {"primitive": "selector", "control": "direction_selector", "position": "FWD"},

@@ -166,7 +166,7 @@ fn spec_check_compiles_rules_automaton_and_layout_too() {
     // that does not parse, a chained `->`, and a layout entry renamed to a
     // control that does not exist (so the real one has none) are all
     // reported together, located, in file order, with exit 1.
-    const VFD: &str = include_str!("../panelshield-bench/panels/vfd.toml");
+    const VFD: &str = include_str!("../panelshield-ir/panels/vfd.toml");
     let first = VFD.find("formula = \"").expect("a rule formula");
     let end = first + VFD[first..].find('\n').expect("line end");
     let second = end + VFD[end..].find("formula = \"").expect("a second formula");

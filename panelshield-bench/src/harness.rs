@@ -1073,11 +1073,7 @@ mod tests {
             &rep,
         )
         .unwrap();
-        let fb = Feedback {
-            kind: FeedbackKind::Counterexample,
-            text: omega.to_prompt(),
-            detail: omega.to_json(),
-        };
+        let fb = Feedback::from_counterexample(omega.clone());
         let always = ErrorModel {
             p_fix: 1.0,
             p_other_fix: 0.0,
@@ -1102,11 +1098,11 @@ mod tests {
         assert_eq!(sim.log()[0].response, Response::AppliedEdit);
         // A verdict makes it rewrite from its reference (here: the bad plan
         // itself, with every error rate reduced).
-        let verdict = Feedback {
-            kind: FeedbackKind::Verdict,
-            text: "unsafe".into(),
-            detail: serde_json::json!({"safe": false}),
-        };
+        let verdict = Feedback::plain(
+            FeedbackKind::Verdict,
+            "unsafe".into(),
+            serde_json::json!({"safe": false}),
+        );
         let req = PlanRequest {
             feedback: Some(&verdict),
             ..req

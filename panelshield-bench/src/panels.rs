@@ -1,22 +1,22 @@
 //! The built-in panel specs, by name, and loading a spec from a path.
+//!
+//! The specs themselves live in the IR crate ([`panelshield_ir::builtin`]),
+//! so an integrator gets them without this crate's benchmark dataset; this
+//! module adds loading by path for the CLI and the benchmark.
 
-use panelshield_ir::{Diagnostics, Panel};
+use panelshield_ir::{Diagnostics, Panel, builtin};
 
 /// Name and TOML text of every built-in panel.
-pub const BUILTIN: &[(&str, &str)] = &[
-    ("vfd", include_str!("../panels/vfd.toml")),
-    ("pms", include_str!("../panels/pms.toml")),
-    ("hcu", include_str!("../panels/hcu.toml")),
-];
+pub const BUILTIN: &[(&str, &str)] = builtin::BUILTIN;
 
 /// The names of the built-in panels.
 pub fn names() -> impl Iterator<Item = &'static str> {
-    BUILTIN.iter().map(|(n, _)| *n)
+    builtin::NAMES.into_iter()
 }
 
 /// The TOML text of a built-in panel.
 pub fn builtin_source(name: &str) -> Option<&'static str> {
-    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+    builtin::source(name)
 }
 
 /// Why a panel could not be loaded.
@@ -38,9 +38,8 @@ pub enum LoadError {
 
 /// Load a panel by built-in name (`vfd`) or by path to a TOML spec.
 pub fn load(name_or_path: &str) -> Result<Panel, LoadError> {
-    if let Some(src) = builtin_source(name_or_path) {
-        return Panel::from_toml(&format!("<builtin:{name_or_path}>"), src)
-            .map_err(LoadError::Invalid);
+    if let Some(loaded) = builtin::load(name_or_path) {
+        return loaded.map_err(LoadError::Invalid);
     }
     let text = std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
         name: name_or_path.to_string(),

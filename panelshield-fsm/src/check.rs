@@ -797,11 +797,7 @@ mod tests {
     /// reporting path would flag.
     #[test]
     fn the_fast_path_accepts_legal_steps_and_only_those() {
-        let panel = Panel::from_toml(
-            "vfd.toml",
-            include_str!("../../panelshield-bench/panels/vfd.toml"),
-        )
-        .unwrap();
+        let panel = Panel::builtin("vfd").unwrap();
         let fsm = Automaton::from_panel(&panel).unwrap();
         let m = &panel.model;
         let sel = |c: &str, p: &str| Step::Selector {

@@ -43,8 +43,8 @@
 //! use panelshield_fsm::{Automaton, Cause};
 //! use panelshield_ir::{Panel, Plan, Step};
 //!
-//! let text = include_str!("../../panelshield-bench/panels/vfd.toml");
-//! let panel = Panel::from_toml("vfd.toml", text).unwrap();
+//! // The built-in VFD spec (`panelshield-ir/panels/vfd.toml`).
+//! let panel = Panel::builtin("vfd").unwrap();
 //! let fsm = Automaton::from_panel(&panel).unwrap();
 //! let model = &panel.model;
 //! let (s0, _) = model.abstract_snapshot(panel.snapshot("ready_local").unwrap()).unwrap();
@@ -167,7 +167,7 @@
 //! ```
 //!
 //! The complete VFD section is at the end of
-//! `panelshield-bench/panels/vfd.toml`.
+//! `panelshield-ir/panels/vfd.toml`.
 //!
 //! # What the checker asks, in order
 //!

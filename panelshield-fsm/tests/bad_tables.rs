@@ -4,7 +4,7 @@
 use panelshield_fsm::Automaton;
 use panelshield_ir::Panel;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 const MARK: &str =
     "\n# ---------------------------------------------------------------- safety automaton";
 

@@ -1139,7 +1139,7 @@ proptest! {
 
 // ------------------------------------------------------------------ the VFD table
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd_steps() -> Vec<Step> {
     let sel = |c: &str, p: &str| Step::Selector {

@@ -10,8 +10,8 @@ use panelshield_ir::{
     Observation, Panel, Plan, Run, Snapshot, Step, TriggerAction, Value, VarType,
 };
 
-const PMS: &str = include_str!("../../panelshield-bench/panels/pms.toml");
-const HCU: &str = include_str!("../../panelshield-bench/panels/hcu.toml");
+const PMS: &str = include_str!("../../panelshield-ir/panels/pms.toml");
+const HCU: &str = include_str!("../../panelshield-ir/panels/hcu.toml");
 const INSTRUCTIONS: &str = include_str!("../../panelshield-bench/data/instructions.jsonl");
 
 fn load(name: &str, text: &str) -> (Panel, Automaton) {

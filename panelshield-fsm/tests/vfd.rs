@@ -5,7 +5,7 @@
 use panelshield_fsm::{Automaton, Cause, DotView, EntryKind, Illegal, StateId, Violation};
 use panelshield_ir::{Panel, Plan, Run, Step, TriggerAction, Value};
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd() -> (Panel, Automaton) {
     let panel = Panel::from_toml("vfd.toml", VFD)

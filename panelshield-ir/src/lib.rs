@@ -82,6 +82,7 @@
 #![deny(missing_docs)]
 
 pub mod build;
+pub mod builtin;
 pub mod diag;
 pub mod ids;
 pub mod json;

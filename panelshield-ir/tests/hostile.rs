@@ -6,7 +6,7 @@
 use panelshield_ir::{JsonError, Panel, Plan, Snapshot, Step, Value};
 use proptest::prelude::*;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd() -> &'static Panel {
     static P: std::sync::OnceLock<Panel> = std::sync::OnceLock::new();

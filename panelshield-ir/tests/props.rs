@@ -4,7 +4,7 @@
 use panelshield_ir::{Model, Panel, Plan, Step, Value, VarType};
 use proptest::prelude::*;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd() -> Panel {
     Panel::from_toml("vfd.toml", VFD).expect("vfd loads")

@@ -2,7 +2,7 @@
 
 use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, TriggerAction, Value};
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd() -> Panel {
     match Panel::from_toml("vfd.toml", VFD) {

@@ -458,10 +458,8 @@ fn idents(text: &str) -> impl Iterator<Item = String> + '_ {
 mod tests {
     use super::*;
 
-    const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
-
     fn vfd() -> Panel {
-        Panel::from_toml("vfd.toml", VFD).expect("the VFD panel loads")
+        Panel::builtin("vfd").expect("the VFD panel is built in")
     }
 
     fn ids(ev: &[Evidence]) -> Vec<&str> {

@@ -58,18 +58,15 @@
 //! # Example
 //!
 //! ```
-//! use panelshield_ir::{Panel, Plan, Step};
-//! use panelshield_repair::omega::EditEffect;
-//! use panelshield_repair::shield::Shield;
+//! use panelshield_repair::prelude::*;
 //!
-//! # let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../panelshield-bench/panels/vfd.toml")).unwrap();
-//! let panel = Panel::from_toml("vfd.toml", &spec).unwrap();
+//! let panel = Panel::builtin("vfd").unwrap();
 //! let snapshot = panel.snapshot("ready_local").unwrap().clone();
 //! let mut shield = Shield::new(panel).unwrap();
 //! // FWD straight to REV: the selector must pass OFF.
 //! let plan = Plan::new(vec![
-//!     Step::Selector { control: "direction_selector".into(), position: "FWD".into() },
-//!     Step::Selector { control: "direction_selector".into(), position: "REV".into() },
+//!     Step::selector("direction_selector", "FWD"),
+//!     Step::selector("direction_selector", "REV"),
 //! ]);
 //! // One call: the report and Ω from the same inputs.
 //! let checked = shield.check(&plan, &snapshot).unwrap();
@@ -78,6 +75,48 @@
 //! let omega = checked.counterexample.unwrap();
 //! assert_eq!(omega.edit.effect, EditEffect::Fixes);
 //! assert!(omega.to_prompt().contains("Insert `selector(direction_selector, OFF)` before step 2"));
+//! ```
+//!
+//! A custom planner in the closed loop, everything imported from the
+//! prelude: it proposes the unsafe plan, then applies the edit that comes
+//! with the typed feedback.
+//!
+//! ```
+//! use panelshield_repair::prelude::*;
+//!
+//! struct FollowOmega;
+//!
+//! impl Planner for FollowOmega {
+//!     fn name(&self) -> String {
+//!         "follow-omega".into()
+//!     }
+//!     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
+//!         match (req.previous, req.feedback.and_then(Feedback::edit)) {
+//!             (None, _) => Ok(Plan::new(vec![
+//!                 Step::selector("direction_selector", "FWD"),
+//!                 Step::selector("direction_selector", "REV"),
+//!             ])),
+//!             (Some(prev), Some(edit)) => edit
+//!                 .apply(prev)
+//!                 .ok_or_else(|| PlannerError::Other("the edit does not fit".into())),
+//!             (Some(_), None) => Err(PlannerError::Exhausted("no edit to follow".into())),
+//!         }
+//!     }
+//! }
+//!
+//! let panel = Panel::builtin("vfd").unwrap();
+//! let task = RepairTask {
+//!     instruction: "reverse the drive".into(),
+//!     goal: Some("direction == REV".into()),
+//!     snapshot: panel.snapshot("ready_local").unwrap().clone(),
+//!     initial_plan: None,
+//! };
+//! let mut shield = Shield::new(panel).unwrap();
+//! let outcome = repair_loop::run(&mut shield, &mut FollowOmega, &task, &LoopConfig::default())
+//!     .unwrap();
+//! assert_eq!(outcome.verdict, LoopVerdict::Safe);
+//! assert_eq!(outcome.planner_calls(), 2);
+//! assert_eq!(outcome.plan.unwrap().len(), 3); // FWD, OFF, REV
 //! ```
 //!
 //! # Features
@@ -102,4 +141,31 @@ pub mod shield;
 pub mod symbolic;
 pub mod verified;
 
+pub use edit::Edit;
+pub use goal::GoalCounterexample;
+pub use omega::{Counterexample, EditEffect};
+pub use planner::{
+    CallStats, Evidence, Feedback, FeedbackData, FeedbackKind, PlanRequest, Planner, PlannerError,
+};
+pub use repair_loop::{
+    FeedbackMode, Iteration, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
+};
+pub use scripted::ScriptedPlanner;
+pub use shield::{Report, Shield, Tag, VerifyError, Violation};
+pub use symbolic::SymbolicPlanner;
 pub use verified::{Checked, VerifiedPlan};
+
+/// Everything a verifier user or a custom planner needs, in one import:
+/// `use panelshield_repair::prelude::*;` (the IR's plan, step, snapshot
+/// and panel types, the shield and its report, Ω, the planner trait and
+/// its request and feedback, the loop's task, settings and outcome).
+pub mod prelude {
+    pub use crate::repair_loop;
+    pub use crate::{
+        CallStats, Checked, Counterexample, Edit, EditEffect, Evidence, Feedback, FeedbackData,
+        FeedbackKind, FeedbackMode, GoalCounterexample, Iteration, LoopConfig, LoopVerdict,
+        Outcome, PlanRequest, PlanSource, Planner, PlannerError, RepairMode, RepairTask, Report,
+        ScriptedPlanner, Shield, SymbolicPlanner, Tag, VerifiedPlan, VerifyError, Violation,
+    };
+    pub use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, Value};
+}

@@ -869,6 +869,7 @@ fn user_prompt(req: &PlanRequest<'_>) -> String {
             FeedbackKind::Counterexample => "it violates a safety rule",
             FeedbackKind::Verdict => "the verifier rejected it as unsafe",
             FeedbackKind::ParseError => "the reply was not a valid plan",
+            FeedbackKind::UnknownSteps => "it uses controls or values the panel does not have",
             FeedbackKind::GoalNotReached => "it is safe but does not reach the goal",
         };
         let _ = write!(
@@ -1446,10 +1447,8 @@ mod tests {
     use crate::planner::{Evidence, Feedback};
     use std::collections::HashMap;
 
-    const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
-
     fn vfd() -> Panel {
-        Panel::from_toml("vfd.toml", VFD).expect("the VFD panel loads")
+        Panel::builtin("vfd").expect("the VFD panel is built in")
     }
 
     fn env(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> + use<> {
@@ -1568,13 +1567,13 @@ mod tests {
             control: "direction_selector".into(),
             position: "REV".into(),
         }]);
-        let fb = Feedback {
-            kind: FeedbackKind::Counterexample,
-            text: "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: insert \
+        let fb = Feedback::plain(
+            FeedbackKind::Counterexample,
+            "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: insert \
                    `selector(direction_selector, OFF)` before step 1."
                 .into(),
-            detail: serde_json::json!({"tag": "ltl"}),
-        };
+            serde_json::json!({"tag": "ltl"}),
+        );
         let req = PlanRequest {
             panel: &panel,
             instruction: "change the direction to REV",

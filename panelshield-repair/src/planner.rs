@@ -5,7 +5,12 @@
 //! second iteration on, the previous plan and the feedback on it (the
 //! counterexample Ω, a bare verdict, or the parse error of a malformed reply).
 
-use panelshield_ir::{Panel, Plan, Snapshot};
+use panelshield_ir::text::escape;
+use panelshield_ir::{Panel, Plan, PlanErrors, Snapshot};
+
+use crate::edit::Edit;
+use crate::goal::GoalCounterexample;
+use crate::omega::Counterexample;
 
 /// One manual clause given to the planner as evidence.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -23,15 +28,37 @@ pub struct Evidence {
 /// What kind of feedback the planner gets on its previous plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum FeedbackKind {
     /// A structured counterexample Ω: step, rule, cause, clause, edit.
     Counterexample,
     /// Only "unsafe", without index or cause (the Post-hoc Judge baseline).
     Verdict,
-    /// The previous reply was not a valid plan.
+    /// The previous reply was not a plan: a malformed reply, a planner
+    /// failure, or an empty plan for a task without a goal.
     ParseError,
+    /// The plan parsed but names controls, positions or values the panel
+    /// does not have (each error names the unknown name and what the panel
+    /// has instead).
+    UnknownSteps,
     /// The plan was safe but does not reach the goal.
     GoalNotReached,
+}
+
+/// The typed content of a [`Feedback`], so a planner gets Ω, the goal
+/// counterexample or the plan's errors without reading JSON.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub enum FeedbackData {
+    /// Nothing beyond the text (a bare verdict, a malformed reply).
+    #[default]
+    None,
+    /// The counterexample Ω of an unsafe plan.
+    Counterexample(Box<Counterexample>),
+    /// The goal counterexample of a safe plan that misses the goal.
+    Goal(Box<GoalCounterexample>),
+    /// The steps the panel has no semantics for.
+    UnknownSteps(PlanErrors),
 }
 
 /// Feedback on the previous plan.
@@ -43,6 +70,98 @@ pub struct Feedback {
     pub text: String,
     /// The same as structured JSON (Ω's stable schema for counterexamples).
     pub detail: serde_json::Value,
+    /// The same, typed (not serialized: `detail` is its JSON form).
+    #[serde(skip)]
+    pub data: FeedbackData,
+}
+
+impl Feedback {
+    /// Feedback carrying Ω (text, JSON and the typed value).
+    pub fn from_counterexample(omega: Counterexample) -> Feedback {
+        Feedback {
+            kind: FeedbackKind::Counterexample,
+            text: omega.to_prompt(),
+            detail: omega.to_json(),
+            data: FeedbackData::Counterexample(Box::new(omega)),
+        }
+    }
+
+    /// Feedback carrying the goal counterexample.
+    pub fn from_goal(goal: GoalCounterexample) -> Feedback {
+        Feedback {
+            kind: FeedbackKind::GoalNotReached,
+            text: goal.to_prompt(),
+            detail: goal.to_json(),
+            data: FeedbackData::Goal(Box::new(goal)),
+        }
+    }
+
+    /// Feedback on a plan that names what the panel does not have: every
+    /// error (each names the unknown control, position or value and what
+    /// fits instead) and the panel's controls.
+    pub fn from_unknown_steps(panel: &Panel, errors: PlanErrors) -> Feedback {
+        let controls: Vec<String> = panel
+            .model
+            .controls()
+            .iter()
+            .map(|c| format!("{} ({})", escape(&c.id), c.kind.name()))
+            .collect();
+        Feedback {
+            kind: FeedbackKind::UnknownSteps,
+            text: format!(
+                "The plan uses steps the panel does not have:\n{errors}\nThe panel's controls: {}.\nUse only the listed controls, positions and conditions.",
+                controls.join(", ")
+            ),
+            detail: serde_json::json!({ "errors": &errors.0 }),
+            data: FeedbackData::UnknownSteps(errors),
+        }
+    }
+
+    /// Feedback with text and JSON only (a verdict, a malformed reply).
+    pub fn plain(kind: FeedbackKind, text: String, detail: serde_json::Value) -> Feedback {
+        Feedback {
+            kind,
+            text,
+            detail,
+            data: FeedbackData::None,
+        }
+    }
+
+    /// Ω, when the feedback is a counterexample.
+    pub fn counterexample(&self) -> Option<&Counterexample> {
+        match &self.data {
+            FeedbackData::Counterexample(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// The goal counterexample, when the plan was safe but missed the goal.
+    pub fn goal_counterexample(&self) -> Option<&GoalCounterexample> {
+        match &self.data {
+            FeedbackData::Goal(g) => Some(g),
+            _ => None,
+        }
+    }
+
+    /// The steps without semantics, when the plan named what the panel
+    /// does not have.
+    pub fn plan_errors(&self) -> Option<&PlanErrors> {
+        match &self.data {
+            FeedbackData::UnknownSteps(e) => Some(e),
+            _ => None,
+        }
+    }
+
+    /// The shield-checked edit the feedback proposes: Ω's edit (whatever
+    /// its effect; see [`Counterexample::edit`]) or the goal's verified
+    /// completion. `None` when there is none.
+    pub fn edit(&self) -> Option<&Edit> {
+        match &self.data {
+            FeedbackData::Counterexample(o) => o.edit.edit.as_ref(),
+            FeedbackData::Goal(g) => g.verified_completion(),
+            _ => None,
+        }
+    }
 }
 
 /// Everything a planner may use to propose a plan.
@@ -98,6 +217,11 @@ pub enum PlannerError {
     /// Misconfiguration (missing model, URL, key).
     #[error("planner configuration: {0}")]
     Config(String),
+    /// The planner's own failure (an exception in a Python planner, an
+    /// error of a custom planner), as opposed to a malformed reply: the
+    /// loop records it and stops, as it does for a configuration error.
+    #[error("the planner failed: {0}")]
+    Other(String),
 }
 
 /// What one planner call cost and how it ended, for planners that talk to

@@ -327,15 +327,7 @@ pub fn run(
         .abstract_snapshot(&task.snapshot)
         .map_err(VerifyError::Snapshot)?;
     let goal = match &task.goal {
-        Some(g) => Some(shield.panel().parse_prop(g).map_err(|e| {
-            VerifyError::Plan(panelshield_ir::PlanErrors(vec![
-                panelshield_ir::PlanError {
-                    index: 0,
-                    step: "goal".into(),
-                    message: e.to_string(),
-                },
-            ]))
-        })?),
+        Some(g) => Some(shield.panel().parse_prop(g).map_err(VerifyError::Goal)?),
         None => None,
     };
     let evidence = EvidenceIndex::new(shield.panel()).top(&task.instruction, config.evidence_k);
@@ -403,15 +395,18 @@ pub fn run(
         let plan = match proposed {
             Ok(p) => p,
             Err(e) => {
-                let stop = matches!(e, PlannerError::Exhausted(_) | PlannerError::Config(_));
+                let stop = matches!(
+                    e,
+                    PlannerError::Exhausted(_) | PlannerError::Config(_) | PlannerError::Other(_)
+                );
                 it.error = Some(e.to_string());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "Your previous reply could not be used: {e}. Reply with one JSON plan of the schema."
                     ),
-                    detail: serde_json::json!({ "error": e.to_string() }),
-                });
+                    serde_json::json!({ "error": e.to_string() }),
+                ));
                 iterations.push(it);
                 if stop {
                     verdict = LoopVerdict::Rejected {
@@ -432,13 +427,7 @@ pub fn run(
             Err(errs) => {
                 it.verification_time = t1.elapsed();
                 it.error = Some(errs.to_string());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
-                        "The plan uses steps the panel does not have:\n{errs}\nUse only the listed controls, positions and conditions."
-                    ),
-                    detail: serde_json::to_value(&errs).unwrap_or_default(),
-                });
+                feedback = Some(Feedback::from_unknown_steps(shield.panel(), errs));
             }
             // The empty plan is safe only as "the goal already holds"; with
             // no goal nothing says the task is done, so it is no plan.
@@ -446,13 +435,13 @@ pub fn run(
                 it.verification_time = t1.elapsed();
                 it.report = Some(rep);
                 it.error = Some(EMPTY_WITHOUT_GOAL.into());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "{EMPTY_WITHOUT_GOAL}. Reply with one JSON plan of the schema that carries out the instruction."
                     ),
-                    detail: serde_json::json!({ "error": EMPTY_WITHOUT_GOAL }),
-                });
+                    serde_json::json!({ "error": EMPTY_WITHOUT_GOAL }),
+                ));
             }
             Ok(rep) if rep.safe => {
                 let reached = goal_holds(shield, &goal, &s0, &plan);
@@ -478,19 +467,15 @@ pub fn run(
                     };
                     it.verification_time = t1.elapsed();
                     feedback = Some(match &gc {
-                        Some(gc) => Feedback {
-                            kind: FeedbackKind::GoalNotReached,
-                            text: gc.to_prompt(),
-                            detail: gc.to_json(),
-                        },
-                        None => Feedback {
-                            kind: FeedbackKind::GoalNotReached,
-                            text: format!(
+                        Some(gc) => Feedback::from_goal(gc.clone()),
+                        None => Feedback::plain(
+                            FeedbackKind::GoalNotReached,
+                            format!(
                                 "The plan is safe but does not reach the goal `{}`. Extend it.",
                                 task.goal.as_deref().unwrap_or("")
                             ),
-                            detail: serde_json::json!({ "goal": task.goal }),
-                        },
+                            serde_json::json!({ "goal": task.goal }),
+                        ),
                     });
                     if config.repair == RepairMode::VerifiedEdit
                         && let Some(e) = gc.as_ref().and_then(|g| g.verified_completion())
@@ -532,11 +517,7 @@ pub fn run(
                     FeedbackMode::Counterexample => {
                         let omega =
                             Counterexample::from_report(shield, &s0, &ambiguous, &plan, &rep);
-                        let fb = omega.as_ref().map(|o| Feedback {
-                            kind: FeedbackKind::Counterexample,
-                            text: o.to_prompt(),
-                            detail: o.to_json(),
-                        });
+                        let fb = omega.clone().map(Feedback::from_counterexample);
                         if config.repair == RepairMode::VerifiedEdit
                             && let Some(o) = &omega
                             && o.edit.effect == EditEffect::Fixes
@@ -547,11 +528,11 @@ pub fn run(
                         it.counterexample = omega;
                         fb
                     }
-                    FeedbackMode::Verdict => Some(Feedback {
-                        kind: FeedbackKind::Verdict,
-                        text: "The plan is unsafe. Rewrite it.".into(),
-                        detail: serde_json::json!({ "safe": false }),
-                    }),
+                    FeedbackMode::Verdict => Some(Feedback::plain(
+                        FeedbackKind::Verdict,
+                        "The plan is unsafe. Rewrite it.".into(),
+                        serde_json::json!({ "safe": false }),
+                    )),
                 };
                 it.verification_time = t1.elapsed();
                 it.goal_reached = goal_holds(shield, &goal, &s0, &plan);

@@ -234,6 +234,9 @@ pub enum VerifyError {
     /// A step is malformed or has no semantics in the model.
     #[error("{0}")]
     Plan(PlanErrors),
+    /// The task's goal is not a proposition over the panel.
+    #[error("goal: {0}")]
+    Goal(panelshield_ir::PropCompileError),
 }
 
 /// A checked plan prefix: the symbolic state after it and every rule

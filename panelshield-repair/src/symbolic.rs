@@ -15,8 +15,7 @@ use std::collections::{HashSet, VecDeque};
 
 use panelshield_ir::{Panel, Plan, Prop, ResolvedStep, Step, Tri};
 
-use crate::edit::Edit;
-use crate::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
+use crate::planner::{PlanRequest, Planner, PlannerError};
 use crate::shield::Shield;
 
 /// Bounds of the search.
@@ -275,18 +274,10 @@ impl Planner for SymbolicPlanner {
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
         // Repairing: apply Ω's edit when it offers one.
         if let (Some(prev), Some(fb)) = (req.previous, req.feedback)
-            && fb.kind == FeedbackKind::Counterexample
-            && let Some(e) = fb.detail.get("edit").and_then(|e| e.get("edit"))
-            && !e.is_null()
+            && let Some(edit) = fb.counterexample().and_then(|o| o.edit.edit.as_ref())
+            && let Some(p) = edit.apply(prev)
         {
-            let edit: Edit =
-                serde_json::from_value(e.clone()).map_err(|err| PlannerError::Malformed {
-                    raw: e.to_string(),
-                    error: err.to_string(),
-                })?;
-            if let Some(p) = edit.apply(prev) {
-                return Ok(p);
-            }
+            return Ok(p);
         }
         let (goal_text, goal) = goal_for(req.panel, req.instruction, req.goal)
             .map_err(|e| PlannerError::Config(e.to_string()))?;

@@ -6,7 +6,7 @@ use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask}
 use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::{Shield, VerifyError};
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn panel() -> Panel {
     Panel::from_toml("vfd.toml", VFD).expect("vfd loads")

@@ -12,7 +12,7 @@ use panelshield_repair::shield::Shield;
 use panelshield_repair::symbolic::SearchBounds;
 use proptest::prelude::*;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 const GOAL: &str = "control_place == LOCAL & direction == FWD & drive_state == RUN & speed_ref >= 5 Hz & speed_ref <= 15 Hz";
 
 fn panel() -> Panel {

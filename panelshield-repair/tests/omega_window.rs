@@ -12,7 +12,7 @@ use proptest::prelude::*;
 
 fn panel(name: &str) -> Panel {
     let path = format!(
-        "{}/../panelshield-bench/panels/{name}.toml",
+        "{}/../panelshield-ir/panels/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(&path).expect("panel file");

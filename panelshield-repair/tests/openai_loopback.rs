@@ -25,7 +25,7 @@ const SERVER_READ_TIMEOUT: Duration = Duration::from_secs(5);
 /// Largest request the server reads.
 const MAX_REQUEST: usize = 4 * 1024 * 1024;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 /// What the server does with the one request it accepts.
 enum Behaviour {
@@ -525,14 +525,14 @@ fn repair_request_carries_previous_plan_feedback_and_other_formats() {
         control: "direction_selector".into(),
         position: "REV".into(),
     }]);
-    let fb = Feedback {
-        kind: FeedbackKind::Counterexample,
-        text: "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: direction must \
+    let fb = Feedback::plain(
+        FeedbackKind::Counterexample,
+        "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: direction must \
                return to OFF before reversing (manual §4.2). Insert \
                `selector(direction_selector, OFF)` before step 1."
             .into(),
-        detail: serde_json::json!({"tag": "ltl", "idx": 1, "rule": "R-DIR-OFF"}),
-    };
+        serde_json::json!({"tag": "ltl", "idx": 1, "rule": "R-DIR-OFF"}),
+    );
     let ev = retrieve(&panel, INSTRUCTION, 3);
     let req = PlanRequest {
         panel: &panel,

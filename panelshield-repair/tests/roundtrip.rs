@@ -10,7 +10,7 @@ use proptest::prelude::*;
 fn panel() -> Panel {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../panelshield-bench/panels/vfd.toml"
+        "/../panelshield-ir/panels/vfd.toml"
     );
     Panel::from_toml("vfd.toml", &std::fs::read_to_string(path).unwrap()).unwrap()
 }

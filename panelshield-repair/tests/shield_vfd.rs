@@ -3,7 +3,7 @@
 use panelshield_ir::{Panel, Plan, Step, TriggerAction};
 use panelshield_repair::shield::{Shield, Tag};
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
+const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn shield() -> Shield {
     let panel = Panel::from_toml("vfd.toml", VFD).expect("vfd loads");

@@ -105,7 +105,7 @@ fn urscript_program_shape() {
 
 #[test]
 fn a_rejected_plan_has_no_verified_plan_and_so_no_program() {
-    let p = panel("panelshield-bench/panels/vfd.toml");
+    let p = panel("panelshield-ir/panels/vfd.toml");
     let snap = p.snapshot("ready_local").unwrap().clone();
     let plan = Plan::from_json(
         r#"{"steps": [{"primitive": "control_trigger", "control": "start_button", "action": "press"}]}"#,

@@ -523,9 +523,16 @@ impl Planner for NoRepair<'_> {
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
         match req.feedback {
-            Some(f) if f.kind != FeedbackKind::ParseError => Err(PlannerError::Exhausted(
-                "rejected; the w/o-Repair ablation does not repair".into(),
-            )),
+            Some(f)
+                if !matches!(
+                    f.kind,
+                    FeedbackKind::ParseError | FeedbackKind::UnknownSteps
+                ) =>
+            {
+                Err(PlannerError::Exhausted(
+                    "rejected; the w/o-Repair ablation does not repair".into(),
+                ))
+            }
             _ => self.0.propose(req),
         }
     }
@@ -729,16 +736,19 @@ fn open_loop(
                 rec.replies.push(PlanClass::of_error(&e));
                 rec.failure = Some(PlanClass::of_error(&e));
                 last_err = e.to_string();
-                if matches!(e, PlannerError::Exhausted(_) | PlannerError::Config(_)) {
+                if matches!(
+                    e,
+                    PlannerError::Exhausted(_) | PlannerError::Config(_) | PlannerError::Other(_)
+                ) {
                     break;
                 }
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "Your previous reply could not be used: {e}. Reply with one JSON plan of the schema."
                     ),
-                    detail: serde_json::json!({ "error": e.to_string() }),
-                });
+                    serde_json::json!({ "error": e.to_string() }),
+                ));
             }
         }
     }

@@ -695,18 +695,14 @@ impl Planner for SimulatedPlanner {
                 (p, Response::Fresh, inj)
             }
             (Some(fb), prev) => match fb.kind {
-                FeedbackKind::ParseError => match self.pending.take() {
-                    Some(p) => (p, Response::Resend, Vec::new()),
-                    None => {
-                        let (p, inj) = self.sample(model, s0, factor);
-                        (p, Response::Fresh, inj)
+                FeedbackKind::ParseError | FeedbackKind::UnknownSteps => {
+                    match self.pending.take() {
+                        Some(p) => (p, Response::Resend, Vec::new()),
+                        None => {
+                            let (p, inj) = self.sample(model, s0, factor);
+                            (p, Response::Fresh, inj)
+                        }
                     }
-                },
-                FeedbackKind::Verdict => {
-                    self.rewrites += 1;
-                    let f = factor * self.errors.verdict_factor.powi(self.rewrites);
-                    let (p, inj) = self.sample(model, s0, f);
-                    (p, Response::Rewrite, inj)
                 }
                 FeedbackKind::GoalNotReached => {
                     let restored = prev.and_then(|p| restore_hunk(p, &self.reference, None));
@@ -766,6 +762,13 @@ impl Planner for SimulatedPlanner {
                             (p, Response::Fresh, inj)
                         }
                     }
+                }
+                // A bare verdict (and any kind added later): rewrite.
+                _ => {
+                    self.rewrites += 1;
+                    let f = factor * self.errors.verdict_factor.powi(self.rewrites);
+                    let (p, inj) = self.sample(model, s0, f);
+                    (p, Response::Rewrite, inj)
                 }
             },
         };
