@@ -11,8 +11,10 @@ use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
 use panelshield_repair::edit::Edit;
 use panelshield_repair::omega::Counterexample;
 use panelshield_repair::planner::{Planner, PlannerError};
-use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Outcome, RepairTask, self};
-use panelshield_repair::shield::{Report, Shield};
+use panelshield_repair::repair_loop::{
+    self, FeedbackMode, LoopConfig, Outcome, RepairMode, RepairTask,
+};
+use panelshield_repair::shield::{Report, Shield, VerifyError};
 use panelshield_robot as robot;
 
 /// Why a call failed: each variant becomes one Python exception type.
@@ -262,6 +264,8 @@ pub struct Verified {
     pub report: Report,
     /// Ω, `None` when safe.
     pub omega: Option<Counterexample>,
+    /// Which checks ran, as the CLI's `verify` JSON `checked`.
+    pub checked: serde_json::Value,
 }
 
 impl ShieldPool {
@@ -333,16 +337,25 @@ impl ShieldPool {
 }
 
 fn verify_with(shield: &mut Shield, plan: &Plan, snapshot: &Snapshot) -> Result<Verified> {
-    let (s0, amb) = shield
-        .panel()
-        .model
-        .abstract_snapshot(snapshot)
-        .map_err(|e| Error::Snapshot(e.0))?;
-    let report = shield
-        .verify_from(&s0, &amb, plan)
-        .map_err(Error::PlanSteps)?;
-    let omega = Counterexample::from_report(shield, &s0, &amb, plan, &report);
-    Ok(Verified { report, omega })
+    // One call: the report and Ω from the same inputs.
+    let checked = shield.check(plan, snapshot).map_err(verify_error)?;
+    Ok(Verified {
+        report: checked.report,
+        omega: checked.counterexample,
+        checked: serde_json::json!({
+            "ltl_rules": shield.config().ltl.then(|| shield.num_rules()),
+            "fsm": shield.config().fsm && shield.checks_fsm(),
+            "reach": shield.checks_reach(),
+        }),
+    })
+}
+
+fn verify_error(e: VerifyError) -> Error {
+    match e {
+        VerifyError::Snapshot(s) => Error::Snapshot(s.0),
+        VerifyError::Plan(p) => Error::PlanSteps(p),
+        other => Error::Usage(other.to_string()),
+    }
 }
 
 /// The JSON document of a verification, with the keys of the CLI's
@@ -359,6 +372,7 @@ pub fn verified_json(
         "spec_hash": pool.source_hash(),
         "state": state,
         "steps": plan_len,
+        "checked": v.checked,
         "violations": v.report.violations,
         "ambiguous": v.report.ambiguous,
         "counterexample": v.omega,
@@ -398,9 +412,7 @@ pub fn labeled_run(
         .map(|i| {
             atoms
                 .iter()
-                .map(|a| {
-                    a.eval(run.state(i), run.facts(i), derived)
-                })
+                .map(|a| a.eval(run.state(i), run.facts(i), derived))
                 .collect()
         })
         .collect();
@@ -444,6 +456,9 @@ pub struct RepairArgs {
     pub max_iters: usize,
     /// `counterexample` (Ω) or `verdict` (the post-hoc judge baseline).
     pub feedback: String,
+    /// `llm` (the planner writes every repair) or `edit` (shield-verified
+    /// edits applied by the loop), as the CLI's `--repair`.
+    pub repair: String,
     /// The arm of the reach stage (when the panel has a `[layout]`).
     pub reach: Option<robot::ArmModel>,
     /// Whether the planner is the symbolic one (which needs a goal).
@@ -466,6 +481,12 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
             )));
         }
     };
+    let repair = RepairMode::from_name(&a.repair).ok_or_else(|| {
+        Error::Usage(format!(
+            "unknown repair `{}`; expected \"llm\" or \"edit\"",
+            a.repair
+        ))
+    })?;
     let goal = match &a.goal {
         Some(g) => {
             panel
@@ -486,6 +507,7 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
         LoopConfig {
             max_iters: a.max_iters,
             feedback,
+            repair,
             ..LoopConfig::default()
         },
     ))
@@ -506,11 +528,7 @@ pub fn repair(
         snapshot: a.snapshot,
         initial_plan: a.plan,
     };
-    repair_loop::run(&mut shield, planner, &task, config).map_err(|e| match e {
-        panelshield_repair::shield::VerifyError::Snapshot(s) => Error::Snapshot(s.0),
-        panelshield_repair::shield::VerifyError::Plan(p) => Error::PlanSteps(p),
-        other => Error::Usage(other.to_string()),
-    })
+    repair_loop::run(&mut shield, planner, &task, config).map_err(verify_error)
 }
 
 /// The planner error for a reply that is not a plan.
@@ -518,10 +536,16 @@ pub fn malformed(raw: String, error: String) -> PlannerError {
     PlannerError::Malformed { raw, error }
 }
 
-/// The planner error that ends the loop (an exception in a Python
-/// planner, or a planner with nothing to propose).
+/// The planner error that ends the loop because the planner has nothing
+/// (more) to propose (a Python planner returned `None`).
 pub fn exhausted(why: String) -> PlannerError {
     PlannerError::Exhausted(why)
+}
+
+/// The planner's own failure (an exception in a Python planner): recorded
+/// and ends the loop, distinct from a malformed reply.
+pub fn planner_failed(why: String) -> PlannerError {
+    PlannerError::Other(why)
 }
 
 // ---------------------------------------------------------------- LTL

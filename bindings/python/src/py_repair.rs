@@ -86,7 +86,9 @@ fn feedback_kind(k: panelshield_repair::planner::FeedbackKind) -> &'static str {
         K::Counterexample => "counterexample",
         K::Verdict => "verdict",
         K::ParseError => "parse_error",
+        K::UnknownSteps => "unknown_steps",
         K::GoalNotReached => "goal_not_reached",
+        _ => "other",
     }
 }
 
@@ -183,7 +185,7 @@ impl Planner for PyPlanner {
                     if !e.is_instance_of::<PyException>(py) {
                         self.fatal = Some(e);
                     }
-                    Err(core::exhausted(why))
+                    Err(core::planner_failed(why))
                 }
             }
         })
@@ -213,7 +215,9 @@ impl Outcome {
     #[getter]
     fn reason(&self) -> Option<String> {
         match &self.out.verdict {
-            panelshield_repair::repair_loop::LoopVerdict::Rejected { reason } => Some(reason.clone()),
+            panelshield_repair::repair_loop::LoopVerdict::Rejected { reason } => {
+                Some(reason.clone())
+            }
             _ => None,
         }
     }
@@ -238,10 +242,24 @@ impl Outcome {
         to_py(py, &self.json["iterations"])
     }
 
-    /// Planner calls after the first.
+    /// Iterations after the first (planner repairs and applied verified
+    /// edits).
     #[getter]
     fn repairs(&self) -> usize {
         self.out.repairs()
+    }
+
+    /// Planner calls made (a given initial plan and applied verified edits
+    /// are not calls).
+    #[getter]
+    fn planner_calls(&self) -> usize {
+        self.out.planner_calls()
+    }
+
+    /// Shield-verified edits the loop applied itself (`repair="edit"`).
+    #[getter]
+    fn applied_edits(&self) -> usize {
+        self.out.applied_edits()
     }
 
     /// The planner's name.
@@ -270,14 +288,16 @@ impl Outcome {
     fn __repr__(&self) -> String {
         match self.reason() {
             None => format!(
-                "Outcome(verdict='safe', iterations={}, steps={}, planner={})",
+                "Outcome(verdict='safe', iterations={}, planner_calls={}, steps={}, planner={})",
                 self.out.iterations.len(),
+                self.out.planner_calls(),
                 self.out.plan.as_ref().map_or(0, |p| p.len()),
                 q(&self.out.planner)
             ),
             Some(r) => format!(
-                "Outcome(verdict='rejected', iterations={}, reason={}, planner={})",
+                "Outcome(verdict='rejected', iterations={}, planner_calls={}, reason={}, planner={})",
                 self.out.iterations.len(),
+                self.out.planner_calls(),
                 q(&r),
                 q(&self.out.planner)
             ),
@@ -290,7 +310,7 @@ impl Outcome {
 #[pyo3(signature = (
     panel, *, snapshot, instruction = None, goal = None, planner = None,
     max_iters = 8, feedback = "counterexample", plan = None,
-    reach = Some("ur3".to_string())
+    reach = Some("ur3".to_string()), repair = "llm"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn repair(
@@ -304,6 +324,7 @@ pub fn repair(
     feedback: &str,
     plan: Option<&Bound<'_, PyAny>>,
     reach: Option<String>,
+    repair: &str,
 ) -> PyResult<Outcome> {
     let p = panel.get().inner.clone();
     if instruction.is_none() && goal.is_none() {
@@ -360,6 +381,7 @@ pub fn repair(
         plan: initial,
         max_iters,
         feedback: feedback.to_string(),
+        repair: repair.to_string(),
         reach,
         symbolic,
     };

@@ -107,6 +107,14 @@ def test_plan_objects_validate_on_construction():
     assert p == ps.Plan.from_json(p.to_json())
     with pytest.raises(ps.PanelShieldError):
         p.apply_edit({"op": "delete", "at": 5})
+    # Ω's positions are 1-based step numbers: step 0 does not exist, step 1
+    # is the first, len + 1 appends.
+    with pytest.raises(ps.PanelShieldError, match="outside the plan"):
+        p.apply_edit({"op": "delete", "at": 0})
+    assert len(p.apply_edit({"op": "delete", "at": 1})) == 0
+    fwd = dict(SELECTOR, position="FWD")
+    assert p.apply_edit({"op": "insert", "at": 2, "steps": [fwd]}).steps == [SELECTOR, fwd]
+    assert p.apply_edit({"op": "insert", "at": 1, "steps": [fwd]}).steps == [fwd, SELECTOR]
     with pytest.raises(ps.PanelShieldError):
         p.apply_edit({"op": "explode"})
 

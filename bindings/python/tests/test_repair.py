@@ -92,6 +92,9 @@ def test_planner_exception_is_an_audited_planner_error(vfd, case_plan):
     out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
     assert not out.safe and out.verdict == "rejected"
     assert calls == [0, 1]  # the exception ends the loop
+    # The planner's own failure, not "no plan" and not a malformed reply.
+    assert out.reason.startswith("the planner failed: the Python planner raised ValueError")
+    assert out.planner_calls == 2
     err = out.iterations[1]["error"]
     assert "ValueError: boom: no idea how to fix this" in err
     assert "test_repair.py" in err  # where it was raised
@@ -109,8 +112,12 @@ def test_malformed_replies_are_fed_back_and_the_loop_goes_on(vfd, case_plan):
             return 42
         if req.iteration == 2:
             return [{"primitive": "selector", "control": "no_such_control", "position": "OFF"}]
-        assert req.feedback_kind == "parse_error"
-        assert "no_such_control" in req.feedback
+        # It parsed: fed back as what it is, naming the control and what
+        # the panel has.
+        assert req.feedback_kind == "unknown_steps"
+        assert "unknown control `no_such_control`" in req.feedback
+        assert "direction_selector (selector)" in req.feedback
+        assert req.feedback_json["errors"][0]["index"] == 1
         return [{"primitive": "selector", "control": "direction_selector", "position": "OFF"}] + case_plan
 
     out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start", planner=planner)
@@ -139,7 +146,8 @@ def test_budget_spent_is_rejected(vfd, case_plan):
     out = ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start",
                     planner=lambda r: case_plan, max_iters=3)
     assert not out.safe and len(out.iterations) == 3
-    assert "3 iterations" in out.reason
+    assert "3 planner call(s)" in out.reason
+    assert out.planner_calls == 3 and out.applied_edits == 0
 
 
 def test_verdict_feedback_gives_no_counterexample(vfd, case_plan):
@@ -163,6 +171,8 @@ def test_bad_repair_arguments_raise(vfd):
         ps.repair(vfd, goal="no_such_atom & (", snapshot="cold_start")
     with pytest.raises(ps.PanelShieldError, match="feedback"):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", feedback="vibes")
+    with pytest.raises(ps.PanelShieldError, match="unknown repair `vibes`"):
+        ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", repair="vibes")
     with pytest.raises(ps.PlannerError, match="unknown planner"):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner="oracle")
     with pytest.raises(ps.PlannerError, match="callable"):
@@ -179,3 +189,50 @@ def test_openai_planner_without_configuration_is_a_planner_error(vfd, monkeypatc
         monkeypatch.delenv(k, raising=False)
     with pytest.raises(ps.PlannerError):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner="openai")
+
+
+def test_verified_edit_repair_needs_one_planner_call(vfd, case_plan):
+    """repair="edit": the loop applies Ω's shield-verified edits itself; the
+    Python planner is called once, for the first plan."""
+    calls = []
+
+    def planner(req):
+        calls.append(req.iteration)
+        return case_plan
+
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start",
+                    planner=planner, repair="edit")
+    assert out.safe, out.to_json(indent=2)
+    assert calls == [0]
+    assert out.planner_calls == 1
+    assert out.applied_edits == len(out.iterations) - 1 >= 1
+    assert [it["source"] for it in out.iterations][1:] == ["verified_edit"] * out.applied_edits
+    assert out.to_dict()["config"]["repair"] == "verified_edit"
+    assert "planner_calls=1" in repr(out)
+    assert ps.Shield(vfd).verify(out.plan, "cold_start").safe
+
+
+def test_llm_repair_calls_the_planner_for_every_repair(vfd, case_plan):
+    planner = OmegaPlanner(case_plan)
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start",
+                    planner=planner, repair="llm")
+    assert out.safe
+    assert out.planner_calls == len(planner.requests) == len(out.iterations)
+    assert out.applied_edits == 0 and out.repairs == out.planner_calls - 1
+
+
+def test_edit_repair_same_outcome_as_the_cli(cli, tmp_path, vfd, case_plan):
+    f = tmp_path / "plan.json"
+    f.write_text(json.dumps({"steps": case_plan}))
+    code, cli_out, err = run_cli(
+        cli, "repair", "--panel", "vfd", "--instruction", CASE_STUDY_INSTRUCTION,
+        "--state", "cold_start", "--plan", str(f), "--repair", "edit",
+    )
+    assert code == 0, err
+    out = ps.repair(vfd, instruction=CASE_STUDY_INSTRUCTION, snapshot="cold_start",
+                    plan=case_plan, repair="edit").to_dict()
+    for d in (out, cli_out):
+        for it in d["iterations"]:
+            it.pop("planning_time")
+            it.pop("verification_time")
+    assert out == cli_out

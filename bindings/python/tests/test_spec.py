@@ -6,7 +6,7 @@ import pytest
 import panelshield as ps
 from conftest import REPO, run_cli
 
-VFD_TOML = (REPO / "panelshield-bench" / "panels" / "vfd.toml").read_text()
+VFD_TOML = (REPO / "panelshield-ir" / "panels" / "vfd.toml").read_text()
 
 
 def test_builtins_load_and_expose_their_parts():

@@ -41,7 +41,7 @@ def test_omega_fields(shield, case_plan):
     assert ed["effect"] == "fixes" and ed["size"] == 1
     assert ed["edit"] == {
         "op": "insert",
-        "at": 0,
+        "at": 1,  # Ω's one convention: 1-based step numbers (insert before step 1)
         "steps": [{"primitive": "selector", "control": "direction_selector", "position": "OFF"}],
     }
     assert o["step"] == case_plan[0]
