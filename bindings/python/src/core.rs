@@ -56,18 +56,18 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// The names of the built-in panels.
 pub fn builtin_names() -> Vec<&'static str> {
-    panelshield_bench::panels::names().collect()
+    panelshield_ir::builtin::NAMES.to_vec()
 }
 
 /// A built-in panel by name.
 pub fn panel_builtin(name: &str) -> Result<Panel> {
-    let src = panelshield_bench::panels::builtin_source(name).ok_or_else(|| {
+    let src = panelshield_ir::builtin::source(name).ok_or_else(|| {
         Error::Usage(format!(
             "unknown built-in panel `{name}`; the built-in panels are {}",
             builtin_names().join(", ")
         ))
     })?;
-    panel_from_toml(&format!("<builtin:{name}>"), src)
+    panel_from_toml(&panelshield_ir::builtin::file_name(name), src)
 }
 
 /// A panel from a TOML file.
