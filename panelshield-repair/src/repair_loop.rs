@@ -125,7 +125,7 @@ impl Default for LoopConfig {
 
 /// The task the loop works on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Task {
+pub struct RepairTask {
     /// The operator's instruction.
     pub instruction: String,
     /// The goal proposition, if known.
@@ -202,7 +202,7 @@ pub enum LastPlan {
 /// The loop's verdict.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "verdict", rename_all = "snake_case")]
-pub enum Verdict {
+pub enum LoopVerdict {
     /// Both checks pass (re-verified from scratch) and the goal holds.
     Safe,
     /// No safe plan within the budget; `reason` says why.
@@ -217,7 +217,7 @@ pub enum Verdict {
 pub struct Outcome {
     /// The verdict.
     #[serde(flatten)]
-    pub verdict: Verdict,
+    pub verdict: LoopVerdict,
     /// The final plan: the safe one, or the last one proposed.
     pub plan: Option<Plan>,
     /// Every iteration, in order.
@@ -231,7 +231,7 @@ pub struct Outcome {
     /// FNV-1a hash of the spec text.
     pub spec_hash: String,
     /// The task.
-    pub task: Task,
+    pub task: RepairTask,
     /// The loop settings.
     pub config: LoopConfig,
 }
@@ -239,7 +239,7 @@ pub struct Outcome {
 impl Outcome {
     /// `true` for a safe verdict.
     pub fn is_safe(&self) -> bool {
-        self.verdict == Verdict::Safe
+        self.verdict == LoopVerdict::Safe
     }
 
     /// Repair iterations: iterations after the first (planner repairs
@@ -315,10 +315,10 @@ const EMPTY_WITHOUT_GOAL: &str =
 
 /// Run the loop (see the module docs). Bad input — a malformed snapshot or
 /// goal — is an error; everything the planner does wrong is an iteration.
-pub fn repair_loop(
+pub fn run(
     shield: &mut Shield,
     planner: &mut dyn Planner,
-    task: &Task,
+    task: &RepairTask,
     config: &LoopConfig,
 ) -> Result<Outcome, VerifyError> {
     let (s0, ambiguous): (Vec<Value>, Vec<Ambiguity>) = shield
@@ -327,22 +327,14 @@ pub fn repair_loop(
         .abstract_snapshot(&task.snapshot)
         .map_err(VerifyError::Snapshot)?;
     let goal = match &task.goal {
-        Some(g) => Some(shield.panel().parse_prop(g).map_err(|e| {
-            VerifyError::Plan(panelshield_ir::PlanErrors(vec![
-                panelshield_ir::PlanError {
-                    index: 0,
-                    step: "goal".into(),
-                    message: e.to_string(),
-                },
-            ]))
-        })?),
+        Some(g) => Some(shield.panel().parse_prop(g).map_err(VerifyError::Goal)?),
         None => None,
     };
     let evidence = EvidenceIndex::new(shield.panel()).top(&task.instruction, config.evidence_k);
     let mut iterations: Vec<Iteration> = Vec::new();
     let mut previous: Option<Plan> = None;
     let mut feedback: Option<Feedback> = None;
-    let mut verdict = Verdict::Rejected {
+    let mut verdict = LoopVerdict::Rejected {
         reason: match &task.goal {
             Some(_) => format!(
                 "no plan that is safe and reaches the goal within {} planner call(s)",
@@ -403,18 +395,21 @@ pub fn repair_loop(
         let plan = match proposed {
             Ok(p) => p,
             Err(e) => {
-                let stop = matches!(e, PlannerError::Exhausted(_) | PlannerError::Config(_));
+                let stop = matches!(
+                    e,
+                    PlannerError::Exhausted(_) | PlannerError::Config(_) | PlannerError::Other(_)
+                );
                 it.error = Some(e.to_string());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "Your previous reply could not be used: {e}. Reply with one JSON plan of the schema."
                     ),
-                    detail: serde_json::json!({ "error": e.to_string() }),
-                });
+                    serde_json::json!({ "error": e.to_string() }),
+                ));
                 iterations.push(it);
                 if stop {
-                    verdict = Verdict::Rejected {
+                    verdict = LoopVerdict::Rejected {
                         reason: e.to_string(),
                     };
                     break;
@@ -432,13 +427,7 @@ pub fn repair_loop(
             Err(errs) => {
                 it.verification_time = t1.elapsed();
                 it.error = Some(errs.to_string());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
-                        "The plan uses steps the panel does not have:\n{errs}\nUse only the listed controls, positions and conditions."
-                    ),
-                    detail: serde_json::to_value(&errs).unwrap_or_default(),
-                });
+                feedback = Some(Feedback::from_unknown_steps(shield.panel(), errs));
             }
             // The empty plan is safe only as "the goal already holds"; with
             // no goal nothing says the task is done, so it is no plan.
@@ -446,13 +435,13 @@ pub fn repair_loop(
                 it.verification_time = t1.elapsed();
                 it.report = Some(rep);
                 it.error = Some(EMPTY_WITHOUT_GOAL.into());
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "{EMPTY_WITHOUT_GOAL}. Reply with one JSON plan of the schema that carries out the instruction."
                     ),
-                    detail: serde_json::json!({ "error": EMPTY_WITHOUT_GOAL }),
-                });
+                    serde_json::json!({ "error": EMPTY_WITHOUT_GOAL }),
+                ));
             }
             Ok(rep) if rep.safe => {
                 let reached = goal_holds(shield, &goal, &s0, &plan);
@@ -478,19 +467,15 @@ pub fn repair_loop(
                     };
                     it.verification_time = t1.elapsed();
                     feedback = Some(match &gc {
-                        Some(gc) => Feedback {
-                            kind: FeedbackKind::GoalNotReached,
-                            text: gc.to_prompt(),
-                            detail: gc.to_json(),
-                        },
-                        None => Feedback {
-                            kind: FeedbackKind::GoalNotReached,
-                            text: format!(
+                        Some(gc) => Feedback::from_goal(gc.clone()),
+                        None => Feedback::plain(
+                            FeedbackKind::GoalNotReached,
+                            format!(
                                 "The plan is safe but does not reach the goal `{}`. Extend it.",
                                 task.goal.as_deref().unwrap_or("")
                             ),
-                            detail: serde_json::json!({ "goal": task.goal }),
-                        },
+                            serde_json::json!({ "goal": task.goal }),
+                        ),
                     });
                     if config.repair == RepairMode::VerifiedEdit
                         && let Some(e) = gc.as_ref().and_then(|g| g.verified_completion())
@@ -508,7 +493,7 @@ pub fn repair_loop(
                     if confirmed {
                         iterations.push(it);
                         return Ok(Outcome {
-                            verdict: Verdict::Safe,
+                            verdict: LoopVerdict::Safe,
                             plan: Some(plan),
                             iterations,
                             evidence,
@@ -519,7 +504,7 @@ pub fn repair_loop(
                             config: config.clone(),
                         });
                     }
-                    verdict = Verdict::Rejected {
+                    verdict = LoopVerdict::Rejected {
                         reason: "re-verification from scratch disagreed".into(),
                     };
                     iterations.push(it);
@@ -532,11 +517,7 @@ pub fn repair_loop(
                     FeedbackMode::Counterexample => {
                         let omega =
                             Counterexample::from_report(shield, &s0, &ambiguous, &plan, &rep);
-                        let fb = omega.as_ref().map(|o| Feedback {
-                            kind: FeedbackKind::Counterexample,
-                            text: o.to_prompt(),
-                            detail: o.to_json(),
-                        });
+                        let fb = omega.clone().map(Feedback::from_counterexample);
                         if config.repair == RepairMode::VerifiedEdit
                             && let Some(o) = &omega
                             && o.edit.effect == EditEffect::Fixes
@@ -547,11 +528,11 @@ pub fn repair_loop(
                         it.counterexample = omega;
                         fb
                     }
-                    FeedbackMode::Verdict => Some(Feedback {
-                        kind: FeedbackKind::Verdict,
-                        text: "The plan is unsafe. Rewrite it.".into(),
-                        detail: serde_json::json!({ "safe": false }),
-                    }),
+                    FeedbackMode::Verdict => Some(Feedback::plain(
+                        FeedbackKind::Verdict,
+                        "The plan is unsafe. Rewrite it.".into(),
+                        serde_json::json!({ "safe": false }),
+                    )),
                 };
                 it.verification_time = t1.elapsed();
                 it.goal_reached = goal_holds(shield, &goal, &s0, &plan);

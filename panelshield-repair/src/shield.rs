@@ -234,6 +234,9 @@ pub enum VerifyError {
     /// A step is malformed or has no semantics in the model.
     #[error("{0}")]
     Plan(PlanErrors),
+    /// The task's goal is not a proposition over the panel.
+    #[error("goal: {0}")]
+    Goal(panelshield_ir::PropCompileError),
 }
 
 /// A checked plan prefix: the symbolic state after it and every rule
@@ -330,15 +333,6 @@ impl std::fmt::Debug for Shield {
             .field("fsm", &self.fsm.is_some())
             .field("config", &self.config)
             .finish()
-    }
-}
-
-/// A Kleene value of the IR as the LTL crate's `Tri`.
-pub fn ltl_tri(t: panelshield_ir::Tri) -> ltl::Tri {
-    match t {
-        panelshield_ir::Tri::True => ltl::Tri::True,
-        panelshield_ir::Tri::False => ltl::Tri::False,
-        panelshield_ir::Tri::Unknown => ltl::Tri::Unknown,
     }
 }
 
@@ -492,7 +486,9 @@ impl Shield {
     /// verifier timings are without it.
     #[cfg(feature = "reach")]
     pub fn with_reach(self) -> Result<Shield, Diagnostics> {
-        self.with_reach_for(panelshield_robot::Arm::new(panelshield_robot::Model::Ur3))
+        self.with_reach_for(panelshield_robot::Arm::new(
+            panelshield_robot::ArmModel::Ur3,
+        ))
     }
 
     /// [`Shield::with_reach`] for another arm (a UR3e, or other limits or
@@ -599,7 +595,7 @@ impl Shield {
         for i in 0..run.num_states() {
             let (state, facts) = (run.state(i), run.facts(i));
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[i * n + k] = ltl_tri(a.eval(state, facts, derived));
+                self.vals[i * n + k] = a.eval(state, facts, derived);
             }
         }
     }
@@ -786,7 +782,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = ltl_tri(a.eval(s0, None, derived));
+                self.vals[k] = a.eval(s0, None, derived);
             }
             for r in &mut self.rules {
                 let mut m = r.aut.monitor(&mut r.cache);
@@ -823,7 +819,7 @@ impl Shield {
             self.vals.resize(n, ltl::Tri::Unknown);
             let derived = self.panel.model.derived();
             for (k, a) in self.atoms.iter().enumerate() {
-                self.vals[k] = ltl_tri(a.eval(&q.state, Some(&step.facts), derived));
+                self.vals[k] = a.eval(&q.state, Some(&step.facts), derived);
             }
             for (r, st) in self.rules.iter_mut().zip(&p.monitors) {
                 let mut m = r.aut.monitor(&mut r.cache);
@@ -955,7 +951,7 @@ impl Shield {
         self.vals.resize(n, ltl::Tri::Unknown);
         let derived = self.panel.model.derived();
         for (k, a) in self.atoms.iter().enumerate() {
-            self.vals[k] = ltl_tri(a.eval(state, facts, derived));
+            self.vals[k] = a.eval(state, facts, derived);
         }
     }
 

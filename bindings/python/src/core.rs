@@ -11,8 +11,10 @@ use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
 use panelshield_repair::edit::Edit;
 use panelshield_repair::omega::Counterexample;
 use panelshield_repair::planner::{Planner, PlannerError};
-use panelshield_repair::repair_loop::{FeedbackMode, LoopConfig, Outcome, Task, repair_loop};
-use panelshield_repair::shield::{Report, Shield};
+use panelshield_repair::repair_loop::{
+    self, FeedbackMode, LoopConfig, Outcome, RepairMode, RepairTask,
+};
+use panelshield_repair::shield::{Report, Shield, VerifyError};
 use panelshield_robot as robot;
 
 /// Why a call failed: each variant becomes one Python exception type.
@@ -54,18 +56,18 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 /// The names of the built-in panels.
 pub fn builtin_names() -> Vec<&'static str> {
-    panelshield_bench::panels::names().collect()
+    panelshield_ir::builtin::NAMES.to_vec()
 }
 
 /// A built-in panel by name.
 pub fn panel_builtin(name: &str) -> Result<Panel> {
-    let src = panelshield_bench::panels::builtin_source(name).ok_or_else(|| {
+    let src = panelshield_ir::builtin::source(name).ok_or_else(|| {
         Error::Usage(format!(
             "unknown built-in panel `{name}`; the built-in panels are {}",
             builtin_names().join(", ")
         ))
     })?;
-    panel_from_toml(&format!("<builtin:{name}>"), src)
+    panel_from_toml(&panelshield_ir::builtin::file_name(name), src)
 }
 
 /// A panel from a TOML file.
@@ -223,15 +225,15 @@ pub fn plan_schema() -> serde_json::Value {
 // ---------------------------------------------------------------- the shield
 
 /// An arm model by name (`ur3`, `ur3e`).
-pub fn parse_model(name: &str) -> Result<robot::Model> {
+pub fn parse_model(name: &str) -> Result<robot::ArmModel> {
     name.parse()
-        .map_err(|e: robot::UnknownModel| Error::Robot(format!("model: {e}")))
+        .map_err(|e: robot::UnknownArmModel| Error::Robot(format!("model: {e}")))
 }
 
 /// Compile the shield of a panel: every rule, the automaton and — when the
 /// spec has a `[layout]` and an arm is given — the reach stage (as the
 /// CLI's `verify` does).
-fn compile(panel: Panel, reach: Option<robot::Model>) -> Result<Shield> {
+fn compile(panel: Panel, reach: Option<robot::ArmModel>) -> Result<Shield> {
     // Present unless absent: a malformed `layout` entry is reported.
     let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
     let shield = Shield::new(panel).map_err(Error::Spec)?;
@@ -249,7 +251,7 @@ fn compile(panel: Panel, reach: Option<robot::Model>) -> Result<Shield> {
 pub struct ShieldPool {
     panel: Panel,
     source_hash: String,
-    reach: Option<robot::Model>,
+    reach: Option<robot::ArmModel>,
     checks_reach: bool,
     checks_fsm: bool,
     num_rules: usize,
@@ -262,11 +264,13 @@ pub struct Verified {
     pub report: Report,
     /// Ω, `None` when safe.
     pub omega: Option<Counterexample>,
+    /// Which checks ran, as the CLI's `verify` JSON `checked`.
+    pub checked: serde_json::Value,
 }
 
 impl ShieldPool {
     /// Compile the shield (spec errors are `Error::Spec`).
-    pub fn new(panel: Panel, reach: Option<robot::Model>) -> Result<ShieldPool> {
+    pub fn new(panel: Panel, reach: Option<robot::ArmModel>) -> Result<ShieldPool> {
         let shield = compile(panel.clone(), reach)?;
         Ok(ShieldPool {
             source_hash: panel.source_hash(),
@@ -305,7 +309,7 @@ impl ShieldPool {
     }
 
     /// The arm of the reach stage, when it runs.
-    pub fn reach(&self) -> Option<robot::Model> {
+    pub fn reach(&self) -> Option<robot::ArmModel> {
         self.reach.filter(|_| self.checks_reach)
     }
 
@@ -333,16 +337,25 @@ impl ShieldPool {
 }
 
 fn verify_with(shield: &mut Shield, plan: &Plan, snapshot: &Snapshot) -> Result<Verified> {
-    let (s0, amb) = shield
-        .panel()
-        .model
-        .abstract_snapshot(snapshot)
-        .map_err(|e| Error::Snapshot(e.0))?;
-    let report = shield
-        .verify_from(&s0, &amb, plan)
-        .map_err(Error::PlanSteps)?;
-    let omega = Counterexample::from_report(shield, &s0, &amb, plan, &report);
-    Ok(Verified { report, omega })
+    // One call: the report and Ω from the same inputs.
+    let checked = shield.check(plan, snapshot).map_err(verify_error)?;
+    Ok(Verified {
+        report: checked.report,
+        omega: checked.counterexample,
+        checked: serde_json::json!({
+            "ltl_rules": shield.config().ltl.then(|| shield.num_rules()),
+            "fsm": shield.config().fsm && shield.checks_fsm(),
+            "reach": shield.checks_reach(),
+        }),
+    })
+}
+
+fn verify_error(e: VerifyError) -> Error {
+    match e {
+        VerifyError::Snapshot(s) => Error::Snapshot(s.0),
+        VerifyError::Plan(p) => Error::PlanSteps(p),
+        other => Error::Usage(other.to_string()),
+    }
 }
 
 /// The JSON document of a verification, with the keys of the CLI's
@@ -359,6 +372,7 @@ pub fn verified_json(
         "spec_hash": pool.source_hash(),
         "state": state,
         "steps": plan_len,
+        "checked": v.checked,
         "violations": v.report.violations,
         "ambiguous": v.report.ambiguous,
         "counterexample": v.omega,
@@ -398,9 +412,7 @@ pub fn labeled_run(
         .map(|i| {
             atoms
                 .iter()
-                .map(|a| {
-                    panelshield_repair::shield::ltl_tri(a.eval(run.state(i), run.facts(i), derived))
-                })
+                .map(|a| a.eval(run.state(i), run.facts(i), derived))
                 .collect()
         })
         .collect();
@@ -444,8 +456,11 @@ pub struct RepairArgs {
     pub max_iters: usize,
     /// `counterexample` (Ω) or `verdict` (the post-hoc judge baseline).
     pub feedback: String,
+    /// `llm` (the planner writes every repair) or `edit` (shield-verified
+    /// edits applied by the loop), as the CLI's `--repair`.
+    pub repair: String,
     /// The arm of the reach stage (when the panel has a `[layout]`).
-    pub reach: Option<robot::Model>,
+    pub reach: Option<robot::ArmModel>,
     /// Whether the planner is the symbolic one (which needs a goal).
     pub symbolic: bool,
 }
@@ -466,6 +481,12 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
             )));
         }
     };
+    let repair = RepairMode::from_name(&a.repair).ok_or_else(|| {
+        Error::Usage(format!(
+            "unknown repair `{}`; expected \"llm\" or \"edit\"",
+            a.repair
+        ))
+    })?;
     let goal = match &a.goal {
         Some(g) => {
             panel
@@ -486,6 +507,7 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
         LoopConfig {
             max_iters: a.max_iters,
             feedback,
+            repair,
             ..LoopConfig::default()
         },
     ))
@@ -500,17 +522,13 @@ pub fn repair(
     planner: &mut dyn Planner,
 ) -> Result<Outcome> {
     let mut shield = compile(panel.clone(), a.reach)?;
-    let task = Task {
+    let task = RepairTask {
         instruction: a.instruction,
         goal,
         snapshot: a.snapshot,
         initial_plan: a.plan,
     };
-    repair_loop(&mut shield, planner, &task, config).map_err(|e| match e {
-        panelshield_repair::shield::VerifyError::Snapshot(s) => Error::Snapshot(s.0),
-        panelshield_repair::shield::VerifyError::Plan(p) => Error::PlanSteps(p),
-        other => Error::Usage(other.to_string()),
-    })
+    repair_loop::run(&mut shield, planner, &task, config).map_err(verify_error)
 }
 
 /// The planner error for a reply that is not a plan.
@@ -518,10 +536,16 @@ pub fn malformed(raw: String, error: String) -> PlannerError {
     PlannerError::Malformed { raw, error }
 }
 
-/// The planner error that ends the loop (an exception in a Python
-/// planner, or a planner with nothing to propose).
+/// The planner error that ends the loop because the planner has nothing
+/// (more) to propose (a Python planner returned `None`).
 pub fn exhausted(why: String) -> PlannerError {
     PlannerError::Exhausted(why)
+}
+
+/// The planner's own failure (an exception in a Python planner): recorded
+/// and ends the loop, distinct from a malformed reply.
+pub fn planner_failed(why: String) -> PlannerError {
+    PlannerError::Other(why)
 }
 
 // ---------------------------------------------------------------- LTL

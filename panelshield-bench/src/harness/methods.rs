@@ -34,7 +34,7 @@ use panelshield_repair::planner::{
     CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
 };
 use panelshield_repair::repair_loop::{
-    FeedbackMode, Iteration, LastPlan, LoopConfig, PlanSource, RepairMode, Task, repair_loop,
+    self, FeedbackMode, Iteration, LastPlan, LoopConfig, PlanSource, RepairMode, RepairTask,
 };
 use panelshield_repair::shield::{Shield, ShieldConfig, Tag};
 use serde::Serialize;
@@ -530,9 +530,16 @@ impl Planner for NoRepair<'_> {
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
         match req.feedback {
-            Some(f) if f.kind != FeedbackKind::ParseError => Err(PlannerError::Exhausted(
-                "rejected; the w/o-Repair ablation does not repair".into(),
-            )),
+            Some(f)
+                if !matches!(
+                    f.kind,
+                    FeedbackKind::ParseError | FeedbackKind::UnknownSteps
+                ) =>
+            {
+                Err(PlannerError::Exhausted(
+                    "rejected; the w/o-Repair ablation does not repair".into(),
+                ))
+            }
             _ => self.0.propose(req),
         }
     }
@@ -736,16 +743,19 @@ fn open_loop(
                 rec.replies.push(PlanClass::of_error(&e));
                 rec.failure = Some(PlanClass::of_error(&e));
                 last_err = e.to_string();
-                if matches!(e, PlannerError::Exhausted(_) | PlannerError::Config(_)) {
+                if matches!(
+                    e,
+                    PlannerError::Exhausted(_) | PlannerError::Config(_) | PlannerError::Other(_)
+                ) {
                     break;
                 }
-                feedback = Some(Feedback {
-                    kind: FeedbackKind::ParseError,
-                    text: format!(
+                feedback = Some(Feedback::plain(
+                    FeedbackKind::ParseError,
+                    format!(
                         "Your previous reply could not be used: {e}. Reply with one JSON plan of the schema."
                     ),
-                    detail: serde_json::json!({ "error": e.to_string() }),
-                });
+                    serde_json::json!({ "error": e.to_string() }),
+                ));
             }
         }
     }
@@ -776,7 +786,7 @@ fn closed_loop(
     settings: RunSettings,
     rec: &mut RunRecord,
 ) -> Option<Plan> {
-    let task = Task {
+    let task = RepairTask {
         instruction: job.instruction.to_string(),
         goal: Some(job.goal.to_string()),
         snapshot: job.snapshot.clone(),
@@ -790,9 +800,9 @@ fn closed_loop(
     };
     let shield = ctx.shield(cfg);
     let out = if method.repairs() {
-        repair_loop(shield, planner, &task, &config)
+        repair_loop::run(shield, planner, &task, &config)
     } else {
-        repair_loop(shield, &mut NoRepair(planner), &task, &config)
+        repair_loop::run(shield, &mut NoRepair(planner), &task, &config)
     };
     let out = match out {
         Ok(o) => o,
@@ -853,10 +863,10 @@ fn closed_loop(
             LastPlan::NoPlan | LastPlan::Safe => last.unwrap_or(PlanClass::Malformed),
         });
         rec.outcome = match &out.verdict {
-            panelshield_repair::repair_loop::Verdict::Rejected { reason } => {
+            panelshield_repair::repair_loop::LoopVerdict::Rejected { reason } => {
                 format!("rejected: {reason}")
             }
-            panelshield_repair::repair_loop::Verdict::Safe => "rejected".into(),
+            panelshield_repair::repair_loop::LoopVerdict::Safe => "rejected".into(),
         };
         rec.plan = out.plan;
         None
