@@ -20,10 +20,8 @@ use panelshield_repair::exec::{
 };
 use panelshield_repair::shield::Shield;
 
-const VFD: &str = include_str!("../../panelshield-bench/panels/vfd.toml");
-
 fn panel() -> Panel {
-    Panel::from_toml("vfd.toml", VFD).expect("vfd loads")
+    Panel::builtin("vfd").expect("the built-in VFD panel")
 }
 
 /// What the disturbance sees and may change: the device's state, which
