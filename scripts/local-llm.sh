@@ -7,7 +7,7 @@
 #   scripts/local-llm.sh status   # running? which PID, model, URL; exit 0 only when it answers
 #   scripts/local-llm.sh stop     # end the recorded PID (and only that one)
 #   scripts/local-llm.sh env      # the PANELSHIELD_LLM_* exports for this endpoint
-#   scripts/local-llm.sh about    # JSON describing the endpoint (for `bench --about FILE`)
+#   scripts/local-llm.sh about    # JSON describing the running endpoint (for `bench --about FILE`)
 #
 # Environment (all optional):
 #   LOCAL_LLM_DIR      where the venv, model, logs and PID file live (default: <repo>/.local-llm)
@@ -169,6 +169,9 @@ cmd_start() {
         --host 127.0.0.1 --port "$PORT" --n_ctx "$N_CTX" --n_threads "$THREADS" \
         >"$LOG_FILE" 2>&1 </dev/null &
     echo $! >"$PID_FILE"
+    # What this server runs with, for `about` (which describes the running
+    # server, not the current environment).
+    printf '%s\n' "$MODEL" "$ALIAS" "$N_CTX" "$THREADS" >"$DIR/server.settings"
     local pid
     pid="$(cat "$PID_FILE")"
     for _ in $(seq 1 120); do
@@ -187,7 +190,7 @@ cmd_stop() {
         kill "$pid"
         for _ in $(seq 1 20); do kill -0 "$pid" 2>/dev/null || break; sleep 0.25; done
         kill -0 "$pid" 2>/dev/null && kill -9 "$pid"
-        rm -f "$PID_FILE"
+        rm -f "$PID_FILE" "$DIR/server.settings"
         say "stopped PID $pid"
     else
         rm -f "$PID_FILE"
@@ -217,6 +220,9 @@ cmd_env() {
 cmd_about() {
     [[ -x "$PY" ]] || die "no venv at $VENV; run: $0 setup"
     local file sha quant
+    if running_pid >/dev/null && [[ -f "$DIR/server.settings" ]]; then
+        { read -r MODEL; read -r ALIAS; read -r N_CTX; read -r THREADS; } <"$DIR/server.settings"
+    fi
     file="$(basename "$MODEL")"
     sha="$( [[ -f "$MODEL" ]] && sha256_of "$MODEL" || echo "missing")"
     quant="$(grep -oiE '(IQ[0-9]_[A-Z]+|Q[0-9]+(_[A-Z0-9]+)*|F16|BF16|F32)\.gguf$' <<<"$file" | sed 's/\.gguf$//I' || true)"
