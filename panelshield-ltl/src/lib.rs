@@ -215,7 +215,14 @@
 //! true-accepting state is still reachable is decided per state on demand
 //! by a goal-directed search (a letter that would make the formula true if
 //! the trace stopped, found by a small DPLL, is tried first), never by
-//! enumerating the alphabet; the verdict is then a table lookup. One
+//! enumerating the alphabet; the verdict is then a table lookup. A
+//! top-level conjunction whose conjuncts fall into groups with disjoint
+//! atoms is monitored as one DFA per group, combined on the fly
+//! ([`Automaton::group_count`]): `k` independent `G(p_i -> F q_i)` cost
+//! `k` DFAs of three states, not one DFA over the sets of pending
+//! obligations; the joint verdict stays exact (groups that are each
+//! satisfiable but only at lengths the others cannot match are caught by
+//! an exact search over the joint states). One
 //! [`Automaton`] is immutable and can be shared; a [`Cache`] is per thread
 //! and reused across traces; a [`StreamMonitor`] owns its cache and an
 //! `Arc` of the automaton, for streaming use. See the `automaton` module
@@ -235,12 +242,15 @@
 
 mod ast;
 mod automaton;
+mod dfa;
 mod explain;
 mod parse;
 mod pnode;
 mod print;
+mod product;
 mod residual;
 mod sat;
+mod search;
 pub mod selfcheck;
 mod semantics;
 

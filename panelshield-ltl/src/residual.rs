@@ -20,7 +20,7 @@
 //! where it was exponential.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 use crate::pnode::{Arena, P, PK};
 
@@ -32,7 +32,9 @@ pub(crate) struct Fx(u64);
 
 impl Hasher for Fx {
     fn finish(&self) -> u64 {
-        self.0
+        // The multiply mixes only upwards; hashbrown takes the bucket from
+        // the low bits, so bring the well-mixed high bits down.
+        self.0.rotate_left(26)
     }
     fn write(&mut self, bytes: &[u8]) {
         let mut chunks = bytes.chunks_exact(8);
@@ -59,6 +61,67 @@ impl Hasher for Fx {
 
 pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<Fx>>;
 
+/// The Fx hash of a value (as the maps above would hash it).
+pub(crate) fn fx_hash<T: Hash + ?Sized>(x: &T) -> u64 {
+    let mut h = Fx::default();
+    x.hash(&mut h);
+    h.finish()
+}
+
+/// Hash-consing without a second copy of each key: values live once in a
+/// list; the map goes from a hash to the newest id with that hash, and
+/// ids with the same hash are chained. A lookup takes the value in any
+/// borrowed form (a `Vec` of `Vec`s for a boxed DNF) and allocates
+/// nothing.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct HashCons<T> {
+    list: Vec<T>,
+    heads: FxMap<u64, u32>,
+    chain: Vec<u32>,
+}
+
+impl<T> HashCons<T> {
+    /// The id of a value with hash `h` for which `eq` holds.
+    #[inline]
+    pub(crate) fn find(&self, h: u64, mut eq: impl FnMut(&T) -> bool) -> Option<u32> {
+        let mut id = *self.heads.get(&h)?;
+        loop {
+            if eq(&self.list[id as usize]) {
+                return Some(id);
+            }
+            id = self.chain[id as usize];
+            if id == u32::MAX {
+                return None;
+            }
+        }
+    }
+
+    /// Add a value (not present) with hash `h`; its id.
+    pub(crate) fn push(&mut self, h: u64, v: T) -> u32 {
+        let id = self.list.len() as u32;
+        let prev = self.heads.insert(h, id).unwrap_or(u32::MAX);
+        self.chain.push(prev);
+        self.list.push(v);
+        id
+    }
+
+    /// The value with id `id`.
+    #[inline]
+    pub(crate) fn get(&self, id: u32) -> Option<&T> {
+        self.list.get(id as usize)
+    }
+
+    /// Number of values.
+    pub(crate) fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    /// All values, by id.
+    pub(crate) fn iter(&self) -> std::slice::Iter<'_, T> {
+        self.list.iter()
+    }
+}
+
 /// Id of an interned residual.
 pub(crate) type ResId = u32;
 /// The residual with no terms: false.
@@ -71,19 +134,19 @@ type Dnf = Box<[Term]>;
 
 #[derive(Clone, Debug)]
 pub(crate) struct Residuals {
-    list: Vec<Dnf>,
-    map: FxMap<Dnf, ResId>,
+    dnfs: HashCons<Dnf>,
     and_memo: FxMap<(ResId, ResId), ResId>,
     or_memo: FxMap<(ResId, ResId), ResId>,
+    single_memo: FxMap<P, ResId>,
 }
 
 impl Residuals {
     pub(crate) fn new() -> Residuals {
         let mut r = Residuals {
-            list: Vec::new(),
-            map: FxMap::default(),
+            dnfs: HashCons::default(),
             and_memo: FxMap::default(),
             or_memo: FxMap::default(),
+            single_memo: FxMap::default(),
         };
         r.intern(Vec::new());
         r.intern(vec![Vec::new()]);
@@ -91,24 +154,26 @@ impl Residuals {
     }
 
     pub(crate) fn terms(&self, r: ResId) -> &[Term] {
-        self.list.get(r as usize).map_or(&[], |d| &d[..])
+        self.dnfs.get(r).map_or(&[], |d| &d[..])
     }
 
     pub(crate) fn len(&self) -> usize {
-        self.list.len()
+        self.dnfs.len()
     }
 
     /// Intern a DNF already in minimal form (terms sorted and deduplicated,
     /// list sorted, no term containing another).
     fn intern(&mut self, terms: Vec<Vec<P>>) -> ResId {
-        let dnf: Dnf = terms.into_iter().map(Vec::into_boxed_slice).collect();
-        if let Some(&id) = self.map.get(&dnf) {
+        // A boxed slice hashes as the slice it holds, so `Vec<Vec<P>>` and
+        // `Box<[Box<[P]>]>` of the same terms hash alike.
+        let h = fx_hash(&terms[..]);
+        let same =
+            |d: &Dnf| d.len() == terms.len() && d.iter().zip(&terms).all(|(x, y)| x[..] == y[..]);
+        if let Some(id) = self.dnfs.find(h, same) {
             return id;
         }
-        let id = self.list.len() as ResId;
-        self.list.push(dnf.clone());
-        self.map.insert(dnf, id);
-        id
+        let dnf: Dnf = terms.into_iter().map(Vec::into_boxed_slice).collect();
+        self.dnfs.push(h, dnf)
     }
 
     pub(crate) fn constant(b: bool) -> ResId {
@@ -116,7 +181,12 @@ impl Residuals {
     }
 
     pub(crate) fn single(&mut self, p: P) -> ResId {
-        self.intern(vec![vec![p]])
+        if let Some(&r) = self.single_memo.get(&p) {
+            return r;
+        }
+        let r = self.intern(vec![vec![p]]);
+        self.single_memo.insert(p, r);
+        r
     }
 
     pub(crate) fn or(&mut self, ar: &Arena, a: ResId, b: ResId) -> ResId {

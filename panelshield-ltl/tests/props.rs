@@ -84,6 +84,26 @@ fn formula(depth: u32) -> impl Strategy<Value = String> {
     })
 }
 
+/// Fully parenthesised formula text whose only atom is `atom` (or none):
+/// conjuncts over different atoms are independent, so a conjunction of
+/// them is monitored as a product of DFAs.
+fn formula_over(atom: &'static str, depth: u32) -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        6 => Just(atom),
+        1 => Just("true"),
+        1 => Just("false"),
+        2 => Just("last"),
+        1 => Just("end"),
+    ]
+    .prop_map(String::from);
+    leaf.prop_recursive(depth, 24, 2, |inner| {
+        prop_oneof![
+            (unary_op(), inner.clone()).prop_map(|(op, x)| format!("{op} ({x})")),
+            (binary_op(), inner.clone(), inner).prop_map(|(op, x, y)| format!("({x}) {op} ({y})")),
+        ]
+    })
+}
+
 fn tri(unknown_weight: u32) -> impl Strategy<Value = Tri> {
     prop_oneof![
         10 => Just(Tri::False),
@@ -275,6 +295,33 @@ proptest! {
         }
     }
 
+}
+
+proptest! {
+    #![proptest_config(cases(128))]
+
+    /// Conjunctions of subformulas over disjoint atoms (split into groups,
+    /// one DFA each, combined on the fly) against the reference: the
+    /// verdict on every prefix, witnesses for every live prefix, and the
+    /// exact bad prefixes (tableau oracle) where it is cheap. The
+    /// subformulas include `last` and `end`, so the groups can constrain
+    /// the trace length in ways that contradict each other.
+    #[test]
+    fn independent_conjunctions_match_reference(
+        x in formula_over("a", 2),
+        y in formula_over("b", 2),
+        z in formula_over("speed <= 50 Hz", 1),
+        three in any::<bool>(),
+        t in trace(8, 2),
+    ) {
+        let src = if three {
+            format!("({x}) & ({y}) & ({z})")
+        } else {
+            format!("({x}) & ({y})")
+        };
+        let f = parse(&src).unwrap();
+        check_against_reference(&f, &cut(&f, &t))?;
+    }
 }
 
 proptest! {

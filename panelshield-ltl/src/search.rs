@@ -1,0 +1,169 @@
+//! The two searches over a lazily built DFA, written once for the DFA of
+//! one formula ([`crate::dfa`]) and for the product of independent
+//! conjuncts ([`crate::product`]): liveness (is a `t`-accepting state
+//! reachable over two-valued letters?) and the shortest witness.
+
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// A letter code: `Σ v_k·3^k` over the atoms' [`crate::Tri`]
+/// discriminants. `3^64 < 2^102`, so 64 atoms fit.
+pub(crate) type Code = u128;
+
+/// What the searches need of a lazily built DFA. States are `u32` ids;
+/// letters are codes over the graph's own atoms.
+pub(crate) trait Graph {
+    /// Number of atoms of the letters.
+    fn atoms(&self) -> usize;
+    /// The atoms the transitions out of `q` read (bit `k`: atom `k`).
+    fn support(&mut self, q: u32) -> u64;
+    /// A two-valued letter after which the formula would be true if the
+    /// trace ended there, when one is found cheaply; `None` otherwise (the
+    /// search then enumerates letters).
+    fn goal_letter(&mut self, q: u32) -> Option<Code>;
+    /// The successor of `q` on `code`.
+    fn next(&mut self, q: u32, code: Code) -> u32;
+    /// Liveness of `q` when known without a search: `Some(true)` only with
+    /// a proof that a `t`-accepting state is reachable, `Some(false)` only
+    /// with a proof that none is.
+    fn quick_live(&mut self, q: u32) -> Option<bool>;
+    /// Record the liveness of `q`.
+    fn mark_live(&mut self, q: u32, live: bool);
+    /// Whether `q` is `t`-accepting (never the start state: the empty trace
+    /// has no value).
+    fn accepts(&mut self, q: u32) -> bool;
+}
+
+/// The code of the two-valued letter with atom `bits[i]` true iff bit `i`
+/// of `mask` is set, every other atom false.
+pub(crate) fn mask_code(bits: &[usize], mask: u128) -> Code {
+    let mut code: Code = 0;
+    for (i, &k) in bits.iter().enumerate() {
+        if mask >> i & 1 == 1 {
+            code += (3 as Code).pow(k as u32);
+        }
+    }
+    code
+}
+
+fn bits_of(support: u64, atoms: usize) -> Vec<usize> {
+    (0..atoms).filter(|&k| support >> k & 1 == 1).collect()
+}
+
+/// Decide whether a `t`-accepting state is reachable from `q` over
+/// two-valued letters, lazily: `q` is live at once when it has a goal
+/// letter; otherwise a depth-first search that stops at the first state
+/// known live and at each state first tries the goal letter,
+/// and only then the other letters over the state's support, in order.
+/// Live states are found after a few transitions whatever the number of
+/// atoms; only a proof that `q` is dead visits its whole reachable closure
+/// (deciding LTLf satisfiability is PSPACE-complete, so some search is
+/// unavoidable). Found live: the states on the search path are live. Not
+/// found: every visited state is dead (its whole closure was explored).
+pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
+    if let Some(b) = g.quick_live(q) {
+        g.mark_live(q, b);
+        return;
+    }
+    // A goal letter leads to a `t`-accepting state: live, with nothing
+    // built.
+    if g.goal_letter(q).is_some() {
+        g.mark_live(q, true);
+        return;
+    }
+    struct Frame {
+        state: u32,
+        bits: Vec<usize>,
+        next: u128,
+        goal_tried: bool,
+    }
+    let frame = |g: &mut G, s: u32| {
+        let supp = g.support(s);
+        Frame {
+            state: s,
+            bits: bits_of(supp, g.atoms()),
+            next: 0,
+            goal_tried: false,
+        }
+    };
+    let mut visited: HashSet<u32> = HashSet::new();
+    visited.insert(q);
+    let mut root = frame(g, q);
+    root.goal_tried = true;
+    let mut stack = vec![root];
+    let mut found = false;
+    'search: while let Some(top) = stack.last_mut() {
+        let s = top.state;
+        let code = if !top.goal_tried {
+            top.goal_tried = true;
+            match g.goal_letter(s) {
+                Some(c) => c,
+                None => continue,
+            }
+        } else if top.next < 1u128 << top.bits.len() {
+            let c = mask_code(&top.bits, top.next);
+            top.next += 1;
+            c
+        } else {
+            stack.pop();
+            continue;
+        };
+        let t = g.next(s, code);
+        match g.quick_live(t) {
+            Some(true) => {
+                g.mark_live(t, true);
+                found = true;
+                break 'search;
+            }
+            Some(false) => {}
+            None => {
+                if visited.insert(t) {
+                    let f = frame(g, t);
+                    stack.push(f);
+                }
+            }
+        }
+    }
+    if found {
+        for f in &stack {
+            g.mark_live(f.state, true);
+        }
+    } else {
+        for s in visited {
+            g.mark_live(s, false);
+        }
+    }
+}
+
+/// A shortest two-valued continuation from `q` (as letter codes) after
+/// which the formula is true (empty if `q` accepts), or `None` if there is
+/// none: a breadth-first search over the two-valued letters of each
+/// state's support.
+pub(crate) fn witness<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
+    let mut parent: HashMap<u32, (u32, Code)> = HashMap::new();
+    let mut queue = VecDeque::from([q]);
+    parent.insert(q, (u32::MAX, 0));
+    let mut found = None;
+    while let Some(s) = queue.pop_front() {
+        if g.accepts(s) {
+            found = Some(s);
+            break;
+        }
+        let bits = bits_of(g.support(s), g.atoms());
+        for mask in 0..1u128 << bits.len() {
+            let t = g.next(s, mask_code(&bits, mask));
+            if let std::collections::hash_map::Entry::Vacant(e) = parent.entry(t) {
+                e.insert((s, mask_code(&bits, mask)));
+                queue.push_back(t);
+            }
+        }
+    }
+    let mut s = found?;
+    let mut path = Vec::new();
+    while s != q {
+        let &(p, code) = parent.get(&s)?;
+        path.push(code);
+        s = p;
+    }
+    path.reverse();
+    Some(path)
+}
