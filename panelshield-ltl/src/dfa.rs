@@ -573,13 +573,19 @@ impl Step<'_> {
         if let Some(&v) = self.res_memo.get(&r) {
             return v;
         }
-        let terms: Vec<Box<[P]>> = self.res.terms(r).to_vec();
+        // Residuals are immutable once interned (evaluating nodes only adds
+        // new ones), so the terms are read by index instead of copied.
+        let n = self.res.terms(r).len();
         let mut l = false;
-        let mut ps = Vec::with_capacity(terms.len());
-        for term in terms {
+        let mut ps = Vec::with_capacity(n);
+        for i in 0..n {
             let mut lt = true;
             let mut pt = RTRUE;
-            for &o in term.iter() {
+            let len = self.res.terms(r).get(i).map_or(0, |t| t.len());
+            for j in 0..len {
+                let Some(&o) = self.res.terms(r).get(i).and_then(|t| t.get(j)) else {
+                    break;
+                };
                 let (lo, po) = self.node_lp(o);
                 lt &= lo;
                 pt = self.res.and(self.arena, pt, po);
