@@ -22,6 +22,11 @@
 //! Depth 3 over all operators has ~10^11 formulas, which no test run can
 //! enumerate; the families above are what is enumerated exhaustively. The
 //! property tests (`tests/props.rs`) sample deeper formulas.
+//!
+//! The lengths above are the full sweep, `PANELSHIELD_LTL_FULL=1 cargo test
+//! --release -p panelshield-ltl --test exhaustive` (CI runs it); the plain
+//! debug run checks every formula on traces one step shorter (a quarter of
+//! the two-valued traces) to keep the suite fast.
 
 mod common;
 
@@ -187,9 +192,21 @@ fn check_formula(src: &str, max_len: usize, dom: &'static [Tri]) -> usize {
     cx.checked
 }
 
-/// Run `check_formula` over `formulas` on two threads; panics with the
-/// formula on the first mismatch, and if nothing was checked.
+/// The full sweep (`PANELSHIELD_LTL_FULL=1`, run by CI in release mode)
+/// or the quick one of the debug test run.
+fn full() -> bool {
+    std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
+}
+
+/// Run `check_formula` over `formulas` on two threads, on every trace of
+/// up to `max_len` steps (one step fewer in the quick run); panics with
+/// the formula on the first mismatch, and if nothing was checked.
 fn sweep(formulas: &[String], max_len: usize, dom: &'static [Tri]) {
+    let max_len = if full() {
+        max_len
+    } else {
+        max_len.saturating_sub(1).max(1)
+    };
     let total = std::sync::atomic::AtomicUsize::new(0);
     std::thread::scope(|s| {
         for part in formulas.chunks(formulas.len().div_ceil(2).max(1)) {
