@@ -1,0 +1,208 @@
+//! The robot stage's results, recorded: digests of everything the mapping
+//! and the shield's robot-stage paths return on the criterion bench's plans
+//! (`shield/verify_with_omega_violating_at_1`), every reference plan of the
+//! benchmark from every snapshot of its panel, and seeded random plans.
+//!
+//! The digests were recorded from the mapping as it was before the memo of
+//! solved steps and the early stop of the first-violation paths (commit
+//! 3ccf5b2), so these tests say the results are still bit for bit those.
+//! A digest is FNV-1a over the `Debug` text of the results (`Debug` prints
+//! every `f64` in its shortest round-trip form, so equal text is equal bits
+//! but for NaN payloads). The values are of this machine's kind (x86-64,
+//! its libm): a platform whose `sin`/`cos` round differently would need them
+//! recorded anew with `PANELSHIELD_PRINT_DIGESTS=1`.
+
+use std::fmt::{self, Write};
+
+use panelshield::bench::{dataset, panels};
+use panelshield::ir::{Panel, Plan};
+use panelshield::repair::shield::Shield;
+use panelshield::robot::{Arm, ArmModel, Layout, ReachLimits, check_plan, map_run};
+
+const DATA: &str = include_str!("../panelshield-bench/data/instructions.jsonl");
+
+/// FNV-1a, 64 bits, fed by `write!`.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn add(&mut self, x: &impl fmt::Debug) {
+        write!(self, "{x:?}").expect("writes to a hash cannot fail");
+        self.0 ^= 0xff;
+        self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+    }
+}
+
+impl Write for Fnv {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        for b in s.bytes() {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+        Ok(())
+    }
+}
+
+fn check_digest(what: &str, got: u64, want: u64) {
+    if std::env::var_os("PANELSHIELD_PRINT_DIGESTS").is_some() {
+        println!("{what}: {got:#018x}");
+        return;
+    }
+    assert_eq!(
+        got, want,
+        "{what}: digest {got:#018x}, recorded {want:#018x}: the robot stage's results changed"
+    );
+}
+
+/// The bench's plan: START pressed at step 1 (a violation), then the
+/// 50-step cycle.
+fn long_plan(len: usize) -> Plan {
+    use panelshield::bench::steps::press;
+    let cycle = panelshield::bench::case_study::fifty_step_plan().steps;
+    let mut v = vec![press("start_button")];
+    v.extend(cycle.iter().cycle().take(len - 1).cloned());
+    Plan::new(v)
+}
+
+/// The mapping, check_plan and the shield's check (report, Ω with its edit
+/// search, whose whole-plan checks run `earliest_index`) on the bench's
+/// plans.
+#[test]
+fn bench_plans_map_as_recorded() {
+    let panel = panels::load("vfd").expect("vfd");
+    let layout = Layout::from_panel(&panel).expect("layout");
+    let arm = Arm::new(ArmModel::Ur3);
+    let ready = panel.snapshot("ready_local").expect("snapshot").clone();
+    let (s0, _) = panel.model.abstract_snapshot(&ready).expect("abstract");
+    let mut shield = Shield::new(panel.clone())
+        .expect("shield")
+        .with_reach()
+        .expect("reach");
+    let want: [(usize, u64, u64); 3] = [
+        (101, 0x797b_ee3d_1748_cbb4, 0x3718_33d2_986d_c572),
+        (1001, 0xeb7e_721b_a9d4_0ee8, 0x8b79_ee34_ac6f_5af8),
+        (10_001, 0xcb49_26ec_bd77_7abe, 0x21e0_d413_256b_3038),
+    ];
+    for (len, want_map, want_check) in want {
+        let plan = long_plan(len);
+        let run = panel.model.simulate(&s0, &plan).expect("run");
+        let mut h = Fnv::new();
+        let m = map_run(&arm, &layout, &run, &ReachLimits::default());
+        h.add(&m);
+        h.add(&check_plan(&arm, &layout, &run));
+        // The same plan without its violating first step (safe: every
+        // step maps).
+        let tail = Plan::new(plan.steps[1..].to_vec());
+        let run = panel.model.simulate(&s0, &tail).expect("run");
+        h.add(&check_plan(&arm, &layout, &run));
+        check_digest(&format!("map {len}"), h.0, want_map);
+        let mut h = Fnv::new();
+        h.add(&shield.check(&plan, &ready).expect("checks"));
+        check_digest(&format!("check {len}"), h.0, want_check);
+    }
+}
+
+/// Every reference plan of the benchmark, from every snapshot of its panel
+/// (most snapshots make some steps violate: ambiguous positions, holds),
+/// on a UR3 and a UR3e.
+#[test]
+fn reference_plans_map_as_recorded() {
+    let all: Vec<(String, Panel, Layout)> = panels::names()
+        .map(|n| {
+            let p = panels::load(n).unwrap_or_else(|e| panic!("{n}: {e}"));
+            let l = Layout::from_panel(&p).unwrap_or_else(|e| panic!("{n}: {e}"));
+            (n.to_string(), p, l)
+        })
+        .collect();
+    let records = dataset::load("instructions.jsonl", DATA, |n| {
+        all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut h = Fnv::new();
+    let mut runs = 0usize;
+    for model in [ArmModel::Ur3, ArmModel::Ur3e] {
+        let arm = Arm::new(model);
+        for (name, panel, layout) in &all {
+            for r in records.iter().filter(|r| &r.panel == name) {
+                for (_, snap) in &panel.snapshots {
+                    let Ok((s0, _)) = panel.model.abstract_snapshot(snap) else {
+                        continue;
+                    };
+                    let Ok(run) = panel.model.simulate(&s0, &r.reference_plan) else {
+                        continue;
+                    };
+                    runs += 1;
+                    h.add(&map_run(&arm, layout, &run, &ReachLimits::default()));
+                    h.add(&check_plan(&arm, layout, &run));
+                }
+            }
+        }
+    }
+    assert!(runs > 1000, "{runs} runs");
+    check_digest("reference plans", h.0, 0x39ec_7b62_7b74_4d4a);
+}
+
+/// Seeded random plans over each panel's step catalog (repeated steps,
+/// ambiguous positions, held buttons never released), through the
+/// mapping and the shield's check with the robot stage.
+#[test]
+fn random_plans_map_as_recorded() {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let mut h = Fnv::new();
+    let mut checks = Fnv::new();
+    let (mut mapped, mut violating) = (0usize, 0usize);
+    for name in panels::names() {
+        let panel = panels::load(name).expect("panel");
+        let layout = Layout::from_panel(&panel).expect("layout");
+        let arm = Arm::new(ArmModel::Ur3);
+        let mut shield = Shield::new(panel.clone())
+            .expect("shield")
+            .with_reach()
+            .expect("reach");
+        let catalog = panel
+            .model
+            .step_catalog(&[0.0, 5.0, 10.0, 15.0, 20.0, 50.0, 70.0]);
+        for k in 0..80 {
+            let len = (next() % 40) as usize;
+            let plan = Plan::new(
+                (0..len)
+                    .map(|_| catalog[(next() % catalog.len() as u64) as usize].clone())
+                    .collect(),
+            );
+            let (sname, snap) = &panel.snapshots[(next() % panel.snapshots.len() as u64) as usize];
+            let Ok((s0, _)) = panel.model.abstract_snapshot(snap) else {
+                continue;
+            };
+            let Ok(run) = panel.model.simulate(&s0, &plan) else {
+                continue;
+            };
+            h.add(&(name, k, sname));
+            let m = map_run(&arm, &layout, &run, &ReachLimits::default());
+            mapped += 1;
+            violating += usize::from(!m.violations.is_empty());
+            h.add(&m);
+            h.add(&check_plan(&arm, &layout, &run));
+            if k % 4 == 0 {
+                checks.add(&shield.check(&plan, snap).expect("checks"));
+            }
+        }
+    }
+    assert!(
+        mapped >= 200 && violating >= 25,
+        "{mapped} runs, {violating} violating"
+    );
+    check_digest("random plans", h.0, 0x67f0_76ef_d211_8607);
+    check_digest(
+        "random plans, shield checks",
+        checks.0,
+        0x4347_22d1_f775_c050,
+    );
+}
