@@ -288,10 +288,12 @@ pub use ik::{
     WRIST_SINGULAR, WRIST_TRADE_BUDGET, reference_flange_pose,
 };
 pub use layout::{ControlLayout, Geometry, KnobGeometry, Layout, PositionSource};
+#[doc(hidden)]
+pub use mapping::map_run_unmemoized;
 pub use mapping::{
     Branch, Mapping, Motion, REACH_TAG, ReachCause, ReachLimits, ReachViolation, ReachViolations,
     RobotPlan, SingularKind, StepInfo, TOGGLE_CLEARANCE, Waypoint, check_plan, check_plan_all,
-    map_run,
+    first_violation, map_run,
 };
 pub use model::{
     ArmModel, ArmModelError, DH_ALPHA, DhParams, JOINT_NAMES, JointLimits, Joints, UnknownArmModel,

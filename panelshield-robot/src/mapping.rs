@@ -503,15 +503,56 @@ pub struct Mapping {
 /// Map a run to waypoints; the first violation is the error. Default
 /// thresholds ([`ReachLimits::default`]); the arm's TCP is replaced by the
 /// layout's tool.
+///
+/// The first violation is [`map_run`]'s first (the one with the smallest
+/// step index), so the mapping stops as soon as no later step can come
+/// before it: after the first violating step, once no button is held.
 // The violation is the result of the check, built once per plan; boxing it
 // would only complicate every caller.
 #[allow(clippy::result_large_err)]
 pub fn check_plan(arm: &Arm, layout: &Layout, run: &Run) -> Result<RobotPlan, ReachViolation> {
-    let m = map_run(arm, layout, run, &ReachLimits::default());
+    let m = mapper_run(
+        arm,
+        layout,
+        run,
+        &ReachLimits::default(),
+        Mode::First {
+            before: usize::MAX,
+            record: true,
+        },
+    );
     match m.violations.into_iter().next() {
         None => Ok(m.plan),
         Some(v) => Err(v),
     }
+}
+
+/// [`check_plan`]'s violation if its step index is below `before`, else
+/// `None` (also when the plan maps), with the given thresholds: only the
+/// steps that can decide that are mapped, and no robot plan is built. The
+/// shield's fast path passes the earliest violation the other checks found
+/// as `before`.
+pub fn first_violation(
+    arm: &Arm,
+    layout: &Layout,
+    run: &Run,
+    limits: &ReachLimits,
+    before: usize,
+) -> Option<ReachViolation> {
+    if before == 0 {
+        return None;
+    }
+    let m = mapper_run(
+        arm,
+        layout,
+        run,
+        limits,
+        Mode::First {
+            before,
+            record: false,
+        },
+    );
+    m.violations.into_iter().next().filter(|v| v.index < before)
 }
 
 /// Map a run to waypoints; every violation is reported (after a violating
@@ -526,14 +567,159 @@ pub fn check_plan_all(arm: &Arm, layout: &Layout, run: &Run) -> Result<RobotPlan
 }
 
 /// Map a run to waypoints with the given thresholds.
+///
+/// A step's motion is a pure function of the joints it starts from and its
+/// targets (the arm, layout and thresholds being fixed for the call), and
+/// plans repeat the same targets from the same joints over and over: each
+/// distinct (start joints, targets) pair, compared bit for bit, is solved
+/// once per call and its waypoints (or its failure) reused.
 pub fn map_run(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits) -> Mapping {
+    mapper_run(arm, layout, run, limits, Mode::All)
+}
+
+/// [`map_run`] without the memo of solved steps: every step solved anew
+/// (and every step mapped), as the mapping did before the memo. The
+/// reference the tests compare [`map_run`], [`check_plan`] and
+/// [`first_violation`] with; not for other use.
+#[doc(hidden)]
+pub fn map_run_unmemoized(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits) -> Mapping {
     let arm = arm.with_tcp(*layout.tcp());
     let mapper = Mapper {
         arm: &arm,
         layout,
         limits,
+        memo: false,
     };
-    mapper.run(run)
+    mapper.run(run, Mode::All)
+}
+
+fn mapper_run(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits, mode: Mode) -> Mapping {
+    let arm = arm.with_tcp(*layout.tcp());
+    let mapper = Mapper {
+        arm: &arm,
+        layout,
+        limits,
+        memo: true,
+    };
+    mapper.run(run, mode)
+}
+
+/// How much of a run to map.
+#[derive(Clone, Copy, Debug)]
+enum Mode {
+    /// Every step, recorded, every violation.
+    All,
+    /// Stop once the first violation (the smallest index) is known, or
+    /// once no violation can have an index below `before`; record the
+    /// plan's steps and waypoints only if asked (the first violation is the
+    /// only result then).
+    First { before: usize, record: bool },
+}
+
+/// The most distinct steps a call memoises (1–2 KB each): when a new one
+/// would exceed it, the memo starts afresh.
+const MEMO_CAP: usize = 1 << 14;
+
+/// A step's solved motion by its start joints and targets, bit for bit.
+/// The waypoints are stored with step index 0.
+type SolveMemo = std::collections::HashMap<
+    SolveKey,
+    Result<Vec<Waypoint>, Fail>,
+    std::hash::BuildHasherDefault<WordHasher>,
+>;
+
+/// A fast hash of the memo's keys (they are made by this module, not by
+/// users): a multiply-rotate per 64-bit word and a final avalanche.
+/// Collisions only cost time: keys are compared in full.
+#[derive(Default)]
+struct WordHasher(u64);
+
+impl std::hash::Hasher for WordHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+
+    #[inline]
+    fn write_u8(&mut self, x: u8) {
+        self.write_u64(u64::from(x));
+    }
+
+    #[inline]
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+
+    #[inline]
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+
+    #[inline]
+    fn finish(&self) -> u64 {
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h
+    }
+}
+
+/// Everything [`Mapper::solve`] reads of its arguments (the step index only
+/// goes into the waypoints' `step_index`): the start joints and each
+/// target's name, pose, kind and contact flag, as bit patterns. Held in
+/// place (no allocation per step): steps have at most [`KEY_TARGETS`]
+/// targets, a longer one is not memoised.
+#[derive(PartialEq, Eq, Hash)]
+struct SolveKey {
+    q0: [u64; 6],
+    targets: [Option<TargetKey>; KEY_TARGETS],
+}
+
+/// The most targets of a memoised step (every motion has at most four).
+const KEY_TARGETS: usize = 4;
+
+#[derive(PartialEq, Eq, Hash)]
+struct TargetKey {
+    name: &'static str,
+    /// The rotation matrix (column-major) then the translation.
+    pose: [u64; 12],
+    /// 0 free, 1 linear, 2 turn with the angle's bits.
+    kind: (u8, u64),
+    contact: bool,
+}
+
+impl SolveKey {
+    fn new(q0: &Joints, targets: &[Target]) -> Option<SolveKey> {
+        if targets.len() > KEY_TARGETS {
+            return None;
+        }
+        Some(SolveKey {
+            q0: q0.map(f64::to_bits),
+            targets: std::array::from_fn(|k| {
+                targets.get(k).map(|t| {
+                    let r = t.pose.rotation.matrix();
+                    let p = &t.pose.translation.vector;
+                    TargetKey {
+                        name: t.name,
+                        pose: std::array::from_fn(|k| {
+                            if k < 9 { r[k] } else { p[k - 9] }.to_bits()
+                        }),
+                        kind: match t.kind {
+                            Kind::Free => (0, 0),
+                            Kind::Linear => (1, 0),
+                            Kind::Turn(a) => (2, a.to_bits()),
+                        },
+                        contact: t.contact,
+                    }
+                })
+            }),
+        })
+    }
 }
 
 /// What the tool does at one target.
@@ -585,17 +771,23 @@ struct Mapper<'a> {
     arm: &'a Arm,
     layout: &'a Layout,
     limits: &'a ReachLimits,
+    /// Whether solved steps are memoised ([`map_run_unmemoized`] does not).
+    memo: bool,
 }
 
 impl Mapper<'_> {
-    fn run(&self, run: &Run) -> Mapping {
+    fn run(&self, run: &Run, mode: Mode) -> Mapping {
         let layout = self.layout;
+        let (before, record, first_only) = match mode {
+            Mode::All => (usize::MAX, true, false),
+            Mode::First { before, record } => (before, record, true),
+        };
         let mut plan = RobotPlan {
             panel: layout.panel_name().to_string(),
             model: self.arm.model(),
             tcp: layout.tcp_vector(),
             home: *layout.home(),
-            steps: Vec::with_capacity(run.len()),
+            steps: Vec::with_capacity(if record { run.len() } else { 0 }),
             waypoints: Vec::new(),
         };
         let mut violations = Vec::new();
@@ -610,19 +802,29 @@ impl Mapper<'_> {
             });
             return Mapping { plan, violations };
         }
+        let mut memo = SolveMemo::default();
+        let mut scratch = None;
         let mut held: Option<(ControlId, usize)> = None;
         for (i, resolved) in run.steps().iter().enumerate() {
             let index = i + 1;
+            // Later steps' violations have larger indices, and so has the
+            // step of a hold that starts later; the one that can come first
+            // is a button held now and never released, whose index is its
+            // press's. So with no button held, the first violation is
+            // known once one was found, and none below `before` can come.
+            if first_only && held.is_none() && (!violations.is_empty() || index >= before) {
+                break;
+            }
             let step = &resolved.step;
             let state = run.state(i);
-            let mut info = StepInfo {
+            let mut info = record.then(|| StepInfo {
                 index,
                 step: step.to_string(),
                 primitive: step.primitive(),
                 control: step.control().map(str::to_string),
                 dwell: None,
                 note: None,
-            };
+            });
             let fail = |target: &str, along, cause| ReachViolation {
                 index,
                 step: step.to_string(),
@@ -647,12 +849,14 @@ impl Mapper<'_> {
                 Ok(m) => m,
                 Err((t, along, cause)) => {
                     violations.push(fail(t, along, cause));
-                    plan.steps.push(info);
+                    plan.steps.extend(info);
                     continue;
                 }
             };
-            info.dwell = motion.dwell;
-            info.note = motion.note.clone();
+            if let Some(info) = &mut info {
+                info.dwell = motion.dwell;
+                info.note = motion.note.clone();
+            }
             if let (Some((h, _)), Some(first)) = (held, motion.targets.first()) {
                 let releasing = matches!(motion.hold, Hold::End);
                 if !releasing {
@@ -666,25 +870,38 @@ impl Mapper<'_> {
                         None,
                         ReachCause::Holding { control: name },
                     ));
-                    plan.steps.push(info);
+                    plan.steps.extend(info);
                     continue;
                 }
             }
-            match self.solve(index, &q, &motion.targets) {
+            let owned;
+            let solved = if self.memo {
+                self.solve_memo(&mut memo, &q, &motion.targets, &mut scratch)
+            } else {
+                // The reference: every step solved anew.
+                owned = self.solve(index, &q, &motion.targets);
+                owned.as_deref()
+            };
+            match solved {
                 Ok(wps) => {
                     if let Some(last) = wps.last() {
                         q = last.joints;
                     }
-                    plan.waypoints.extend(wps);
+                    if record {
+                        plan.waypoints.extend(wps.iter().map(|w| Waypoint {
+                            step_index: index,
+                            ..w.clone()
+                        }));
+                    }
                     match motion.hold {
                         Hold::Keep => {}
                         Hold::Start(c) => held = Some((c, index)),
                         Hold::End => held = None,
                     }
                 }
-                Err((t, along, cause)) => violations.push(fail(t, along, cause)),
+                Err((t, along, cause)) => violations.push(fail(t, *along, cause.clone())),
             }
-            plan.steps.push(info);
+            plan.steps.extend(info);
         }
         if let Some((h, index)) = held {
             let name = layout
@@ -705,6 +922,30 @@ impl Mapper<'_> {
             violations.sort_by_key(|v| v.index);
         }
         Mapping { plan, violations }
+    }
+
+    /// [`Mapper::solve`] through the memo: the waypoints (step index 0) or
+    /// the failure of the step's targets from `q0`, solved once per
+    /// distinct (`q0`, targets) bit pattern. `solve` reads nothing else
+    /// that varies within a call (the arm, layout and thresholds are
+    /// fixed; the IK is a pure function of the pose and seed), so a stored
+    /// result is the one solving again would give.
+    fn solve_memo<'m>(
+        &self,
+        memo: &'m mut SolveMemo,
+        q0: &Joints,
+        targets: &[Target],
+        scratch: &'m mut Option<Result<Vec<Waypoint>, Fail>>,
+    ) -> Result<&'m [Waypoint], &'m Fail> {
+        let Some(key) = SolveKey::new(q0, targets) else {
+            return scratch.insert(self.solve(0, q0, targets)).as_deref();
+        };
+        if memo.len() >= MEMO_CAP && !memo.contains_key(&key) {
+            memo.clear();
+        }
+        memo.entry(key)
+            .or_insert_with(|| self.solve(0, q0, targets))
+            .as_deref()
     }
 
     /// The targets of one step.
