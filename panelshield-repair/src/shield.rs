@@ -968,11 +968,19 @@ impl Shield {
         {
             best = Some(v.index);
         }
+        // Only a reach violation before the best index so far can improve
+        // it: the robot stage maps no further than it needs to decide that.
         #[cfg(feature = "reach")]
         if let Some((arm, layout)) = &self.robot
-            && let Err(v) = panelshield_robot::check_plan(arm, layout, run)
+            && let Some(v) = panelshield_robot::first_violation(
+                arm,
+                layout,
+                run,
+                &panelshield_robot::ReachLimits::default(),
+                best.unwrap_or(usize::MAX),
+            )
         {
-            best = Some(best.map_or(v.index, |b| b.min(v.index)));
+            best = Some(v.index);
         }
         if self.config.ltl {
             self.label(run);

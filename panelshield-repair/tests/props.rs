@@ -112,4 +112,25 @@ proptest! {
             prop_assert!(fresh.verify(out.plan.as_ref().unwrap(), &snap).unwrap().safe);
         }
     }
+
+    /// With the robot stage, the fast path (which maps only the steps that
+    /// can come before the other checks' earliest violation) still agrees
+    /// with the full report, whose robot stage maps every step.
+    #[test]
+    fn the_fast_path_with_reach_agrees_with_the_report(
+        picks in proptest::collection::vec(any::<u16>(), 0..16),
+        repeat in 1usize..4,
+        k in any::<u8>(),
+    ) {
+        let p = panel();
+        let once = random_plan(&p, &picks);
+        let n = once.steps.len() * repeat;
+        let plan = Plan::new(once.steps.into_iter().cycle().take(n).collect());
+        let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
+        let mut sh = Shield::new(p.clone()).unwrap().with_reach().unwrap();
+        let r = sh.verify(&plan, &snap).unwrap();
+        let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
+        let run = p.model.simulate(&s0, &plan).unwrap();
+        prop_assert_eq!(sh.earliest_index(&run, !amb.is_empty()), r.earliest().map(|v| v.idx));
+    }
 }
