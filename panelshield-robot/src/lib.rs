@@ -248,8 +248,11 @@
 //! made a straight line instead when that line is feasible and clears).
 //! [`check_plan`] returns the first violation, [`check_plan_all`] every one
 //! (continuing from where the arm was), [`map_run`] both with custom
-//! thresholds. The check is independent of the repair crate; the shield
-//! merges it into its report under [`REACH_TAG`].
+//! thresholds; [`first_violation`] says only whether the first violation
+//! comes before a given step, mapping no further than that needs. Each
+//! call solves every distinct (start joints, targets) pair of a plan once
+//! (see [`map_run`]). The check is independent of the repair crate; the
+//! shield merges it into its report under [`REACH_TAG`].
 //!
 //! What it does not model: collisions of the arm's links with the panel or
 //! the cabinet (only the tool against a plane at the controls' faces), the
