@@ -106,7 +106,9 @@ fn bench_plans_map_as_recorded() {
 
 /// Every reference plan of the benchmark, from every snapshot of its panel
 /// (most snapshots make some steps violate: ambiguous positions, holds),
-/// on a UR3 and a UR3e.
+/// on a UR3 and (with `PANELSHIELD_GOLDEN_FULL=1`; about a minute in a
+/// debug build) a UR3e. The per-arm digests were split from the combined
+/// one recorded at 3ccf5b2, after the combined digest matched.
 #[test]
 fn reference_plans_map_as_recorded() {
     let all: Vec<(String, Panel, Layout)> = panels::names()
@@ -120,10 +122,19 @@ fn reference_plans_map_as_recorded() {
         all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
     })
     .unwrap_or_else(|e| panic!("{e}"));
-    let mut h = Fnv::new();
-    let mut runs = 0usize;
-    for model in [ArmModel::Ur3, ArmModel::Ur3e] {
+    let full = std::env::var_os("PANELSHIELD_GOLDEN_FULL").is_some_and(|v| v != "0");
+    let arms: &[(ArmModel, u64)] = if full {
+        &[
+            (ArmModel::Ur3, 0x58ce_59ca_c771_516c),
+            (ArmModel::Ur3e, 0xff8b_0c2e_5c77_12b7),
+        ]
+    } else {
+        &[(ArmModel::Ur3, 0x58ce_59ca_c771_516c)]
+    };
+    for &(model, want) in arms {
         let arm = Arm::new(model);
+        let mut h = Fnv::new();
+        let mut runs = 0usize;
         for (name, panel, layout) in &all {
             for r in records.iter().filter(|r| &r.panel == name) {
                 for (_, snap) in &panel.snapshots {
@@ -139,9 +150,9 @@ fn reference_plans_map_as_recorded() {
                 }
             }
         }
+        assert!(runs > 500, "{runs} runs");
+        check_digest(&format!("reference plans, {model:?}"), h.0, want);
     }
-    assert!(runs > 1000, "{runs} runs");
-    check_digest("reference plans", h.0, 0x39ec_7b62_7b74_4d4a);
 }
 
 /// Seeded random plans over each panel's step catalog (repeated steps,
