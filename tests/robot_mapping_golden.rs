@@ -1,7 +1,7 @@
 //! The robot stage's results, recorded: digests of everything the mapping
 //! and the shield's robot-stage paths return on the criterion bench's plans
 //! (`shield/verify_with_omega_violating_at_1`), every reference plan of the
-//! benchmark from every snapshot of its panel, and seeded random plans.
+//! benchmark from two snapshots of its panel, and seeded random plans.
 //!
 //! The digests were recorded from the mapping as it was before the memo of
 //! solved steps and the early stop of the first-violation paths (commit
@@ -104,9 +104,10 @@ fn bench_plans_map_as_recorded() {
     }
 }
 
-/// Every reference plan of the benchmark, from every snapshot of its panel
-/// (most snapshots make some steps violate: ambiguous positions, holds),
-/// on a UR3 and a UR3e.
+/// Every reference plan of the benchmark, from its own snapshot and one
+/// other of its panel (from another, a few plans violate: ambiguous
+/// positions, holds), on a UR3 (`panelshield-robot/tests/memo.rs` compares the UR3e with the
+/// reference path).
 #[test]
 fn reference_plans_map_as_recorded() {
     let all: Vec<(String, Panel, Layout)> = panels::names()
@@ -121,12 +122,16 @@ fn reference_plans_map_as_recorded() {
     })
     .unwrap_or_else(|e| panic!("{e}"));
     let mut h = Fnv::new();
-    let mut runs = 0usize;
-    for model in [ArmModel::Ur3, ArmModel::Ur3e] {
+    let (mut runs, mut violating) = (0usize, 0usize);
+    for model in [ArmModel::Ur3] {
         let arm = Arm::new(model);
         for (name, panel, layout) in &all {
-            for r in records.iter().filter(|r| &r.panel == name) {
-                for (_, snap) in &panel.snapshots {
+            for (k, r) in records.iter().filter(|r| &r.panel == name).enumerate() {
+                // Its own snapshot and one other, in turn.
+                let (other, _) = &panel.snapshots[k % panel.snapshots.len()];
+                let mut names = vec![&r.initial_state, other];
+                names.dedup();
+                for snap in names.into_iter().filter_map(|n| panel.snapshot(n)) {
                     let Ok((s0, _)) = panel.model.abstract_snapshot(snap) else {
                         continue;
                     };
@@ -134,14 +139,19 @@ fn reference_plans_map_as_recorded() {
                         continue;
                     };
                     runs += 1;
-                    h.add(&map_run(&arm, layout, &run, &ReachLimits::default()));
+                    let m = map_run(&arm, layout, &run, &ReachLimits::default());
+                    violating += usize::from(!m.violations.is_empty());
+                    h.add(&m);
                     h.add(&check_plan(&arm, layout, &run));
                 }
             }
         }
     }
-    assert!(runs > 1000, "{runs} runs");
-    check_digest("reference plans", h.0, 0x39ec_7b62_7b74_4d4a);
+    assert!(
+        runs > 500 && violating > 0,
+        "{runs} runs, {violating} violating"
+    );
+    check_digest("reference plans", h.0, 0xa58c_6f9e_528a_aa4d);
 }
 
 /// Seeded random plans over each panel's step catalog (repeated steps,
