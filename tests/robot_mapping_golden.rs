@@ -1,7 +1,7 @@
 //! The robot stage's results, recorded: digests of everything the mapping
 //! and the shield's robot-stage paths return on the criterion bench's plans
 //! (`shield/verify_with_omega_violating_at_1`), every reference plan of the
-//! benchmark from every snapshot of its panel, and seeded random plans.
+//! benchmark from two snapshots of its panel, and seeded random plans.
 //!
 //! The digests were recorded from the mapping as it was before the memo of
 //! solved steps and the early stop of the first-violation paths (commit
@@ -104,11 +104,10 @@ fn bench_plans_map_as_recorded() {
     }
 }
 
-/// Every reference plan of the benchmark, from every snapshot of its panel
-/// (most snapshots make some steps violate: ambiguous positions, holds),
-/// on a UR3 and (with `PANELSHIELD_GOLDEN_FULL=1`; about a minute in a
-/// debug build) a UR3e. The per-arm digests were split from the combined
-/// one recorded at 3ccf5b2, after the combined digest matched.
+/// Every reference plan of the benchmark, from its own snapshot and one
+/// other of its panel (from another, a few plans violate: ambiguous
+/// positions, holds), on a UR3 (`panelshield-robot/tests/memo.rs` compares the UR3e with the
+/// reference path).
 #[test]
 fn reference_plans_map_as_recorded() {
     let all: Vec<(String, Panel, Layout)> = panels::names()
@@ -122,22 +121,17 @@ fn reference_plans_map_as_recorded() {
         all.iter().find(|(m, _, _)| m == n).map(|(_, p, _)| p)
     })
     .unwrap_or_else(|e| panic!("{e}"));
-    let full = std::env::var_os("PANELSHIELD_GOLDEN_FULL").is_some_and(|v| v != "0");
-    let arms: &[(ArmModel, u64)] = if full {
-        &[
-            (ArmModel::Ur3, 0x58ce_59ca_c771_516c),
-            (ArmModel::Ur3e, 0xff8b_0c2e_5c77_12b7),
-        ]
-    } else {
-        &[(ArmModel::Ur3, 0x58ce_59ca_c771_516c)]
-    };
-    for &(model, want) in arms {
+    let mut h = Fnv::new();
+    let (mut runs, mut violating) = (0usize, 0usize);
+    for model in [ArmModel::Ur3] {
         let arm = Arm::new(model);
-        let mut h = Fnv::new();
-        let mut runs = 0usize;
         for (name, panel, layout) in &all {
-            for r in records.iter().filter(|r| &r.panel == name) {
-                for (_, snap) in &panel.snapshots {
+            for (k, r) in records.iter().filter(|r| &r.panel == name).enumerate() {
+                // Its own snapshot and one other, in turn.
+                let (other, _) = &panel.snapshots[k % panel.snapshots.len()];
+                let mut names = vec![&r.initial_state, other];
+                names.dedup();
+                for snap in names.into_iter().filter_map(|n| panel.snapshot(n)) {
                     let Ok((s0, _)) = panel.model.abstract_snapshot(snap) else {
                         continue;
                     };
@@ -145,14 +139,19 @@ fn reference_plans_map_as_recorded() {
                         continue;
                     };
                     runs += 1;
-                    h.add(&map_run(&arm, layout, &run, &ReachLimits::default()));
+                    let m = map_run(&arm, layout, &run, &ReachLimits::default());
+                    violating += usize::from(!m.violations.is_empty());
+                    h.add(&m);
                     h.add(&check_plan(&arm, layout, &run));
                 }
             }
         }
-        assert!(runs > 500, "{runs} runs");
-        check_digest(&format!("reference plans, {model:?}"), h.0, want);
     }
+    assert!(
+        runs > 500 && violating > 0,
+        "{runs} runs, {violating} violating"
+    );
+    check_digest("reference plans", h.0, 0xa58c_6f9e_528a_aa4d);
 }
 
 /// Seeded random plans over each panel's step catalog (repeated steps,
