@@ -589,3 +589,30 @@ fn names_from_input_are_escaped_in_every_message() {
         "{err}"
     );
 }
+
+/// A reader that goes away (`panelshield … | head`) ends the CLI quietly
+/// with exit 141 (128 + SIGPIPE), never a panic and never exit 0 for an
+/// output that was cut off. The read end is closed before the child
+/// writes, so the first write fails: no race.
+#[test]
+fn a_closed_stdout_ends_quietly_not_in_a_panic() {
+    let cases: [&[&str]; 3] = [
+        &["demo"],
+        &["--format", "json", "demo"],
+        &["lint", "--panel", "pms"],
+    ];
+    for args in cases {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_panelshield"))
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn panelshield");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");
+    }
+}

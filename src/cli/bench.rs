@@ -379,15 +379,15 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     };
     match format {
         Format::Json => print_json(&report::summary_json(&result, quality.as_ref())),
-        Format::Human => print!("{}", report::text(&result, quality.as_ref())),
+        Format::Human => out!("{}", report::text(&result, quality.as_ref())),
     }
     if let Some(dir) = args.out.as_ref().or(args.resume.as_ref()) {
         let written = report::write_dir(dir, &result, quality.as_ref())
             .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
         if format == Format::Human {
-            println!();
+            outln!();
             for p in written {
-                println!("wrote {}", p.display());
+                outln!("wrote {}", p.display());
             }
         }
     }

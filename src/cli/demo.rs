@@ -38,14 +38,14 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
         Format::Human => {
-            println!("PanelShield demo — the paper's case study on the built-in VFD panel.");
-            println!(
+            outln!("PanelShield demo — the paper's case study on the built-in VFD panel.");
+            outln!(
                 "The drive was last run in reverse, so at cold start the direction selector stands at REV."
             );
-            println!(
+            outln!(
                 "The initial plan (as an LLM that skipped clause VFD-M-4.2 writes it) is verified first.\n"
             );
-            print!("{}", super::repair::render(&out, case_study::SNAPSHOT));
+            out!("{}", super::repair::render(&out, case_study::SNAPSHOT));
         }
     }
     Ok(if out.is_safe() {

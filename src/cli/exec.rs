@@ -350,7 +350,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                     "result: NOT reached safely"
                 }
             );
-            print!("{out}");
+            out!("{out}");
         }
     }
     Ok(if all_ok { Status::Ok } else { Status::Findings })
@@ -448,7 +448,7 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
             &serde_json::json!({ "rows": res.rows, "params": res.params, "seconds": secs }),
         ),
         Format::Human => {
-            print!("{md}");
+            out!("{md}");
             eprintln!("({} runs in {secs:.1} s)", res.runs.len());
         }
     }

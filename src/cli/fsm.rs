@@ -65,7 +65,7 @@ fn dot(a: &DotArgs) -> Result<Status, CliError> {
     } else {
         DotView::Tables
     };
-    print!("{}", fsm.to_dot(view));
+    out!("{}", fsm.to_dot(view));
     Ok(Status::Ok)
 }
 
@@ -100,7 +100,7 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
             }));
         }
         Format::Human => {
-            print!(
+            out!(
                 "{}",
                 check_text(&panel, &fsm, &run, &state_name, &violations)
             );

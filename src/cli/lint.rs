@@ -41,7 +41,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     );
     match format {
         Format::Json => print_json(&serde_json::to_value(&report).unwrap_or_default()),
-        Format::Human => print!("{}", render(&report)),
+        Format::Human => out!("{}", render(&report)),
     }
     Ok(if report.is_clean() {
         Status::Ok

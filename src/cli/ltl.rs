@@ -117,16 +117,18 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
                             "unknown: unknown atoms decide the formula (earliest step {i} at which it can no longer be shown to hold)"
                         ),
                     };
-                    println!("{what}");
+                    outln!("{what}");
                     if let Some(e) = &r.explanation {
-                        println!("{}", underline(&a.formula, &e.span));
-                        println!(
+                        outln!("{}", underline(&a.formula, &e.span));
+                        outln!(
                             "  cause: {} (subformula `{}`, step {})",
-                            e.cause, e.subformula, e.step
+                            e.cause,
+                            e.subformula,
+                            e.step
                         );
                     }
                 }
-                _ => println!("satisfied ({steps} steps)"),
+                _ => outln!("satisfied ({steps} steps)"),
             }
         }
     }

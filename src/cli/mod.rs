@@ -3,12 +3,40 @@
 //! Exit codes are the same for every command: 0 ok (safe, satisfied, valid),
 //! 1 the input has findings (violations, diagnostics, unreachable targets),
 //! 2 bad input or usage (the message says where and what).
+//! A closed stdout (`panelshield … | head`) ends the run quietly with 141.
 
 use std::fmt;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use panelshield_ir::text::escape;
+
+/// Write to stdout; when the reader has gone away (`panelshield … | head`),
+/// end quietly with exit code 141 (128 + SIGPIPE, what a shell reports for
+/// a writer killed by the signal) instead of panicking as `print!` does. A
+/// cut-off output never exits 0.
+pub(crate) fn write_stdout(args: fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// `print!` that ends quietly on a closed pipe ([`write_stdout`]).
+macro_rules! out {
+    ($($t:tt)*) => { $crate::cli::write_stdout(format_args!($($t)*)) };
+}
+
+/// `println!` that ends quietly on a closed pipe ([`write_stdout`]).
+macro_rules! outln {
+    () => { $crate::cli::write_stdout(format_args!("\n")) };
+    ($($t:tt)*) => { $crate::cli::write_stdout(format_args!("{}\n", format_args!($($t)*))) };
+}
 
 // Subcommand modules. Each exposes an `Args` struct (clap::Args) and
 // `fn run(args: &Args, format: Format) -> Result<Status, CliError>`.
@@ -264,7 +292,7 @@ pub fn abstract_state(
 
 /// Print a JSON value on stdout.
 pub fn print_json(v: &serde_json::Value) {
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
     );

@@ -132,7 +132,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         .map_err(|e| CliError(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
-        Format::Human => print!("{}", render(&out, &state_name)),
+        Format::Human => out!("{}", render(&out, &state_name)),
     }
     Ok(if out.is_safe() {
         Status::Ok

@@ -187,18 +187,22 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                         "TCP"
                     };
                     let name = arm.model().map_or("arm", ArmModel::name);
-                    println!("{name} {what} pose in the base frame:");
-                    println!(
+                    outln!("{name} {what} pose in the base frame:");
+                    outln!(
                         "  position        [{:.9}, {:.9}, {:.9}] m",
-                        v[0], v[1], v[2]
+                        v[0],
+                        v[1],
+                        v[2]
                     );
-                    println!(
+                    outln!(
                         "  rotation vector [{:.9}, {:.9}, {:.9}] rad",
-                        v[3], v[4], v[5]
+                        v[3],
+                        v[4],
+                        v[5]
                     );
                     let m = pose.to_homogeneous();
                     for i in 0..4 {
-                        println!(
+                        outln!(
                             "  | {:>12.9} {:>12.9} {:>12.9} {:>12.9} |",
                             m[(i, 0)],
                             m[(i, 1)],
@@ -234,7 +238,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                             "out_of_limits": sols.out_of_limits(),
                         })),
                         Format::Human => {
-                            println!(
+                            outln!(
                                 "{} solution(s), nearest to the seed first (radians):",
                                 sols.len()
                             );
@@ -257,10 +261,10 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                                 } else {
                                     format!("  ({})", notes.join("; "))
                                 };
-                                println!("  {}. [{}]{notes}", i + 1, fmt_joints(&s.joints));
+                                outln!("  {}. [{}]{notes}", i + 1, fmt_joints(&s.joints));
                             }
                             if sols.out_of_limits() > 0 {
-                                println!(
+                                outln!(
                                     "  {} branch(es) outside the joint limits",
                                     sols.out_of_limits()
                                 );
@@ -276,7 +280,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                             "selected": null,
                             "unreachable": reason.to_string(),
                         })),
-                        Format::Human => println!("unreachable: {reason}"),
+                        Format::Human => outln!("unreachable: {reason}"),
                     }
                     Ok(Status::Findings)
                 }
@@ -330,7 +334,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
             .as_ref()
             .and_then(|v| v.to_urscript(&Speeds::default()))
     {
-        print!("{script}");
+        out!("{script}");
         return Ok(status);
     }
     if format == FormatArg::Json {
@@ -429,7 +433,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
         let _ = writeln!(out, "no URScript program: the plan is not verified safe");
         eprint!("{out}");
     } else {
-        print!("{out}");
+        out!("{out}");
     }
     Ok(status)
 }

@@ -27,7 +27,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
     match format {
         Format::Json => print_json(&run_json(&panel, &run, &state_name, &ambiguous)),
-        Format::Human => print!("{}", run_text(&panel, &run, &state_name, &ambiguous)),
+        Format::Human => out!("{}", run_text(&panel, &run, &state_name, &ambiguous)),
     }
     Ok(Status::Ok)
 }

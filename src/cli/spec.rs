@@ -51,7 +51,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                         "snapshots": p.snapshots.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>(),
                         "diagnostics": [],
                     })),
-                    Format::Human => println!(
+                    Format::Human => outln!(
                         "{}: ok — {} variables, {} controls, {} actions, {} clauses, {} rules, {} tasks, {} snapshots",
                         p.source().name(),
                         p.model.vars().len(),
@@ -72,8 +72,8 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 match format {
                     Format::Json => print_json(&json!({ "valid": false, "diagnostics": d.0 })),
                     Format::Human => {
-                        println!("{d}");
-                        println!(
+                        outln!("{d}");
+                        outln!(
                             "{} diagnostic{}",
                             d.0.len(),
                             if d.0.len() == 1 { "" } else { "s" }

@@ -70,7 +70,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             "ambiguous": report.ambiguous,
             "counterexample": omega,
         })),
-        Format::Human => print!(
+        Format::Human => out!(
             "{}",
             render(
                 shield.panel(),
