@@ -61,7 +61,7 @@ use crate::ast::Formula;
 use crate::automaton::PrefixVerdict;
 use crate::pnode::{Arena, P, PK, translate};
 use crate::residual::{FxMap, HashCons, RFALSE, RTRUE, ResId, Residuals, fx_hash};
-use crate::search::{self, Code, Graph, mask_code};
+use crate::search::{self, Code, Graph, bits_of, mask_code};
 
 /// Up to this many atoms the transition table is a dense array.
 const DENSE_MAX_ATOMS: usize = 6;
@@ -1037,7 +1037,7 @@ impl CoreCache {
                 None => true,
                 Some(&s) => {
                     let supp = self.support(aut, s);
-                    let bits: Vec<usize> = (0..aut.atoms).filter(|&k| supp >> k & 1 == 1).collect();
+                    let bits: Vec<usize> = bits_of(supp, aut.atoms);
                     let letters = 1usize.checked_shl(bits.len() as u32).unwrap_or(usize::MAX);
                     if letters > budget {
                         true
@@ -1104,7 +1104,7 @@ impl CoreCache {
         };
         ev.res(root);
         let read = ev.reads;
-        let bits: Vec<usize> = (0..aut.atoms).filter(|&k| read >> k & 1 == 1).collect();
+        let bits: Vec<usize> = bits_of(read, aut.atoms);
         let mut budget = 1u32 << 14;
         let ok = dpll(&mut ev, root, &bits, 0, &mut budget);
         ok.then(|| {

@@ -311,10 +311,9 @@ impl Prod<'_> {
     #[cold]
     fn compute(&mut self, j: u32, code: Code) -> u32 {
         let letter = decode(code, self.atoms);
-        let from = self.joint.states[j as usize].clone();
         let mut key = Vec::with_capacity(self.parts.len());
         let (mut all_t, mut any_f) = (true, false);
-        for ((part, cache), &q) in self.parts.iter().zip(self.caches.iter_mut()).zip(&from[..]) {
+        for (part, cache, q) in self.at(j) {
             let t = cache.next_code(&part.core, q, part.local_code(&letter));
             let acc = cache.acc(t);
             all_t &= acc & ACC_T != 0;
@@ -333,13 +332,19 @@ impl Prod<'_> {
         t
     }
 
-    /// The parts' states of joint state `j`.
-    fn parts_of(&self, j: u32) -> Box<[u32]> {
-        self.joint
+    /// Each part, its cache and its state in joint state `j`.
+    fn at(&mut self, j: u32) -> impl Iterator<Item = (&Part, &mut CoreCache, u32)> + '_ {
+        let qs = self
+            .joint
             .states
             .get(j as usize)
             .cloned()
-            .unwrap_or_default()
+            .unwrap_or_default();
+        self.parts
+            .iter()
+            .zip(self.caches.iter_mut())
+            .zip(qs.into_vec())
+            .map(|((p, c), q)| (p, c, q))
     }
 
     /// The prefix verdict of joint state `j` (not the start state).
@@ -353,10 +358,9 @@ impl Prod<'_> {
 
     #[cold]
     fn compute_verdict(&mut self, j: u32) -> PrefixVerdict {
-        let qs = self.parts_of(j);
         let mut all_sfg = true;
         let mut dead = false;
-        for ((part, cache), &q) in self.parts.iter().zip(self.caches.iter_mut()).zip(&qs[..]) {
+        for (part, cache, q) in self.at(j) {
             match cache.verdict_of(&part.core, q) {
                 PrefixVerdict::ViolatedForGood => {
                     dead = true;
@@ -410,18 +414,16 @@ impl Graph for Prod<'_> {
     }
 
     fn support(&mut self, j: u32) -> u64 {
-        let qs = self.parts_of(j);
         let mut s = 0;
-        for ((part, cache), &q) in self.parts.iter().zip(self.caches.iter_mut()).zip(&qs[..]) {
+        for (part, cache, q) in self.at(j) {
             s |= part.global_support(cache.support(&part.core, q));
         }
         s
     }
 
     fn goal_letter(&mut self, j: u32) -> Option<Code> {
-        let qs = self.parts_of(j);
         let mut code: Code = 0;
-        for ((part, cache), &q) in self.parts.iter().zip(self.caches.iter_mut()).zip(&qs[..]) {
+        for (part, cache, q) in self.at(j) {
             code += part.global_code(cache.goal_letter(&part.core, q)?);
         }
         Some(code)
@@ -441,9 +443,8 @@ impl Graph for Prod<'_> {
         if self.joint.acc(j) & (ACC_T | START) == ACC_T {
             return Some(true);
         }
-        let qs = self.parts_of(j);
         let mut all_persist = true;
-        for ((part, cache), &q) in self.parts.iter().zip(self.caches.iter_mut()).zip(&qs[..]) {
+        for (part, cache, q) in self.at(j) {
             if !cache.is_live(&part.core, q) {
                 return Some(false);
             }

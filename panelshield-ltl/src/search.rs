@@ -45,7 +45,8 @@ pub(crate) fn mask_code(bits: &[usize], mask: u128) -> Code {
     code
 }
 
-fn bits_of(support: u64, atoms: usize) -> Vec<usize> {
+/// The atoms (indices below `atoms`) whose bit is set in `support`.
+pub(crate) fn bits_of(support: u64, atoms: usize) -> Vec<usize> {
     (0..atoms).filter(|&k| support >> k & 1 == 1).collect()
 }
 
@@ -150,9 +151,10 @@ pub(crate) fn witness<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
         }
         let bits = bits_of(g.support(s), g.atoms());
         for mask in 0..1u128 << bits.len() {
-            let t = g.next(s, mask_code(&bits, mask));
+            let code = mask_code(&bits, mask);
+            let t = g.next(s, code);
             if let std::collections::hash_map::Entry::Vacant(e) = parent.entry(t) {
-                e.insert((s, mask_code(&bits, mask)));
+                e.insert((s, code));
                 queue.push_back(t);
             }
         }

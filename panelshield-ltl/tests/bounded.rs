@@ -28,6 +28,10 @@
 //! `evaluate` (the window's end ran past the trace and read the row of
 //! another node for shorter overruns).
 
+mod common;
+
+use common::full;
+
 use panelshield_ltl::{Automaton, Formula, Tri, Verdict, ViolationKind, evaluate, holds, parse};
 use proptest::prelude::*;
 
@@ -325,12 +329,6 @@ fn all_traces(m: usize, len: usize) -> Vec<Vec<[Tri; 3]>> {
         out = next;
     }
     out
-}
-
-/// The full sweep (`PANELSHIELD_LTL_FULL=1`, run by CI in release mode)
-/// or the quick one of the debug test run.
-fn full() -> bool {
-    std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
 }
 
 #[test]

@@ -31,7 +31,7 @@
 mod common;
 
 use common::oracle::{Oracle, Reach};
-use common::{BINARY, THREE, TWO, UNARY, bin, letters, must_parse, un};
+use common::{BINARY, THREE, TWO, UNARY, bin, full, letters, must_parse, un};
 use panelshield_ltl::{
     Automaton, FinalReport, Formula, Monitor, PrefixVerdict, Tri, Verdict, ViolationKind, evaluate,
     holds,
@@ -190,12 +190,6 @@ fn check_formula(src: &str, max_len: usize, dom: &'static [Tri]) -> usize {
         max_len,
     );
     cx.checked
-}
-
-/// The full sweep (`PANELSHIELD_LTL_FULL=1`, run by CI in release mode)
-/// or the quick one of the debug test run.
-fn full() -> bool {
-    std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
 }
 
 /// Run `check_formula` over `formulas` on two threads, on every trace of

@@ -11,12 +11,12 @@
 //! `proptest-regressions/`; any found is also kept below as a regression
 //! test with its root cause.
 
+mod common;
+
+use common::full;
+
 use panelshield_ltl::{Tri, parse, selfcheck};
 use proptest::prelude::*;
-
-fn full() -> bool {
-    std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
-}
 
 fn cases() -> ProptestConfig {
     let n: u32 = std::env::var("PROPTEST_CASES")

@@ -84,3 +84,9 @@ pub fn valuation_for(f: &Formula, names: &[&str], letter: &[Tri]) -> Vec<Tri> {
         })
         .collect()
 }
+
+/// The full sweeps (`PANELSHIELD_LTL_FULL=1`, run by CI in release mode)
+/// or the quick ones of the debug test run.
+pub fn full() -> bool {
+    std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
+}
