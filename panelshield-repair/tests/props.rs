@@ -116,6 +116,7 @@ proptest! {
     /// With the robot stage, the fast path (which maps only the steps that
     /// can come before the other checks' earliest violation) still agrees
     /// with the full report, whose robot stage maps every step.
+    #[cfg(feature = "reach")]
     #[test]
     fn the_fast_path_with_reach_agrees_with_the_report(
         picks in proptest::collection::vec(any::<u16>(), 0..16),
