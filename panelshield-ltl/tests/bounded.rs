@@ -355,69 +355,76 @@ fn until_window_past_the_end_does_not_panic() {
     assert_eq!(r.report.verdict, Verdict::Violated);
 }
 
-#[test]
-fn every_bounded_operator_matches_naive_exhaustively() {
+/// Every bounded form with bounds `lo <= hi <= 6`, with its trace length
+/// (all traces up to it are checked) and atom count.
+fn bounded_jobs(len: impl Fn(usize) -> usize) -> Vec<(N, usize, usize)> {
+    let mut jobs = Vec::new();
     for hi in 0..=6 {
         for lo in 0..=hi {
             for n in bounded_forms(lo, hi) {
                 let m = if matches!(n, N::UB(..)) { 2 } else { 1 };
-                let max_len = match (m, full()) {
-                    (2, true) => 6,
-                    (2, false) => 4,
-                    (_, true) => 8,
-                    (_, false) => 6,
-                };
-                let f = parse(&n.text()).unwrap();
-                for len in 1..=max_len {
-                    for t in all_traces(m, len) {
-                        check_reference(&n, &f, &t).unwrap();
-                    }
-                }
+                jobs.push((n, len(m), m));
             }
         }
     }
+    jobs
+}
+
+#[test]
+fn every_bounded_operator_matches_naive_exhaustively() {
+    let jobs = bounded_jobs(|m| match (m, full()) {
+        (2, true) => 6,
+        (2, false) => 4,
+        (_, true) => 8,
+        (_, false) => 6,
+    });
+    common::par_for_each(&jobs, |(n, max_len, m)| {
+        let f = parse(&n.text()).unwrap();
+        for len in 1..=*max_len {
+            for t in all_traces(*m, len) {
+                check_reference(n, &f, &t).unwrap();
+            }
+        }
+    });
 }
 
 #[test]
 fn monitor_on_bounded_operators_matches_naive_exhaustively() {
-    for hi in 0..=6 {
-        for lo in 0..=hi {
-            for base in bounded_forms(lo, hi) {
-                let m = if matches!(base, N::UB(..)) { 2 } else { 1 };
-                // As the root, negated, and under a trigger (`G(q -> φ)`,
-                // with `φ` over `p` only, or `r` triggering an until).
-                let trig = if m == 2 { N::Atom(2) } else { N::Atom(1) };
-                let forms = [
-                    base.clone(),
-                    N::Not(Box::new(base.clone())),
-                    N::GB(
-                        0,
-                        2,
-                        Box::new(N::Implies(Box::new(trig), Box::new(base.clone()))),
-                    ),
-                ];
-                for n in forms {
-                    let f = parse(&n.text()).unwrap();
-                    let aut = Automaton::new(&f).unwrap();
-                    let mut cache = aut.create_cache();
-                    let atoms = f.atoms().len();
-                    let max_len = match (atoms, full()) {
-                        (1, true) => 7,
-                        (1, false) => 5,
-                        (2, true) => 4,
-                        (2, false) => 3,
-                        (_, true) => 3,
-                        (_, false) => 2,
-                    };
-                    for len in 1..=max_len {
-                        for t in all_traces(atoms.max(m), len) {
-                            check_monitor(&n, &f, &aut, &mut cache, &t).unwrap();
-                        }
-                    }
+    let jobs = bounded_jobs(|_| 0);
+    common::par_for_each(&jobs, |(base, _, m)| {
+        let m = *m;
+        // As the root, negated, and under a trigger (`G(q -> φ)`, with `φ`
+        // over `p` only, or `r` triggering an until).
+        let trig = if m == 2 { N::Atom(2) } else { N::Atom(1) };
+        let forms = [
+            base.clone(),
+            N::Not(Box::new(base.clone())),
+            N::GB(
+                0,
+                2,
+                Box::new(N::Implies(Box::new(trig), Box::new(base.clone()))),
+            ),
+        ];
+        for n in forms {
+            let f = parse(&n.text()).unwrap();
+            let aut = Automaton::new(&f).unwrap();
+            let mut cache = aut.create_cache();
+            let atoms = f.atoms().len();
+            let max_len = match (atoms, full()) {
+                (1, true) => 7,
+                (1, false) => 5,
+                (2, true) => 4,
+                (2, false) => 3,
+                (_, true) => 3,
+                (_, false) => 2,
+            };
+            for len in 1..=max_len {
+                for t in all_traces(atoms.max(m), len) {
+                    check_monitor(&n, &f, &aut, &mut cache, &t).unwrap();
                 }
             }
         }
-    }
+    });
 }
 
 fn bound() -> impl Strategy<Value = (i64, i64)> {

@@ -7,7 +7,9 @@
 //!
 //! `PROPTEST_CASES` sets the number of cases (CI: 256 in the debug run);
 //! with `PANELSHIELD_LTL_FULL=1` (CI runs it in release mode) there are
-//! 8 times as many, with deeper formulas. Failures are persisted under
+//! 8 times as many, with deeper formulas (run through `tests/support/
+//! scaled.rs`: proptest's macro would reset the count to `PROPTEST_CASES`).
+//! Failures are persisted under
 //! `proptest-regressions/`; any found is also kept below as a regression
 //! test with its root cause.
 
@@ -18,24 +20,27 @@ use common::full;
 use panelshield_ltl::{Tri, parse, selfcheck};
 use proptest::prelude::*;
 
-fn cases() -> ProptestConfig {
-    let n: u32 = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(256);
-    ProptestConfig::with_cases(if full() { n.saturating_mul(8) } else { n })
-}
+#[path = "../../tests/support/scaled.rs"]
+mod scaled;
 
-proptest! {
-    #![proptest_config(cases())]
-
-    #[test]
-    fn monitor_claims_hold_by_the_reference(data in prop::collection::vec(any::<u8>(), 8..96)) {
-        let depth = if full() { 5 } else { 4 };
-        if let Some((f, trace)) = selfcheck::decode(&data, depth) {
-            selfcheck::check_monitor(&f, &trace, 3).map_err(TestCaseError::fail)?;
-        }
-    }
+#[test]
+fn monitor_claims_hold_by_the_reference() {
+    let (cases, depth) = if full() {
+        (scaled::scaled(8, 1, 1), 5)
+    } else {
+        (scaled::base(), 4)
+    };
+    scaled::run(
+        "proptest-regressions/soundness.txt",
+        cases,
+        prop::collection::vec(any::<u8>(), 8..96),
+        |data| {
+            if let Some((f, trace)) = selfcheck::decode(&data, depth) {
+                selfcheck::check_monitor(&f, &trace, 3).map_err(TestCaseError::fail)?;
+            }
+            Ok(())
+        },
+    );
 }
 
 /// Regressions and the shapes of issue 15: bounded windows past the end of

@@ -284,64 +284,81 @@ fn random_plan(p: &Panel, picks: &[u16]) -> Plan {
     )
 }
 
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        // Each case runs Ω's edit searches and the completion search (about
-        // a second each in a debug build): a thirty-second of
-        // PROPTEST_CASES, at least 4.
-        cases: (ProptestConfig::default().cases / 32).max(4),
-        failure_persistence: Some(Box::new(
-            proptest::test_runner::FileFailurePersistence::Direct(
-                "proptest-regressions/goal_repair.txt",
-            ),
-        )),
-        ..ProptestConfig::default()
-    }
+#[path = "../../tests/support/scaled.rs"]
+mod scaled;
+
+/// Whatever the planner proposes, verified-edit repair never calls an
+/// unsafe plan safe or one that misses the goal, makes at most the budget's
+/// planner calls, and ends; every goal completion it reports as fixing does
+/// fix (checked by a fresh shield). Each case runs Ω's edit searches and
+/// the completion search (about a second in a debug build): a thirty-second
+/// of `PROPTEST_CASES`, at least 4.
+#[test]
+fn verified_edit_repair_is_sound_and_bounded() {
+    let plans = proptest::collection::vec(proptest::collection::vec(any::<u16>(), 0..6), 1..3);
+    scaled::run(
+        "proptest-regressions/goal_repair.txt",
+        scaled::scaled(1, 32, 4),
+        (plans, 1usize..3, any::<bool>()),
+        |(plans, budget, edit_mode)| sound_and_bounded(&plans, budget, edit_mode),
+    );
 }
 
-proptest! {
-    #![proptest_config(config())]
-
-    /// Whatever the planner proposes, verified-edit repair never calls an
-    /// unsafe plan safe or one that misses the goal, makes at most the
-    /// budget's planner calls, and ends; every goal completion it reports
-    /// as fixing does fix (checked by a fresh shield).
-    #[test]
-    fn verified_edit_repair_is_sound_and_bounded(
-        plans in proptest::collection::vec(proptest::collection::vec(any::<u16>(), 0..6), 1..3),
-        budget in 1usize..3,
-        edit_mode in any::<bool>(),
-    ) {
-        let p = panel();
-        let goal = GOAL.to_string();
-        let script: Vec<Plan> = plans.iter().map(|ps| random_plan(&p, ps)).collect();
-        let mut shield = Shield::new(p.clone()).unwrap();
-        let mut planner = ScriptedPlanner::new(script);
-        let cfg = LoopConfig {
-            max_iters: budget,
-            repair: if edit_mode { RepairMode::VerifiedEdit } else { RepairMode::Llm },
-            ..LoopConfig::default()
-        };
-        let out = repair_loop::run(&mut shield, &mut planner, &task(Some(&goal)), &cfg).unwrap();
-        prop_assert!(out.planner_calls() <= budget);
-        prop_assert!(out.iterations.len() <= 2 * budget + 1);
-        if !edit_mode {
-            prop_assert_eq!(out.applied_edits(), 0);
-        }
-        if out.is_safe() {
-            prop_assert!(reaches(out.plan.as_ref().unwrap(), &goal));
+fn sound_and_bounded(
+    plans: &[Vec<u16>],
+    budget: usize,
+    edit_mode: bool,
+) -> Result<(), TestCaseError> {
+    let p = panel();
+    let goal = GOAL.to_string();
+    let script: Vec<Plan> = plans.iter().map(|ps| random_plan(&p, ps)).collect();
+    let mut shield = Shield::new(p.clone()).unwrap();
+    let mut planner = ScriptedPlanner::new(script);
+    let cfg = LoopConfig {
+        max_iters: budget,
+        repair: if edit_mode {
+            RepairMode::VerifiedEdit
         } else {
-            prop_assert_ne!(out.last_plan(), LastPlan::Safe);
+            RepairMode::Llm
+        },
+        ..LoopConfig::default()
+    };
+    let out = repair_loop::run(&mut shield, &mut planner, &task(Some(&goal)), &cfg).unwrap();
+    prop_assert!(out.planner_calls() <= budget);
+    prop_assert!(out.iterations.len() <= 2 * budget + 1);
+    if !edit_mode {
+        prop_assert_eq!(out.applied_edits(), 0);
+    }
+    if out.is_safe() {
+        prop_assert!(reaches(out.plan.as_ref().unwrap(), &goal));
+    } else {
+        prop_assert_ne!(out.last_plan(), LastPlan::Safe);
+    }
+    for it in &out.iterations {
+        if let (Some(gc), Some(plan)) = (&it.goal_counterexample, &it.plan)
+            && let Some(e) = gc.verified_completion()
+        {
+            prop_assert!(reaches(&e.apply(plan).unwrap(), &goal));
         }
-        for it in &out.iterations {
-            if let (Some(gc), Some(plan)) = (&it.goal_counterexample, &it.plan)
-                && let Some(e) = gc.verified_completion()
-            {
-                prop_assert!(reaches(&e.apply(plan).unwrap(), &goal));
-            }
-            if it.goal_counterexample.is_some() {
-                prop_assert_eq!(it.goal_reached, Some(false));
-            }
+        if it.goal_counterexample.is_some() {
+            prop_assert_eq!(it.goal_reached, Some(false));
         }
     }
+    Ok(())
+}
+
+/// The runner above runs exactly the count it is given, whatever
+/// `PROPTEST_CASES` says (the `proptest!` macro would replace the count
+/// by the variable).
+#[test]
+fn a_scaled_property_runs_exactly_its_count() {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    let calls = AtomicU32::new(0);
+    scaled::run("proptest-regressions/scaled.txt", 3, any::<u8>(), |_| {
+        calls.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    });
+    assert_eq!(calls.load(Ordering::Relaxed), 3);
+    assert!(scaled::scaled(1, 32, 4) >= 4);
+    assert_eq!(scaled::scaled(1, 1, 1), scaled::base());
 }

@@ -3,6 +3,11 @@
 //! both look at the same candidates in the same order, so Ω's edit must be
 //! the same; on long plans the window is reported and the edit still
 //! checked on the whole plan.
+//!
+//! The reference checks every candidate on the whole plan, so these
+//! properties run a fraction of `PROPTEST_CASES` (a quarter on the VFD, a
+//! sixteenth on the larger catalogs and with the robot stage); CI runs them
+//! optimised at a larger count as well.
 
 use panelshield_ir::{Ambiguity, Panel, Plan, PrimitiveKind, Step, Value};
 use panelshield_repair::edit::Edit;
@@ -19,16 +24,10 @@ fn panel(name: &str) -> Panel {
     Panel::from_toml(&format!("{name}.toml"), &text).expect("panel loads")
 }
 
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        failure_persistence: Some(Box::new(
-            proptest::test_runner::FileFailurePersistence::Direct(
-                "proptest-regressions/omega_window.txt",
-            ),
-        )),
-        ..ProptestConfig::default()
-    }
-}
+#[path = "../../tests/support/scaled.rs"]
+mod scaled;
+
+const REGRESSIONS: &str = "proptest-regressions/omega_window.txt";
 
 fn numbers(shield: &Shield) -> Vec<f64> {
     let mut out = shield.panel().model.arg_constants();
@@ -223,56 +222,42 @@ fn compare(name: &str, reach: bool, k: u8, picks: &[u16]) -> Result<(), TestCase
     Ok(())
 }
 
-/// The reference checks every candidate on the whole plan: a quarter of
-/// the configured cases keeps the debug suite quick.
-fn quarter() -> ProptestConfig {
-    ProptestConfig {
-        cases: config().cases.div_ceil(4),
-        ..config()
-    }
+#[test]
+fn windowed_search_matches_the_exhaustive_one_vfd() {
+    let picks = proptest::collection::vec(any::<u16>(), 1..10);
+    scaled::run(
+        REGRESSIONS,
+        scaled::scaled(1, 4, 4),
+        (picks, any::<u8>()),
+        |(picks, k)| compare("vfd", false, k, &picks),
+    );
 }
 
-proptest! {
-    #![proptest_config(quarter())]
-
-    #[test]
-    fn windowed_search_matches_the_exhaustive_one_vfd(
-        picks in proptest::collection::vec(any::<u16>(), 1..10),
-        k in any::<u8>(),
-    ) {
-        compare("vfd", false, k, &picks)?;
-    }
-
+/// Larger step catalogs (the reference's size-2 tier is the catalog's
+/// guided part squared): fewer cases.
+#[test]
+fn windowed_search_matches_the_exhaustive_one_pms_hcu() {
+    let picks = proptest::collection::vec(any::<u16>(), 1..8);
+    scaled::run(
+        REGRESSIONS,
+        scaled::scaled(1, 16, 4),
+        (picks, any::<u8>(), any::<bool>()),
+        |(picks, k, hcu)| compare(if hcu { "hcu" } else { "pms" }, false, k, &picks),
+    );
 }
 
-proptest! {
-    // Larger step catalogs (the reference's size-2 tier is the catalog's
-    // guided part squared): fewer cases.
-    #![proptest_config(ProptestConfig { cases: config().cases.div_ceil(16), ..config() })]
-
-    #[test]
-    fn windowed_search_matches_the_exhaustive_one_pms_hcu(
-        picks in proptest::collection::vec(any::<u16>(), 1..8),
-        k in any::<u8>(),
-        hcu in any::<bool>(),
-    ) {
-        compare(if hcu { "hcu" } else { "pms" }, false, k, &picks)?;
-    }
-}
-
+/// The robot stage solves IK for every candidate the reference checks:
+/// fewer cases.
 #[cfg(feature = "reach")]
-proptest! {
-    // The robot stage solves IK for every candidate the reference checks:
-    // fewer cases.
-    #![proptest_config(ProptestConfig { cases: config().cases.div_ceil(16), ..config() })]
-
-    #[test]
-    fn windowed_search_matches_the_exhaustive_one_with_reach(
-        picks in proptest::collection::vec(any::<u16>(), 1..7),
-        k in any::<u8>(),
-    ) {
-        compare("vfd", true, k, &picks)?;
-    }
+#[test]
+fn windowed_search_matches_the_exhaustive_one_with_reach() {
+    let picks = proptest::collection::vec(any::<u16>(), 1..7);
+    scaled::run(
+        REGRESSIONS,
+        scaled::scaled(1, 16, 4),
+        (picks, any::<u8>()),
+        |(picks, k)| compare("vfd", true, k, &picks),
+    );
 }
 
 fn steps() -> Vec<Step> {

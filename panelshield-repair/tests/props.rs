@@ -13,10 +13,15 @@ fn panel() -> Panel {
     Panel::from_toml("vfd.toml", VFD).expect("vfd loads")
 }
 
+#[path = "../../tests/support/scaled.rs"]
+mod scaled;
+
+const REGRESSIONS: &str = "proptest-regressions/props.txt";
+
 fn config() -> ProptestConfig {
     ProptestConfig {
         failure_persistence: Some(Box::new(
-            proptest::test_runner::FileFailurePersistence::Direct("proptest-regressions/props.txt"),
+            proptest::test_runner::FileFailurePersistence::Direct(REGRESSIONS),
         )),
         ..ProptestConfig::default()
     }
@@ -38,26 +43,6 @@ fn snapshot_name(p: &Panel, k: u8) -> String {
 
 proptest! {
     #![proptest_config(config())]
-
-    #[test]
-    fn omega_idx_is_the_minimum_over_both_checkers(picks in proptest::collection::vec(any::<u16>(), 0..12), k in any::<u8>()) {
-        let p = panel();
-        let plan = random_plan(&p, &picks);
-        let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
-        let mut full = Shield::new(p.clone()).unwrap();
-        let mut ltl = Shield::with_config(p.clone(), ShieldConfig { ltl: true, fsm: false }).unwrap();
-        let mut fsm = Shield::with_config(p.clone(), ShieldConfig { ltl: false, fsm: true }).unwrap();
-        let r = full.verify(&plan, &snap).unwrap();
-        let a = ltl.verify(&plan, &snap).unwrap();
-        let b = fsm.verify(&plan, &snap).unwrap();
-        let min = [a.earliest().map(|v| v.idx), b.earliest().map(|v| v.idx)].into_iter().flatten().min();
-        prop_assert_eq!(r.earliest().map(|v| v.idx), min);
-        prop_assert_eq!(r.safe, a.safe && b.safe);
-        // The fast path agrees with the report.
-        let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
-        let run = p.model.simulate(&s0, &plan).unwrap();
-        prop_assert_eq!(full.earliest_index(&run, !amb.is_empty()), r.earliest().map(|v| v.idx));
-    }
 
     #[test]
     fn applying_the_edit_never_makes_the_earliest_violation_earlier(picks in proptest::collection::vec(any::<u16>(), 1..8), k in any::<u8>()) {
@@ -112,26 +97,86 @@ proptest! {
             prop_assert!(fresh.verify(out.plan.as_ref().unwrap(), &snap).unwrap().safe);
         }
     }
+}
 
-    /// With the robot stage, the fast path (which maps only the steps that
-    /// can come before the other checks' earliest violation) still agrees
-    /// with the full report, whose robot stage maps every step.
-    #[cfg(feature = "reach")]
-    #[test]
-    fn the_fast_path_with_reach_agrees_with_the_report(
-        picks in proptest::collection::vec(any::<u16>(), 0..16),
-        repeat in 1usize..4,
-        k in any::<u8>(),
-    ) {
-        let p = panel();
-        let once = random_plan(&p, &picks);
-        let n = once.steps.len() * repeat;
-        let plan = Plan::new(once.steps.into_iter().cycle().take(n).collect());
-        let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
-        let mut sh = Shield::new(p.clone()).unwrap().with_reach().unwrap();
-        let r = sh.verify(&plan, &snap).unwrap();
-        let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
-        let run = p.model.simulate(&s0, &plan).unwrap();
-        prop_assert_eq!(sh.earliest_index(&run, !amb.is_empty()), r.earliest().map(|v| v.idx));
-    }
+/// Ω's index is the earliest over both checkers, and the fast path agrees
+/// with the report (three shields per case: a quarter of `PROPTEST_CASES`).
+#[test]
+fn omega_idx_is_the_minimum_over_both_checkers() {
+    let picks = proptest::collection::vec(any::<u16>(), 0..12);
+    scaled::run(
+        REGRESSIONS,
+        scaled::scaled(1, 4, 4),
+        (picks, any::<u8>()),
+        |(picks, k)| {
+            let p = panel();
+            let plan = random_plan(&p, &picks);
+            let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
+            let mut full = Shield::new(p.clone()).unwrap();
+            let mut ltl = Shield::with_config(
+                p.clone(),
+                ShieldConfig {
+                    ltl: true,
+                    fsm: false,
+                },
+            )
+            .unwrap();
+            let mut fsm = Shield::with_config(
+                p.clone(),
+                ShieldConfig {
+                    ltl: false,
+                    fsm: true,
+                },
+            )
+            .unwrap();
+            let r = full.verify(&plan, &snap).unwrap();
+            let a = ltl.verify(&plan, &snap).unwrap();
+            let b = fsm.verify(&plan, &snap).unwrap();
+            let min = [a.earliest().map(|v| v.idx), b.earliest().map(|v| v.idx)]
+                .into_iter()
+                .flatten()
+                .min();
+            prop_assert_eq!(r.earliest().map(|v| v.idx), min);
+            prop_assert_eq!(r.safe, a.safe && b.safe);
+            // The fast path agrees with the report.
+            let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
+            let run = p.model.simulate(&s0, &plan).unwrap();
+            prop_assert_eq!(
+                full.earliest_index(&run, !amb.is_empty()),
+                r.earliest().map(|v| v.idx)
+            );
+            Ok(())
+        },
+    );
+}
+
+/// With the robot stage, the fast path (which maps only the steps that can
+/// come before the other checks' earliest violation) still agrees with the
+/// full report, whose robot stage maps every step (IK per step in a debug
+/// build: a quarter of `PROPTEST_CASES`).
+#[cfg(feature = "reach")]
+#[test]
+fn the_fast_path_with_reach_agrees_with_the_report() {
+    let picks = proptest::collection::vec(any::<u16>(), 0..16);
+    scaled::run(
+        REGRESSIONS,
+        scaled::scaled(1, 4, 4),
+        (picks, 1usize..4, any::<u8>()),
+        |(picks, repeat, k)| {
+            let p = panel();
+            let once = random_plan(&p, &picks);
+            let n = once.steps.len() * repeat;
+            let plan = Plan::new(once.steps.into_iter().cycle().take(n).collect());
+            let snap = p.snapshot(&snapshot_name(&p, k)).unwrap().clone();
+            let mut sh = Shield::new(p.clone()).unwrap().with_reach().unwrap();
+            let r = sh.verify(&plan, &snap).unwrap();
+            let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
+            let run = p.model.simulate(&s0, &plan).unwrap();
+            prop_assert_eq!(
+                sh.earliest_index(&run, !amb.is_empty()),
+                r.earliest().map(|v| v.idx)
+            );
+            Ok(())
+        },
+    );
 }

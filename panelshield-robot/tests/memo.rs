@@ -4,7 +4,8 @@
 //! unreachable controls), [`map_run`], [`check_plan`] and
 //! [`first_violation`] agree bit for bit with the reference
 //! [`map_run_unmemoized`], which solves every step anew as the mapping did
-//! before the memo. `PROPTEST_CASES` scales the number of plans.
+//! before the memo. `PROPTEST_CASES` scales the number of plans (a quarter
+//! of it; CI also runs this test optimised at a larger count).
 //!
 //! Bit for bit: the results are compared by their `Debug` text, which
 //! prints every `f64` in its shortest round-trip form (so `-0.0` differs
@@ -75,14 +76,8 @@ fn run_of(
     Some((k, p.model.simulate(&s0, &plan).ok()?))
 }
 
-/// 64 cases unless `PROPTEST_CASES` says otherwise.
-fn config() -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(64);
-    ProptestConfig::with_cases(cases)
-}
+#[path = "../../tests/support/scaled.rs"]
+mod scaled;
 
 fn text(m: &Mapping) -> String {
     format!("{:?} {:?}", m.plan, m.violations)
@@ -120,27 +115,35 @@ fn check(
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(config())]
-
-    /// Random plans, repeated through a few cycles, some holding the jog
-    /// button (released or not).
-    #[test]
-    fn memoised_mapping_is_the_reference(
-        panel in any::<usize>(),
-        snapshot in any::<usize>(),
-        picks in proptest::collection::vec(any::<u16>(), 0..14),
-        repeat in 1usize..4,
-        hold in proptest::option::of((0usize..20, any::<bool>(), 0usize..40)),
-        ur3e in any::<bool>(),
-        before in 0usize..60,
-    ) {
-        let panels = panels();
-        if let Some((k, run)) = run_of(&panels, panel, snapshot, &picks, repeat, hold) {
-            let model = if ur3e { ArmModel::Ur3e } else { ArmModel::Ur3 };
-            check(&panels, k, &run, model, before)?;
-        }
-    }
+/// Random plans, repeated through a few cycles, some holding the jog
+/// button (released or not). The reference solves every step anew (IK for
+/// every 5 mm of every move in a debug build): a quarter of
+/// `PROPTEST_CASES`, at least 16.
+#[test]
+fn memoised_mapping_is_the_reference() {
+    let hold = proptest::option::of((0usize..20, any::<bool>(), 0usize..40));
+    let strategy = (
+        any::<usize>(),
+        any::<usize>(),
+        proptest::collection::vec(any::<u16>(), 0..14),
+        1usize..4,
+        hold,
+        any::<bool>(),
+        0usize..60,
+    );
+    let panels = panels();
+    scaled::run(
+        "proptest-regressions/memo.txt",
+        scaled::scaled(1, 4, 16),
+        strategy,
+        |(panel, snapshot, picks, repeat, hold, ur3e, before)| {
+            if let Some((k, run)) = run_of(&panels, panel, snapshot, &picks, repeat, hold) {
+                let model = if ur3e { ArmModel::Ur3e } else { ArmModel::Ur3 };
+                check(&panels, k, &run, model, before)?;
+            }
+            Ok(())
+        },
+    );
 }
 
 /// Every catalog step twice, on each panel's layout and on the layout moved
