@@ -202,16 +202,9 @@ fn sweep(formulas: &[String], max_len: usize, dom: &'static [Tri]) {
         max_len.saturating_sub(1).max(1)
     };
     let total = std::sync::atomic::AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for part in formulas.chunks(formulas.len().div_ceil(2).max(1)) {
-            let total = &total;
-            s.spawn(move || {
-                for src in part {
-                    let n = check_formula(src, max_len, dom);
-                    total.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
-                }
-            });
-        }
+    common::par_for_each(formulas, |src| {
+        let n = check_formula(src, max_len, dom);
+        total.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
     });
     let total = total.into_inner();
     assert!(total > 0, "nothing was tested");

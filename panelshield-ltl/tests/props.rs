@@ -120,6 +120,11 @@ fn cut(f: &Formula, t: &[Vec<Tri>]) -> Vec<Vec<Tri>> {
     t.iter().map(|s| s[..f.atoms().len()].to_vec()).collect()
 }
 
+/// Most successor guesses the tableau oracle may search per column (about
+/// three quarters of the three-valued cases the boundary limit admits stay
+/// under it; the slowest then takes tens of milliseconds, optimised).
+const ORACLE_GUESSES: usize = 243;
+
 /// Run the monitor and compare everything the reference can decide.
 fn check_against_reference(f: &Formula, t: &[Vec<Tri>]) -> Result<(), TestCaseError> {
     let aut = Automaton::new(f).unwrap();
@@ -163,10 +168,19 @@ fn check_against_reference(f: &Formula, t: &[Vec<Tri>]) -> Result<(), TestCaseEr
         }
     }
     // Bad prefixes: exact check with the tableau oracle when it is cheap.
+    // It is exponential twice over: the prefix columns enumerate |dom| to
+    // the boundary size, and every successor column is searched over
+    // guesses for all future nodes (|dom| to their number). Without the
+    // second bound a case with 9 future nodes took 51 s (optimised), and
+    // the test's time varied from run to run with the random formulas.
     let oracle = Oracle::new(f);
     let dom = if has_unknown { THREE } else { TWO };
     let limit = if has_unknown { 5 } else { 7 };
-    if oracle.boundary_size() <= limit {
+    let guesses = u32::try_from(oracle.future_len())
+        .ok()
+        .and_then(|n| dom.len().checked_pow(n))
+        .unwrap_or(usize::MAX);
+    if oracle.boundary_size() <= limit && guesses <= ORACLE_GUESSES {
         let mut reach = Reach::new(&oracle, letters(f.atoms().len(), TWO), dom);
         for (i, &v) in verdicts.iter().enumerate() {
             let cols = oracle.prefix_columns(&t[..=i], &[Tri::True], dom);

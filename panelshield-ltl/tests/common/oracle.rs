@@ -323,6 +323,12 @@ impl Oracle {
         self.refs().len()
     }
 
+    /// Number of future nodes: each step's successor columns are searched
+    /// over guesses for all of them (up to `|dom|` to this power).
+    pub fn future_len(&self) -> usize {
+        self.future.len()
+    }
+
     /// The next-column entries that some future recurrence reads.
     fn refs(&self) -> Vec<usize> {
         let mut refs: Vec<usize> = self
