@@ -355,15 +355,14 @@ fn until_window_past_the_end_does_not_panic() {
     assert_eq!(r.report.verdict, Verdict::Violated);
 }
 
-/// Every bounded form with bounds `lo <= hi <= 6`, with its trace length
-/// (all traces up to it are checked) and atom count.
-fn bounded_jobs(len: impl Fn(usize) -> usize) -> Vec<(N, usize, usize)> {
+/// Every bounded form with bounds `lo <= hi <= 6`, with its atom count.
+fn bounded_jobs() -> Vec<(N, usize)> {
     let mut jobs = Vec::new();
     for hi in 0..=6 {
         for lo in 0..=hi {
             for n in bounded_forms(lo, hi) {
                 let m = if matches!(n, N::UB(..)) { 2 } else { 1 };
-                jobs.push((n, len(m), m));
+                jobs.push((n, m));
             }
         }
     }
@@ -372,16 +371,16 @@ fn bounded_jobs(len: impl Fn(usize) -> usize) -> Vec<(N, usize, usize)> {
 
 #[test]
 fn every_bounded_operator_matches_naive_exhaustively() {
-    let jobs = bounded_jobs(|m| match (m, full()) {
-        (2, true) => 6,
-        (2, false) => 4,
-        (_, true) => 8,
-        (_, false) => 6,
-    });
-    common::par_for_each(&jobs, |(n, max_len, m)| {
+    common::par_for_each(&bounded_jobs(), |&(ref n, m)| {
+        let max_len = match (m, full()) {
+            (2, true) => 6,
+            (2, false) => 4,
+            (_, true) => 8,
+            (_, false) => 6,
+        };
         let f = parse(&n.text()).unwrap();
-        for len in 1..=*max_len {
-            for t in all_traces(*m, len) {
+        for len in 1..=max_len {
+            for t in all_traces(m, len) {
                 check_reference(n, &f, &t).unwrap();
             }
         }
@@ -390,9 +389,7 @@ fn every_bounded_operator_matches_naive_exhaustively() {
 
 #[test]
 fn monitor_on_bounded_operators_matches_naive_exhaustively() {
-    let jobs = bounded_jobs(|_| 0);
-    common::par_for_each(&jobs, |(base, _, m)| {
-        let m = *m;
+    common::par_for_each(&bounded_jobs(), |&(ref base, m)| {
         // As the root, negated, and under a trigger (`G(q -> φ)`, with `φ`
         // over `p` only, or `r` triggering an until).
         let trig = if m == 2 { N::Atom(2) } else { N::Atom(1) };

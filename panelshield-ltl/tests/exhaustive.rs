@@ -192,7 +192,7 @@ fn check_formula(src: &str, max_len: usize, dom: &'static [Tri]) -> usize {
     cx.checked
 }
 
-/// Run `check_formula` over `formulas` on two threads, on every trace of
+/// Run `check_formula` over `formulas` on every core, on every trace of
 /// up to `max_len` steps (one step fewer in the quick run); panics with
 /// the formula on the first mismatch, and if nothing was checked.
 fn sweep(formulas: &[String], max_len: usize, dom: &'static [Tri]) {

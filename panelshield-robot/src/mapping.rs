@@ -520,6 +520,7 @@ pub fn check_plan(arm: &Arm, layout: &Layout, run: &Run) -> Result<RobotPlan, Re
             before: usize::MAX,
             record: true,
         },
+        true,
     );
     match m.violations.into_iter().next() {
         None => Ok(m.plan),
@@ -551,6 +552,7 @@ pub fn first_violation(
             before,
             record: false,
         },
+        true,
     );
     m.violations.into_iter().next().filter(|v| v.index < before)
 }
@@ -574,7 +576,7 @@ pub fn check_plan_all(arm: &Arm, layout: &Layout, run: &Run) -> Result<RobotPlan
 /// distinct (start joints, targets) pair, compared bit for bit, is solved
 /// once per call and its waypoints (or its failure) reused.
 pub fn map_run(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits) -> Mapping {
-    mapper_run(arm, layout, run, limits, Mode::All)
+    mapper_run(arm, layout, run, limits, Mode::All, true)
 }
 
 /// [`map_run`] without the memo of solved steps: every step solved anew
@@ -583,23 +585,25 @@ pub fn map_run(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits) -> M
 /// [`first_violation`] with; not for other use.
 #[doc(hidden)]
 pub fn map_run_unmemoized(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits) -> Mapping {
-    let arm = arm.with_tcp(*layout.tcp());
-    let mapper = Mapper {
-        arm: &arm,
-        layout,
-        limits,
-        memo: false,
-    };
-    mapper.run(run, Mode::All)
+    mapper_run(arm, layout, run, limits, Mode::All, false)
 }
 
-fn mapper_run(arm: &Arm, layout: &Layout, run: &Run, limits: &ReachLimits, mode: Mode) -> Mapping {
+/// Map `run` as `mode` says, with the layout's tool on the arm, solving
+/// each distinct step once if `memo`.
+fn mapper_run(
+    arm: &Arm,
+    layout: &Layout,
+    run: &Run,
+    limits: &ReachLimits,
+    mode: Mode,
+    memo: bool,
+) -> Mapping {
     let arm = arm.with_tcp(*layout.tcp());
     let mapper = Mapper {
         arm: &arm,
         layout,
         limits,
-        memo: true,
+        memo,
     };
     mapper.run(run, mode)
 }

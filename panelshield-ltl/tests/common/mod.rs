@@ -4,24 +4,6 @@
 
 pub mod oracle;
 
-/// Runs `f` on every item, spread over the machine's cores (items are
-/// taken in order by whichever thread is free, so long and short jobs
-/// balance). A panic in any job fails the test.
-pub fn par_for_each<T: Sync>(items: &[T], f: impl Fn(&T) + Sync) {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..threads.min(items.len()) {
-            s.spawn(|| {
-                while let Some(item) = items.get(next.fetch_add(1, Ordering::Relaxed)) {
-                    f(item);
-                }
-            });
-        }
-    });
-}
-
 use panelshield_ltl::{Formula, Tri, parse};
 
 /// Unary operators used by the generators (bounded ones with small bounds).
@@ -107,4 +89,22 @@ pub fn valuation_for(f: &Formula, names: &[&str], letter: &[Tri]) -> Vec<Tri> {
 /// or the quick ones of the debug test run.
 pub fn full() -> bool {
     std::env::var_os("PANELSHIELD_LTL_FULL").is_some_and(|v| v != "0")
+}
+
+/// Runs `f` on every item, spread over the machine's cores (items are
+/// taken in order by whichever thread is free, so long and short jobs
+/// balance). A panic in any job fails the test.
+pub fn par_for_each<T: Sync>(items: &[T], f: impl Fn(&T) + Sync) {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads.min(items.len()) {
+            s.spawn(|| {
+                while let Some(item) = items.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    f(item);
+                }
+            });
+        }
+    });
 }
