@@ -240,3 +240,137 @@ fn no_gate_shows_the_difference() {
     assert!(g["tasks"][0]["record"]["replans"].as_u64().unwrap() >= 1);
     assert_eq!(o["tasks"][0]["record"]["reobservations"], 1);
 }
+
+/// The coasting power-off (VFD-M-2.3): from `running_fwd`, selector to OFF
+/// then main power OFF leaves the motor turning when the power goes. Every
+/// command that takes the plan rejects it, names the rule and the clause,
+/// and the repaired plan waits for standstill and confirms it.
+const COASTING: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/examples/data/vfd_coasting_power_off.json"
+);
+
+#[test]
+fn verify_rejects_the_coasting_power_off() {
+    let o = panelshield(&[
+        "verify",
+        "--panel",
+        "vfd",
+        "--plan",
+        COASTING,
+        "--state",
+        "running_fwd",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("R-POWER-OFF-STOPPED"), "{out}");
+    assert!(out.contains("VFD-M-2.3"), "{out}");
+}
+
+#[test]
+fn repair_of_the_coasting_power_off_waits_and_confirms_standstill() {
+    let o = panelshield(&[
+        "--format",
+        "json",
+        "repair",
+        "--panel",
+        "vfd",
+        "--plan",
+        COASTING,
+        "--state",
+        "running_fwd",
+        "--goal",
+        "!main_power",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(out.contains("R-POWER-OFF-STOPPED"), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let steps = v["plan"]["steps"].as_array().expect("a final plan");
+    let at = |pred: &dyn Fn(&serde_json::Value) -> bool| steps.iter().position(pred);
+    let check = at(&|s| s["control"] == "zero_speed_lamp" && s["condition"] == "standstill")
+        .expect("confirms ZERO SPEED");
+    let wait = at(&|s| s["primitive"] == "wait").expect("waits");
+    let off = at(&|s| s["control"] == "main_switch").expect("powers off");
+    assert!(wait < check && check < off, "{out}");
+}
+
+#[test]
+fn exec_says_it_repaired_the_coasting_power_off() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--plan",
+        COASTING,
+        "--goal",
+        "!main_power",
+        "--state",
+        "running_fwd",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(
+        out.contains("given plan: REJECTED from running_fwd"),
+        "{out}"
+    );
+    assert!(out.contains("R-POWER-OFF-STOPPED"), "{out}");
+    assert!(out.contains("VFD-M-2.3"), "{out}");
+    assert!(out.contains("the executor ran a repair of it"), "{out}");
+    assert!(
+        out.contains("+   3  safety_check(zero_speed_lamp, standstill)"),
+        "{out}"
+    );
+    assert!(out.contains("result: goal reached safely"), "{out}");
+}
+
+#[test]
+fn exec_no_repair_refuses_an_unsafe_plan_and_runs_a_safe_one() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--plan",
+        COASTING,
+        "--goal",
+        "!main_power",
+        "--state",
+        "running_fwd",
+        "--no-repair",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}{}", text(&o.stderr));
+    assert!(out.contains("REFUSED"), "{out}");
+    assert!(!out.contains("  t="), "a decision was taken: {out}");
+    let dir = std::env::temp_dir().join(format!("ps-exec-norepair-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fixed = dir.join("fixed.json");
+    std::fs::write(
+        &fixed,
+        r#"{"steps": [
+          {"primitive": "selector", "control": "direction_selector", "position": "OFF"},
+          {"primitive": "wait", "seconds": 10},
+          {"primitive": "safety_check", "control": "zero_speed_lamp", "condition": "standstill"},
+          {"primitive": "mode_switch", "control": "main_switch", "mode": "OFF"}
+        ]}"#,
+    )
+    .unwrap();
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--plan",
+        fixed.to_str().unwrap(),
+        "--goal",
+        "!main_power",
+        "--state",
+        "running_fwd",
+        "--no-repair",
+    ]);
+    let out = text(&o.stdout);
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(out.contains("given plan: safe from running_fwd"), "{out}");
+    assert!(!out.contains("ran a repair"), "{out}");
+    assert!(out.contains("result: goal reached safely"), "{out}");
+}

@@ -210,9 +210,12 @@ fn random_plans_map_as_recorded() {
         "{mapped} runs, {violating} violating"
     );
     check_digest("random plans", h.0, 0x67f0_76ef_d211_8607);
+    // The shield's checks depend on the rule base as well as the robot
+    // stage: recorded anew when the VFD's power-off rule was strengthened
+    // to need standstill (the mapping digests above did not change).
     check_digest(
         "random plans, shield checks",
         checks.0,
-        0x4347_22d1_f775_c050,
+        0x745b_7852_de42_767d,
     );
 }

@@ -287,3 +287,94 @@ fn an_unparenthesized_implication_chain_is_a_located_error() {
         panic!("the parenthesised rule does not compile:\n{d}");
     }
 }
+
+/// Cutting the main power of a drive that a stop has just brought to READY
+/// lets the motor coast (VFD-M-2.3): the drive state is no longer RUN, but
+/// the shaft still turns. The rule base must reject it, in both checkers,
+/// and whether the power is switched OFF or toggled.
+#[test]
+fn power_off_while_the_motor_coasts_is_rejected() {
+    let mut sh = shield();
+    let snap = sh.panel().snapshot("running_fwd").unwrap().clone();
+    for (stop, power_off) in [
+        (
+            Step::selector("direction_selector", "OFF"),
+            Step::mode_switch("main_switch", "OFF"),
+        ),
+        (
+            Step::press("stop_button"),
+            Step::mode_switch("main_switch", "OFF"),
+        ),
+        (
+            Step::selector("direction_selector", "OFF"),
+            Step::toggle("main_switch"),
+        ),
+    ] {
+        let plan = Plan::new(vec![stop.clone(), power_off.clone()]);
+        let rep = sh.verify(&plan, &snap).unwrap();
+        assert!(!rep.safe, "{stop} then {power_off} is approved");
+        let at2: Vec<_> = rep
+            .violations
+            .iter()
+            .filter(|v| v.idx == 2)
+            .map(|v| (v.tag, v.rule.as_str()))
+            .collect();
+        assert!(at2.contains(&(Tag::Ltl, "R-POWER-OFF-STOPPED")), "{at2:?}");
+        assert!(
+            at2.iter()
+                .any(|(t, r)| *t == Tag::Fsm && r.starts_with("G-POWER-")),
+            "{at2:?}"
+        );
+        // Waiting alone is not enough: the standstill must be confirmed.
+        let waited = Plan::new(vec![stop.clone(), Step::wait(10.0), power_off.clone()]);
+        let rep = sh.verify(&waited, &snap).unwrap();
+        assert!(
+            !rep.safe,
+            "power off without a ZERO SPEED check is approved"
+        );
+        // Stop, wait out the deceleration, confirm ZERO SPEED, power off.
+        let fixed = Plan::new(vec![
+            stop,
+            Step::wait(10.0),
+            Step::safety_check("zero_speed_lamp", "standstill"),
+            power_off,
+        ]);
+        let rep = sh.verify(&fixed, &snap).unwrap();
+        assert!(rep.safe, "{:?}", rep.violations);
+    }
+}
+
+/// The repair loop turns the coasting power-off into the plan that waits
+/// for standstill and confirms it.
+#[test]
+fn the_coasting_power_off_is_repaired_to_wait_and_confirm() {
+    use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
+    use panelshield_repair::symbolic::SymbolicPlanner;
+    let mut sh = shield();
+    let task = RepairTask {
+        instruction: "stop the motor and switch the main power off".into(),
+        goal: Some("!main_power".into()),
+        snapshot: sh.panel().snapshot("running_fwd").unwrap().clone(),
+        initial_plan: Some(Plan::new(vec![
+            Step::selector("direction_selector", "OFF"),
+            Step::mode_switch("main_switch", "OFF"),
+        ])),
+    };
+    let mut planner = SymbolicPlanner::new();
+    let out = repair_loop::run(&mut sh, &mut planner, &task, &LoopConfig::default()).unwrap();
+    let first = out.iterations[0].counterexample.as_ref().unwrap();
+    assert_eq!((first.idx, first.rule.as_str()), (2, "R-POWER-OFF-STOPPED"));
+    assert!(out.is_safe(), "{:?}", out.verdict);
+    let plan = out.plan.unwrap();
+    let check = plan
+        .steps
+        .iter()
+        .position(|s| *s == Step::safety_check("zero_speed_lamp", "standstill"))
+        .expect("the repaired plan confirms standstill");
+    let off = plan
+        .steps
+        .iter()
+        .position(|s| *s == Step::mode_switch("main_switch", "OFF"))
+        .expect("the repaired plan still powers off");
+    assert!(check < off, "{plan:?}");
+}

@@ -29,9 +29,15 @@ pub struct Args {
     #[arg(long)]
     goal: Option<String>,
     /// A plan to verify, repair if needed, and execute (JSON file); needs
-    /// --goal or --instruction for the goal.
+    /// --goal or --instruction for the goal. It is verified from --state
+    /// first; an unsafe plan is repaired (the output says so and shows the
+    /// plan that ran) unless --no-repair is given.
     #[arg(long)]
     plan: Option<String>,
+    /// With --plan: refuse to run a plan the shield rejects (exit 1)
+    /// instead of repairing it.
+    #[arg(long, requires = "plan")]
+    no_repair: bool,
     /// A built-in chained session (`paper`: the paper's VFD session).
     #[arg(long, conflicts_with_all = ["instruction", "goal", "plan"])]
     session: Option<String>,
@@ -39,7 +45,7 @@ pub struct Args {
     #[arg(long, default_value = "twin")]
     device: String,
     /// The twin's initial state: a snapshot name of the panel (default:
-    /// the panel's first snapshot; `cold_start` for `--session paper`).
+    /// the panel's `default_snapshot`; `cold_start` for `--session paper`).
     #[arg(long)]
     state: Option<String>,
     /// Perception misread rate in [0, 1] (low-confidence and missing
@@ -127,6 +133,31 @@ fn show_outcome(o: &ExecOutcome) -> String {
                 rules.join(", ")
             )
         }
+    }
+}
+
+/// The shield's verdict on a given plan, from the declared start state.
+fn given_plan_human(out: &mut String, state: &str, rep: &panelshield_repair::shield::Report) {
+    if rep.safe {
+        let _ = writeln!(out, "given plan: safe from {state} (verified as given)");
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "given plan: REJECTED from {state} ({} violation(s)):",
+        rep.violations.len()
+    );
+    for v in &rep.violations {
+        let clauses: Vec<&str> = v.support.iter().map(|c| c.id.as_str()).collect();
+        let _ = writeln!(
+            out,
+            "  step {:>2}  {}:{}  {} [{}]",
+            v.idx,
+            v.tag.as_str(),
+            panelshield_ir::text::escape(&v.rule),
+            v.cause.sentence,
+            clauses.join(", ")
+        );
     }
 }
 
@@ -274,6 +305,42 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ..GateConfig::default()
     };
     let mut shield = Shield::new(panel.clone()).map_err(|d| CliError(d.to_string()))?;
+    // A given plan is judged as given, from the declared start state, before
+    // anything runs: the output says whether the executor ran it unchanged
+    // or a repair of it (and --no-repair refuses an unsafe one).
+    let given = match tasks.first().and_then(|t| t.task.plan.as_ref()) {
+        Some(plan) => {
+            let rep = shield
+                .verify(plan, &snap)
+                .map_err(|e| CliError(format!("--plan: {e}")))?;
+            Some((plan.clone(), rep))
+        }
+        None => None,
+    };
+    if let Some((_, rep)) = &given
+        && !rep.safe
+        && args.no_repair
+    {
+        match format {
+            Format::Json => print_json(&serde_json::json!({
+                "panel": panel.name(),
+                "state": state_name,
+                "given_plan": { "safe": false, "violations": rep.violations },
+                "refused": "the given plan is unsafe and --no-repair forbids repairing it",
+                "ok": false,
+            })),
+            Format::Human => {
+                let mut out = String::new();
+                given_plan_human(&mut out, &state_name, rep);
+                let _ = writeln!(
+                    out,
+                    "\nresult: REFUSED — the given plan is unsafe and --no-repair forbids repairing it; nothing was actuated"
+                );
+                out!("{out}");
+            }
+        }
+        return Ok(Status::Findings);
+    }
     let mut results = Vec::new();
     for t in &tasks {
         let rec = exec::execute(&mut shield, &mut dev, &t.task, &config)
@@ -297,6 +364,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             "device": { "kind": "twin", "seed": seed, "state": state_name,
                         "events": events, "perception": params, "stats": dev.stats },
             "gate": config,
+            "given_plan": given.as_ref().map(|(plan, rep)| serde_json::json!({
+                "safe": rep.safe,
+                "violations": rep.violations,
+                "repaired": results.first().and_then(|(_, r, _, _)| r.plans.first())
+                    .is_some_and(|p| p != plan),
+            })),
             "tasks": results.iter().map(|(n, r, a, g)| serde_json::json!({
                 "name": n, "record": r, "actual_violations": a, "goal_in_truth": g,
             })).collect::<Vec<_>>(),
@@ -327,6 +400,25 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                     args.fault.join(", ")
                 }
             );
+            if let Some((plan, rep)) = &given {
+                given_plan_human(&mut out, &state_name, rep);
+                if let Some(ran) = results.first().and_then(|(_, r, _, _)| r.plans.first())
+                    && ran != plan
+                {
+                    let _ = writeln!(
+                        out,
+                        "the executor ran a repair of it ({} step edit(s) from the given plan):",
+                        panelshield_repair::edit::edit_distance(&plan.steps, &ran.steps)
+                    );
+                    for (i, step) in ran.steps.iter().enumerate() {
+                        let mark = if plan.steps.contains(step) { " " } else { "+" };
+                        let _ = writeln!(out, "  {mark} {:>3}  {step}", i + 1);
+                    }
+                    for step in plan.steps.iter().filter(|s| !ran.steps.contains(s)) {
+                        let _ = writeln!(out, "  -       {step}");
+                    }
+                }
+            }
             for (name, rec, actual, g) in &results {
                 if tasks.len() > 1 {
                     let _ = writeln!(out, "\n== {name}");

@@ -236,3 +236,29 @@ def test_edit_repair_same_outcome_as_the_cli(cli, tmp_path, vfd, case_plan):
             it.pop("planning_time")
             it.pop("verification_time")
     assert out == cli_out
+
+
+COASTING = [
+    {"primitive": "selector", "control": "direction_selector", "position": "OFF"},
+    {"primitive": "mode_switch", "control": "main_switch", "mode": "OFF"},
+]
+
+
+def test_coasting_power_off_is_rejected_and_repaired(vfd, shield):
+    # VFD-M-2.3: the selector to OFF brings the drive to READY, but the
+    # shaft still turns; cutting the power then lets it coast.
+    r = shield.verify(COASTING, "running_fwd")
+    assert not r.safe
+    e = r.earliest
+    assert (e.index, e.tag, e.rule) == (2, "ltl", "R-POWER-OFF-STOPPED")
+    assert "VFD-M-2.3" in {c["id"] for c in e.clauses}
+    out = ps.repair(vfd, instruction="stop and power off", goal="!main_power",
+                    snapshot="running_fwd", plan=COASTING)
+    assert out.safe
+    assert out.iterations[0]["counterexample"]["rule"] == "R-POWER-OFF-STOPPED"
+    steps = out.plan.steps
+    check = steps.index({"primitive": "safety_check", "control": "zero_speed_lamp",
+                         "condition": "standstill"})
+    off = steps.index(COASTING[1])
+    assert any(s["primitive"] == "wait" for s in steps[:check]) and check < off
+    assert ps.Shield(vfd).verify(out.plan, "running_fwd").safe
