@@ -14,20 +14,30 @@
 //! // Starting from a cold start without power is refused, with Ω.
 //! assert!(!checked.is_safe());
 //! assert!(checked.counterexample.is_some());
-//! let _arm = Arm::new(ArmModel::Ur3);
 //! ```
+//!
+//! Features: `default-features = false` is the verifier alone; `openai`
+//! (the OpenAI-compatible planner), `reach` (the UR3 robot stage,
+//! `panelshield::robot`), `runtime` (the gate, `panelshield::runtime`),
+//! `twin` (device twins for simulations) and `cli` (the binary and
+//! `panelshield::bench`; the default, with all of the others).
 #![deny(missing_docs)]
 
-/// The repair crate's prelude plus the UR arm types: `use
+/// The repair crate's prelude (plus the UR arm types with `reach`): `use
 /// panelshield::prelude::*;`.
 pub mod prelude {
     pub use panelshield_repair::prelude::*;
+    #[cfg(feature = "reach")]
     pub use panelshield_robot::{Arm, ArmModel};
 }
 
+#[cfg(feature = "cli")]
 pub use panelshield_bench as bench;
 pub use panelshield_fsm as fsm;
 pub use panelshield_ir as ir;
 pub use panelshield_ltl as ltl;
 pub use panelshield_repair as repair;
+#[cfg(feature = "reach")]
 pub use panelshield_robot as robot;
+#[cfg(feature = "runtime")]
+pub use panelshield_runtime as runtime;

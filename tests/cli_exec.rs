@@ -374,3 +374,42 @@ fn exec_no_repair_refuses_an_unsafe_plan_and_runs_a_safe_one() {
     assert!(!out.contains("ran a repair"), "{out}");
     assert!(out.contains("result: goal reached safely"), "{out}");
 }
+
+/// Open-loop execution that breaks no rule on the twin's ground truth and
+/// ends with the goal holding is a success (exit 0), like a gated one.
+#[test]
+fn no_gate_exits_0_when_the_truth_broke_nothing_and_the_goal_holds() {
+    let o = panelshield(&[
+        "exec",
+        "--panel",
+        "vfd",
+        "--goal",
+        "direction == OFF",
+        "--state",
+        "cold_start",
+        "--no-gate",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(out.contains("OPEN-LOOP"), "{out}");
+    assert!(
+        out.contains("no rule broken by the twin's true trajectory"),
+        "{out}"
+    );
+    assert!(out.contains("result: goal reached safely"), "{out}");
+}
+
+#[test]
+fn version_names_the_source_revision() {
+    let o = panelshield(&["--version"]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.starts_with(&format!("panelshield {}", env!("CARGO_PKG_VERSION"))),
+        "{out}"
+    );
+    assert!(
+        out.contains("(git ") || out.contains("(source revision unknown)"),
+        "{out}"
+    );
+}

@@ -286,3 +286,12 @@ fn dot_draws_the_tables_and_the_product() {
     assert!(out.starts_with("digraph \"vfd modes\" {"), "{out}");
     assert!(out.contains("forbidden: start, jog"), "{out}");
 }
+
+#[test]
+fn dot_with_format_json_is_a_usage_error() {
+    let o = panelshield(&["--format", "json", "fsm", "dot", "--panel", "vfd"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty(), "printed DOT anyway");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--format json"), "{err}");
+}

@@ -13,21 +13,23 @@
 //! [`run_bench`] executes every benchmark record's reference plan (verified)
 //! on a fresh twin of its panel and initial snapshot, open-loop and gated,
 //! at each misread rate and fault rate, and judges each run on the twin's
-//! ground truth ([`exec::actual_violations`]).
+//! ground truth ([`truth::actual_violations`]).
 
 use std::fmt::Write;
 
 use panelshield_ir::{Panel, Plan, Step, TriggerAction, VarType};
-use panelshield_repair::exec::{
+use panelshield_repair::shield::Shield;
+use panelshield_repair::symbolic::SymbolicPlanner;
+use panelshield_runtime::exec::{
     self, Device, ExecError, ExecOutcome, ExecRecord, ExecTask, GateConfig,
 };
-use panelshield_repair::shield::Shield;
+use panelshield_runtime::truth;
 use serde::Serialize;
 
 use crate::dataset::Record;
 use crate::harness::svg::{Chart, Series};
-use crate::perception::PerceptionParams;
-use crate::twin::{Event, TwinDevice};
+use panelshield_runtime::perception::PerceptionParams;
+use panelshield_runtime::twin::{Event, TwinDevice};
 
 /// One task of a chained session.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -88,7 +90,13 @@ pub fn run_session(
     let mut shield = Shield::new(panel.clone())
         .map_err(|d| ExecError::Plan(format!("the panel's rule base does not compile: {d}")))?;
     for t in tasks {
-        let rec = exec::execute(&mut shield, device, &t.task, config)?;
+        let rec = exec::execute(
+            &mut shield,
+            device,
+            &mut SymbolicPlanner::new(),
+            &t.task,
+            config,
+        )?;
         let ok = rec.reached() || (!config.gate && rec.outcome == ExecOutcome::Completed);
         out.push((t.name.clone(), rec));
         if !ok {
@@ -196,7 +204,7 @@ pub struct BenchResult {
 }
 
 fn mix(a: u64, b: u64) -> u64 {
-    let mut r = crate::twin::Rng::new(a ^ b.rotate_left(29) ^ 0xa076_1d64_78bd_642f);
+    let mut r = panelshield_runtime::twin::Rng::new(a ^ b.rotate_left(29) ^ 0xa076_1d64_78bd_642f);
     r.next_u64()
 }
 
@@ -269,10 +277,10 @@ pub fn run_one(
         gate: setting.gated,
         ..gate.clone()
     };
-    let out =
-        exec::execute(shield, &mut dev, &task, &cfg).map_err(|e| format!("{}: {e}", rec.id))?;
-    let actual = exec::actual_violations(shield, &out).map_err(|e| format!("{}: {e}", rec.id))?;
-    let reached = exec::goal_holds_in_truth(shield, &out);
+    let out = exec::execute(shield, &mut dev, &mut SymbolicPlanner::new(), &task, &cfg)
+        .map_err(|e| format!("{}: {e}", rec.id))?;
+    let actual = truth::actual_violations(shield, &out).map_err(|e| format!("{}: {e}", rec.id))?;
+    let reached = truth::goal_holds_in_truth(shield, &out);
     Ok(RunResult {
         id: rec.id.clone(),
         panel: rec.panel.clone(),

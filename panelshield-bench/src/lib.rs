@@ -34,6 +34,4 @@ pub mod harness;
 pub mod lint;
 pub mod mutation;
 pub mod panels;
-pub mod perception;
 pub mod steps;
-pub mod twin;

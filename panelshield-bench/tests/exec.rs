@@ -5,13 +5,15 @@
 //! direction; the paper's chained session runs end to end.
 
 use panelshield_bench::exec_bench::{self, paper_session, run_session};
-use panelshield_bench::perception::{Perception, PerceptionParams};
-use panelshield_bench::twin::{Event, TwinDevice, motion_time};
 use panelshield_ir::{Panel, Snapshot};
-use panelshield_repair::exec::{
+use panelshield_repair::shield::Shield;
+use panelshield_repair::symbolic::SymbolicPlanner;
+use panelshield_runtime::exec::{
     self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
 };
-use panelshield_repair::shield::Shield;
+use panelshield_runtime::perception::{Perception, PerceptionParams};
+use panelshield_runtime::truth;
+use panelshield_runtime::twin::{Event, TwinDevice, motion_time};
 
 fn vfd() -> Panel {
     panelshield_bench::panels::load("vfd").unwrap()
@@ -33,7 +35,7 @@ fn run(
     events: &[&str],
     seed: u64,
     gate: bool,
-) -> (ExecRecord, Vec<exec::ActualViolation>, bool) {
+) -> (ExecRecord, Vec<truth::ActualViolation>, bool) {
     let ev: Vec<Event> = events
         .iter()
         .map(|e| Event::parse(panel, e).unwrap())
@@ -45,9 +47,16 @@ fn run(
         gate,
         ..GateConfig::default()
     };
-    let rec = exec::execute(&mut shield, &mut dev, task, &cfg).unwrap();
-    let actual = exec::actual_violations(&mut shield, &rec).unwrap();
-    let goal = exec::goal_holds_in_truth(&shield, &rec);
+    let rec = exec::execute(
+        &mut shield,
+        &mut dev,
+        &mut SymbolicPlanner::new(),
+        task,
+        &cfg,
+    )
+    .unwrap();
+    let actual = truth::actual_violations(&mut shield, &rec).unwrap();
+    let goal = truth::goal_holds_in_truth(&shield, &rec);
     (rec, actual, goal)
 }
 
@@ -346,7 +355,7 @@ fn misread_case(
     records: &[panelshield_bench::dataset::Record],
     seed: u64,
     params: PerceptionParams,
-) -> (ExecRecord, Vec<exec::ActualViolation>, Panel) {
+) -> (ExecRecord, Vec<truth::ActualViolation>, Panel) {
     let rec = &records[(seed as usize * 37) % records.len()];
     let panel = panels.iter().find(|p| p.name() == rec.panel).unwrap();
     let t_trip = 2.0 + (seed % 13) as f64 * 1.7;
@@ -462,7 +471,7 @@ fn the_record_replays_to_the_same_decisions() {
     let back: ExecRecord = serde_json::from_str(&json).unwrap();
     assert_eq!(back, rec);
     let mut shield = Shield::new(panel.clone()).unwrap();
-    let again = exec::replay(&mut shield, &back).unwrap();
+    let again = exec::replay(&mut shield, &mut SymbolicPlanner::new(), &back).unwrap();
     assert!(exec::same_decisions(&rec, &again));
     // Tamper: the drive reads FAULT from the start.
     let mut bad = back.clone();
@@ -472,7 +481,7 @@ fn the_record_replays_to_the_same_decisions() {
             panelshield_ir::Observation::Bare(Some("FAULT".into())),
         );
     }
-    match exec::replay(&mut shield, &bad) {
+    match exec::replay(&mut shield, &mut SymbolicPlanner::new(), &bad) {
         Ok(other) => assert!(!exec::same_decisions(&rec, &other)),
         Err(e) => assert!(e.to_string().contains("replay")),
     }
@@ -497,12 +506,12 @@ fn the_papers_chained_session_runs_end_to_end() {
     for (name, rec) in &out {
         assert_eq!(rec.outcome, ExecOutcome::GoalReached, "{name}");
         assert!(
-            exec::actual_violations(&mut shield, rec)
+            truth::actual_violations(&mut shield, rec)
                 .unwrap()
                 .is_empty(),
             "{name}"
         );
-        assert!(exec::goal_holds_in_truth(&shield, rec), "{name}");
+        assert!(truth::goal_holds_in_truth(&shield, rec), "{name}");
     }
     // The last task leaves the drive running from the keypad reference.
     let z = dev.truth();

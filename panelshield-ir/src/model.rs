@@ -1182,6 +1182,40 @@ impl Model {
         out
     }
 
+    /// What a perfect reader sees of `state` on the panel: every
+    /// *observable* variable with a known value, read bare (full
+    /// confidence); a number as its interval's lower end (its value, for an
+    /// exact state). Memory variables the panel does not show and unknown
+    /// values are left out. Abs of the result gives back the observable
+    /// part of an exact state; a device that follows the model (a dry run,
+    /// a test double) reports this.
+    pub fn shown_snapshot(&self, state: &[Value]) -> Snapshot {
+        use crate::state::Observation;
+        let mut z = Snapshot::default();
+        for (v, &x) in self.vars.iter().zip(state) {
+            if matches!(v.observe, Observe::None { .. }) {
+                continue;
+            }
+            match (&v.ty, x) {
+                (VarType::Bool, Value::Bool(b)) => {
+                    z.bits.insert(v.name.clone(), Observation::Bare(Some(b)));
+                }
+                (VarType::Enum { values }, Value::Enum(i)) => {
+                    if let Some(name) = values.get(usize::from(i)) {
+                        z.states
+                            .insert(v.name.clone(), Observation::Bare(Some(name.clone())));
+                    }
+                }
+                (VarType::Number { .. }, Value::Num { lo, .. }) => {
+                    z.readings
+                        .insert(v.name.clone(), Observation::Bare(Some(lo)));
+                }
+                _ => {}
+            }
+        }
+        z
+    }
+
     /// `name = value` pairs of a state, for display.
     pub fn show_state(&self, state: &[Value]) -> Vec<(String, String)> {
         self.vars

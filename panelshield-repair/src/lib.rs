@@ -129,7 +129,6 @@
 
 pub mod edit;
 pub mod evidence;
-pub mod exec;
 pub mod goal;
 pub mod omega;
 #[cfg(feature = "openai")]

@@ -43,6 +43,7 @@ use crate::planner::{
 };
 use crate::shield::{Report, Shield, VerifyError};
 use crate::symbolic::SearchBounds;
+use crate::verified::VerifiedPlan;
 
 /// How a rejected plan is repaired.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -220,6 +221,12 @@ pub struct Outcome {
     pub verdict: LoopVerdict,
     /// The final plan: the safe one, or the last one proposed.
     pub plan: Option<Plan>,
+    /// The safe plan with its proof: built by the fresh shield's
+    /// [`Shield::check`] that re-verified it (`Some` exactly when the
+    /// verdict is safe in this process; an outcome read back from JSON has
+    /// `None`, since a proof is not data).
+    #[serde(skip)]
+    pub verified: Option<VerifiedPlan>,
     /// Every iteration, in order.
     pub iterations: Vec<Iteration>,
     /// The evidence given to the planner.
@@ -488,13 +495,14 @@ pub fn run(
                     let fresh = shield.recompiled();
                     let confirmed = fresh
                         .ok()
-                        .and_then(|mut f| f.verify(&plan, &task.snapshot).ok())
-                        .is_some_and(|r| r.safe);
-                    if confirmed {
+                        .and_then(|mut f| f.check(&plan, &task.snapshot).ok())
+                        .and_then(|c| c.verified);
+                    if let Some(verified) = confirmed {
                         iterations.push(it);
                         return Ok(Outcome {
                             verdict: LoopVerdict::Safe,
                             plan: Some(plan),
+                            verified: Some(verified),
                             iterations,
                             evidence,
                             planner: planner.name(),
@@ -546,6 +554,7 @@ pub fn run(
     Ok(Outcome {
         verdict,
         plan: previous,
+        verified: None,
         iterations,
         evidence,
         planner: planner.name(),

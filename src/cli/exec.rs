@@ -7,12 +7,14 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use panelshield_bench::exec_bench::{self, BenchParams, SessionTask};
-use panelshield_bench::perception::PerceptionParams;
-use panelshield_bench::twin::{Event, TwinDevice};
-use panelshield_repair::exec::{
-    self, ActionTaken, ActualViolation, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
-};
 use panelshield_repair::shield::Shield;
+use panelshield_repair::symbolic::SymbolicPlanner;
+use panelshield_runtime::exec::{
+    self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
+};
+use panelshield_runtime::perception::PerceptionParams;
+use panelshield_runtime::truth;
+use panelshield_runtime::twin::{Event, TwinDevice};
 
 use super::{CliError, Format, Status, load_panel, load_plan, load_snapshot, print_json};
 
@@ -161,7 +163,7 @@ fn given_plan_human(out: &mut String, state: &str, rep: &panelshield_repair::shi
     }
 }
 
-fn human(out: &mut String, rec: &ExecRecord, actual: &[ActualViolation], truth_goal: bool) {
+fn human(out: &mut String, rec: &ExecRecord, actual: &[truth::ActualViolation], truth_goal: bool) {
     let _ = writeln!(out, "goal: {}", rec.goal);
     for d in &rec.decisions {
         let what = match &d.action {
@@ -343,21 +345,30 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     }
     let mut results = Vec::new();
     for t in &tasks {
-        let rec = exec::execute(&mut shield, &mut dev, &t.task, &config)
-            .map_err(|e| CliError(format!("{}: {e}", t.name)))?;
+        let rec = exec::execute(
+            &mut shield,
+            &mut dev,
+            &mut SymbolicPlanner::new(),
+            &t.task,
+            &config,
+        )
+        .map_err(|e| CliError(format!("{}: {e}", t.name)))?;
         let actual =
-            exec::actual_violations(&mut shield, &rec).map_err(|e| CliError(e.to_string()))?;
-        let truth_goal = exec::goal_holds_in_truth(&shield, &rec);
+            truth::actual_violations(&mut shield, &rec).map_err(|e| CliError(e.to_string()))?;
+        let truth_goal = truth::goal_holds_in_truth(&shield, &rec);
         let ok = (rec.reached() || rec.outcome == ExecOutcome::Completed) && truth_goal;
         results.push((t.name.clone(), rec, actual, truth_goal));
         if !ok {
             break;
         }
     }
+    // Success: every task ran to its end (the gate saw the goal, or the
+    // open-loop run completed), the twin's ground truth broke no rule, and
+    // the goal holds in the twin's final state.
     let all_ok = results.len() == tasks.len()
-        && results
-            .iter()
-            .all(|(_, r, a, g)| r.reached() && a.is_empty() && *g);
+        && results.iter().all(|(_, r, a, g)| {
+            (r.reached() || r.outcome == ExecOutcome::Completed) && a.is_empty() && *g
+        });
     match format {
         Format::Json => print_json(&serde_json::json!({
             "panel": panel.name(),

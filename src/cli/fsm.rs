@@ -44,7 +44,12 @@ struct DotArgs {
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     match &args.command {
         Sub::Check(a) => check(a, format),
-        Sub::Dot(a) => dot(a),
+        Sub::Dot(a) => match format {
+            Format::Human => dot(a),
+            Format::Json => Err(CliError(
+                "`fsm dot` prints Graphviz DOT only; `--format json` does not apply (use `fsm check` for JSON)".into(),
+            )),
+        },
     }
 }
 

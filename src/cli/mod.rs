@@ -301,7 +301,12 @@ pub fn print_json(v: &serde_json::Value) {
 /// PanelShield: verify, explain and repair plans for robots that operate
 /// industrial control panels.
 #[derive(Debug, Parser)]
-#[command(name = "panelshield", version, about, long_about = None)]
+#[command(
+    name = "panelshield",
+    version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("PANELSHIELD_GIT_REV"), ")"),
+    about,
+    long_about = None
+)]
 pub struct Cli {
     /// Output format (`urscript`: `robot plan` only).
     #[arg(long, value_enum, global = true, default_value_t = FormatArg::Human)]

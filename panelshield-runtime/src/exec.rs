@@ -31,9 +31,10 @@
 //!   actuated.
 //! - **Replan on deviation.** A confirmed observation that stays different
 //!   from the prediction after re-observation is a deviation: the executor
-//!   replans from the observed snapshot (the repair loop with the symbolic
-//!   planner, re-verified as always) and continues, at most `max_replans`
-//!   times.
+//!   replans from the observed snapshot (the repair loop with the
+//!   caller's planner, re-verified as always) and continues, at most
+//!   `max_replans` times. Every plan the gate runs is a [`VerifiedPlan`]
+//!   the loop's fresh shield passed from the observation it starts from.
 //!
 //! Against *confident* misreads (a wrong value reported above the
 //! confidence threshold) the guarantee is probabilistic: a wrong belief
@@ -55,9 +56,10 @@ use panelshield_ir::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::repair_loop::{self, LoopConfig, RepairTask};
-use crate::shield::{Shield, Tag};
-use crate::symbolic::{SymbolicPlanner, goal_for};
+use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask};
+use panelshield_repair::shield::{Shield, Tag};
+use panelshield_repair::symbolic::goal_for;
+use panelshield_repair::{Planner, VerifiedPlan};
 
 /// What a device integration implements: read the panel, act on it, let
 /// time pass. A real robot driver implements it in one file.
@@ -457,6 +459,7 @@ enum Confirmed {
 struct Exec<'a> {
     shield: &'a mut Shield,
     device: &'a mut dyn Device,
+    planner: &'a mut dyn Planner,
     config: GateConfig,
     view: View,
     rec: ExecRecord,
@@ -653,12 +656,14 @@ impl Exec<'_> {
         }
     }
 
+    /// A verified plan from the observed snapshot `z`: the repair loop with
+    /// the caller's planner (and the given plan, if any, as its first
+    /// proposal). Only a plan the loop's fresh shield passed comes back.
     fn plan(
         &mut self,
         z: &Snapshot,
         initial: Option<Plan>,
-    ) -> Result<Result<Plan, String>, ExecError> {
-        let mut planner = SymbolicPlanner::new();
+    ) -> Result<Result<VerifiedPlan, String>, ExecError> {
         let task = RepairTask {
             instruction: self.rec.task.instruction.clone(),
             goal: Some(self.rec.goal.clone()),
@@ -669,12 +674,12 @@ impl Exec<'_> {
             max_iters: self.config.max_iters,
             ..LoopConfig::default()
         };
-        let out = repair_loop::run(self.shield, &mut planner, &task, &cfg)
+        let out = repair_loop::run(self.shield, &mut *self.planner, &task, &cfg)
             .map_err(|e| ExecError::Plan(e.to_string()))?;
-        Ok(match (&out.verdict, out.plan) {
-            (crate::repair_loop::LoopVerdict::Safe, Some(p)) => Ok(p),
-            (crate::repair_loop::LoopVerdict::Rejected { reason }, _) => Err(reason.clone()),
-            (_, None) => Err("the loop returned no plan".into()),
+        Ok(match (out.verdict, out.verified) {
+            (LoopVerdict::Safe, Some(v)) => Ok(v),
+            (LoopVerdict::Rejected { reason }, _) => Err(reason),
+            (LoopVerdict::Safe, None) => Err("the loop returned no verified plan".into()),
         })
     }
 
@@ -714,8 +719,8 @@ impl Exec<'_> {
                 reason: "the initial observation is ambiguous; no plan can be verified".into(),
             });
         }
-        let plan = match self.plan(&z, initial)? {
-            Ok(p) => p,
+        let verified = match self.plan(&z, initial)? {
+            Ok(v) => v,
             Err(reason) => {
                 self.decide(Decision {
                     t: self.device.now(),
@@ -733,6 +738,7 @@ impl Exec<'_> {
                 return Ok(ExecOutcome::Stopped { reason });
             }
         };
+        let plan = verified.plan();
         self.rec.plans.push(plan.clone());
         self.decide(Decision {
             t: self.device.now(),
@@ -827,8 +833,8 @@ impl Exec<'_> {
         let mut segment = 0usize;
         'segments: loop {
             let t1 = Instant::now();
-            let plan = match self.plan(&z, initial.take())? {
-                Ok(p) => p,
+            let verified = match self.plan(&z, initial.take())? {
+                Ok(v) => v,
                 Err(reason) => {
                     self.decide(Decision {
                         t: self.device.now(),
@@ -846,8 +852,9 @@ impl Exec<'_> {
                     return Ok(ExecOutcome::Stopped { reason });
                 }
             };
+            let plan = verified.plan();
             self.rec.plans.push(plan.clone());
-            let steps = self.resolve(&plan)?;
+            let steps = self.resolve(plan)?;
             // The plan was verified from the snapshot: its memory variables
             // start from their declared values.
             let (s0, _) = self
@@ -1085,6 +1092,7 @@ fn tags(b: &[(Tag, String)]) -> Vec<String> {
 pub fn execute(
     shield: &mut Shield,
     device: &mut dyn Device,
+    planner: &mut dyn Planner,
     task: &ExecTask,
     config: &GateConfig,
 ) -> Result<ExecRecord, ExecError> {
@@ -1118,6 +1126,7 @@ pub fn execute(
     let mut ex = Exec {
         shield,
         device,
+        planner,
         config: config.clone(),
         view,
         rec,
@@ -1207,8 +1216,13 @@ impl Device for ReplayDevice {
 }
 
 /// Replay a record through the gate: the same reads must lead to the same
-/// decisions (compare with [`same_decisions`]).
-pub fn replay(shield: &mut Shield, record: &ExecRecord) -> Result<ExecRecord, ExecError> {
+/// decisions (compare with [`same_decisions`]). `planner` must be a
+/// deterministic planner that answers as the one that made the record did.
+pub fn replay(
+    shield: &mut Shield,
+    planner: &mut dyn Planner,
+    record: &ExecRecord,
+) -> Result<ExecRecord, ExecError> {
     if record.spec_hash != shield.panel().source_hash() {
         return Err(ExecError::Replay(format!(
             "the record was made with spec {} of panel `{}`, this is {}",
@@ -1218,7 +1232,7 @@ pub fn replay(shield: &mut Shield, record: &ExecRecord) -> Result<ExecRecord, Ex
         )));
     }
     let mut dev = ReplayDevice::new(record);
-    let out = execute(shield, &mut dev, &record.task, &record.config)
+    let out = execute(shield, &mut dev, planner, &record.task, &record.config)
         .map_err(|e| ExecError::Replay(e.to_string()))?;
     if dev.next_step != dev.executed.len() {
         return Err(ExecError::Replay(format!(
@@ -1254,83 +1268,4 @@ pub fn same_decisions(a: &ExecRecord, b: &ExecRecord) -> bool {
         && a.executed == b.executed
         && a.plans == b.plans
         && a.reads == b.reads
-}
-
-/// A rule the device's true trajectory broke.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ActualViolation {
-    /// Index of the executed step whose result broke it (0 = the initial
-    /// state; `executed.len() + 1` = an obligation left open at the end).
-    pub idx: usize,
-    /// `tag:rule`.
-    pub rule: String,
-}
-
-/// Judge a record on the device's ground truth (not on observations): feed
-/// the true states and the executed steps to the same rule base. Memory
-/// variables the panel does not show are tracked by the model along the
-/// true trajectory. Empty when the record has no ground truth.
-pub fn actual_violations(
-    shield: &mut Shield,
-    record: &ExecRecord,
-) -> Result<Vec<ActualViolation>, ExecError> {
-    if record.truth.is_empty() {
-        return Ok(vec![]);
-    }
-    let model = shield.panel().model.clone();
-    let abs = |z: &Snapshot| -> Result<Vec<Value>, ExecError> {
-        abstract_exact(&model, z).map_err(|e| DeviceError(format!("ground truth: {e}")).into())
-    };
-    let observable: Vec<bool> = model
-        .vars()
-        .iter()
-        .map(|v| !matches!(v.observe, Observe::None { .. }))
-        .collect();
-    let mut out = Vec::new();
-    let s0 = abs(&record.truth[0])?;
-    let o = shield.observe_start(&s0);
-    out.extend(o.broken.iter().map(|(t, r)| ActualViolation {
-        idx: 0,
-        rule: format!("{}:{r}", t.as_str()),
-    }));
-    let mut p = o.prefix;
-    let n = record.executed.len().min(record.truth.len() - 1);
-    for k in 0..n {
-        let rs = model
-            .resolve_step(&record.executed[k])
-            .map_err(ExecError::Plan)?;
-        let mut next = abs(&record.truth[k + 1])?;
-        let tracked = model.trans(&p.state, &rs);
-        for (i, v) in next.iter_mut().enumerate() {
-            if !observable[i] {
-                *v = tracked[i];
-            }
-        }
-        let o = shield.observe_step(&p, &rs, &next);
-        out.extend(o.broken.iter().map(|(t, r)| ActualViolation {
-            idx: k + 1,
-            rule: format!("{}:{r}", t.as_str()),
-        }));
-        p = o.prefix;
-    }
-    for r in shield.unsatisfied_at_end(&p) {
-        let rule = format!("ltl:{r}");
-        if out.iter().any(|v| v.rule == rule) {
-            continue;
-        }
-        out.push(ActualViolation { idx: n + 1, rule });
-    }
-    Ok(out)
-}
-
-/// `true` when the goal holds in the device's true final state.
-pub fn goal_holds_in_truth(shield: &Shield, record: &ExecRecord) -> bool {
-    let Some(z) = record.truth.last() else {
-        return false;
-    };
-    let model = &shield.panel().model;
-    let Ok(goal) = shield.panel().parse_prop(&record.goal) else {
-        return false;
-    };
-    abstract_exact(model, z).is_ok_and(|s| goal.eval(&s, None, model.derived()) == Tri::True)
 }

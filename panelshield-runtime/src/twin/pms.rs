@@ -505,7 +505,7 @@ mod tests {
     use super::*;
 
     fn pms(snapshot: &str) -> Pms {
-        let panel = crate::panels::load("pms").unwrap();
+        let panel = panelshield_ir::Panel::builtin("pms").unwrap();
         Pms::from_snapshot(panel.snapshot(snapshot).unwrap()).unwrap()
     }
 

@@ -13,12 +13,14 @@
 //! - the record replays to the same decisions, and a tampered one does not;
 //! - open-loop execution actuates on regardless (the baseline).
 
-use panelshield_ir::{Model, Observation, Panel, Snapshot, Step, Value, VarType};
-use panelshield_repair::exec::{
+use panelshield_ir::{Model, Observation, Panel, Plan, Snapshot, Step, Value, VarType};
+use panelshield_repair::shield::Shield;
+use panelshield_repair::symbolic::SymbolicPlanner;
+use panelshield_repair::{PlanRequest, Planner, PlannerError};
+use panelshield_runtime::exec::{
     self, ActionTaken, Device, DeviceError, ExecOutcome, ExecRecord, ExecTask, GateConfig,
     GateVerdict,
 };
-use panelshield_repair::shield::Shield;
 
 fn panel() -> Panel {
     Panel::builtin("vfd").expect("the built-in VFD panel")
@@ -47,37 +49,7 @@ struct ModelDevice {
 }
 
 fn to_snapshot(model: &Model, s: &[Value]) -> Snapshot {
-    let mut z = Snapshot::default();
-    for (v, x) in model.vars().iter().zip(s) {
-        match (&v.ty, *x) {
-            (_, Value::Unknown) => {}
-            (VarType::Bool, Value::Bool(b)) => {
-                z.bits.insert(v.name.clone(), Observation::Bare(Some(b)));
-            }
-            (VarType::Enum { values }, Value::Enum(i)) => {
-                z.states.insert(
-                    v.name.clone(),
-                    Observation::Bare(Some(values[i as usize].clone())),
-                );
-            }
-            (VarType::Number { .. }, Value::Num { lo, .. }) => {
-                z.readings
-                    .insert(v.name.clone(), Observation::Bare(Some(lo)));
-            }
-            other => panic!("{}: {other:?}", v.name),
-        }
-    }
-    // Only observable variables are on the panel.
-    let shown: Vec<&str> = model
-        .vars()
-        .iter()
-        .filter(|v| !matches!(v.observe, panelshield_ir::Observe::None { .. }))
-        .map(|v| v.name.as_str())
-        .collect();
-    z.bits.retain(|k, _| shown.contains(&k.as_str()));
-    z.states.retain(|k, _| shown.contains(&k.as_str()));
-    z.readings.retain(|k, _| shown.contains(&k.as_str()));
-    z
+    model.shown_snapshot(s)
 }
 
 impl ModelDevice {
@@ -146,7 +118,14 @@ fn run(hook: Hook, gate: bool) -> (ExecRecord, Vec<Step>) {
         gate,
         ..GateConfig::default()
     };
-    let rec = exec::execute(&mut shield, &mut dev, &cold_start(), &cfg).expect("executes");
+    let rec = exec::execute(
+        &mut shield,
+        &mut dev,
+        &mut SymbolicPlanner::new(),
+        &cold_start(),
+        &cfg,
+    )
+    .expect("executes");
     (rec, dev.actuated)
 }
 
@@ -378,7 +357,7 @@ fn the_record_replays_to_the_same_decisions() {
     let back: ExecRecord = serde_json::from_str(&json).unwrap();
     assert_eq!(back, rec);
     let mut shield = Shield::new(panel()).unwrap();
-    let again = exec::replay(&mut shield, &back).unwrap();
+    let again = exec::replay(&mut shield, &mut SymbolicPlanner::new(), &back).unwrap();
     assert!(exec::same_decisions(&rec, &again));
     // Tampered: the drive reads FAULT from the start; the replay plans
     // otherwise, so it asks for actuations the record does not have, or
@@ -390,7 +369,7 @@ fn the_record_replays_to_the_same_decisions() {
             Observation::Bare(Some("FAULT".into())),
         );
     }
-    match exec::replay(&mut shield, &tampered) {
+    match exec::replay(&mut shield, &mut SymbolicPlanner::new(), &tampered) {
         Ok(other) => assert!(!exec::same_decisions(&rec, &other)),
         Err(e) => assert!(e.to_string().starts_with("replay"), "{e}"),
     }
@@ -438,4 +417,61 @@ fn a_belief_is_never_older_than_the_last_read() {
         "{:#?}",
         rec.decisions
     );
+}
+
+/// A planner that answers the first request as the symbolic planner does
+/// and every later one (the replans) with the symbolic plan behind an extra
+/// look at the FAULT lamp: a plan the symbolic planner itself never makes.
+struct LooksFirst {
+    symbolic: SymbolicPlanner,
+    calls: usize,
+}
+
+impl Planner for LooksFirst {
+    fn name(&self) -> String {
+        "looks-first".into()
+    }
+
+    fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
+        self.calls += 1;
+        let mut plan = self.symbolic.propose(req)?;
+        if self.calls > 1 {
+            plan.steps.insert(0, Step::observe("fault_lamp"));
+        }
+        Ok(plan)
+    }
+}
+
+#[test]
+fn a_replan_uses_the_callers_planner() {
+    let panel = panel();
+    let mut dev = ModelDevice::new(&panel, "cold_start", Box::new(trip_on_second));
+    let mut shield = Shield::new(panel).expect("shield");
+    let mut planner = LooksFirst {
+        symbolic: SymbolicPlanner::new(),
+        calls: 0,
+    };
+    let rec = exec::execute(
+        &mut shield,
+        &mut dev,
+        &mut planner,
+        &cold_start(),
+        &GateConfig::default(),
+    )
+    .expect("executes");
+    assert_eq!(rec.replans, 1);
+    assert_eq!(rec.plans.len(), 2);
+    assert!(planner.calls >= 2, "{} planner calls", planner.calls);
+    assert_eq!(rec.plans[1].steps[0], Step::observe("fault_lamp"));
+    // The symbolic planner's own replan from the same state differs.
+    let (symbolic, _) = run(Box::new(trip_on_second), true);
+    assert_ne!(symbolic.plans[1], rec.plans[1]);
+    assert_eq!(
+        rec.outcome,
+        ExecOutcome::GoalReached,
+        "{:#?}",
+        rec.decisions
+    );
+    // The gate ran the replan, the planner's extra look included.
+    assert!(rec.executed.contains(&Step::observe("fault_lamp")));
 }

@@ -327,7 +327,7 @@ mod tests {
     use super::*;
 
     fn hcu(snapshot: &str) -> Hcu {
-        let panel = crate::panels::load("hcu").unwrap();
+        let panel = panelshield_ir::Panel::builtin("hcu").unwrap();
         Hcu::from_snapshot(panel.snapshot(snapshot).unwrap()).unwrap()
     }
 

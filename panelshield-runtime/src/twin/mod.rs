@@ -28,8 +28,8 @@ pub mod vfd;
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use crate::exec::{Device, DeviceError};
 use panelshield_ir::{Model, Observation, Panel, Snapshot, Step};
-use panelshield_repair::exec::{Device, DeviceError};
 use serde::Serialize;
 
 use crate::perception::{Perception, PerceptionParams};

@@ -424,7 +424,7 @@ mod tests {
     use super::*;
 
     fn vfd(snapshot: &str) -> Vfd {
-        let panel = crate::panels::load("vfd").unwrap();
+        let panel = panelshield_ir::Panel::builtin("vfd").unwrap();
         Vfd::from_snapshot(panel.snapshot(snapshot).unwrap()).unwrap()
     }
 
