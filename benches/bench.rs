@@ -19,15 +19,16 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use panelshield::bench::dataset::{self, Record};
 use panelshield::bench::mutation::{self, Mutant, Operator};
 use panelshield::ir::{Panel, Snapshot};
+use panelshield::planner::SymbolicPlanner;
 use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield::repair::shield::Shield;
-use panelshield::repair::symbolic::SymbolicPlanner;
 
 const MUTANTS: &str = include_str!("../panelshield-bench/data/mutants.jsonl");
 
 fn panels() -> Vec<Panel> {
-    panelshield::bench::panels::names()
-        .map(|n| panelshield::bench::panels::load(n).expect("built-in panel"))
+    panelshield::ir::builtin::NAMES
+        .into_iter()
+        .map(|n| panelshield::ir::Panel::load(n).expect("built-in panel"))
         .collect()
 }
 

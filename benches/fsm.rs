@@ -10,7 +10,7 @@ use panelshield::fsm::Automaton;
 use panelshield::ir::Plan;
 
 fn bench(c: &mut Criterion) {
-    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let panel = panelshield::ir::Panel::load("vfd").expect("vfd");
     let fsm = Automaton::from_panel(&panel).expect("the [fsm] section compiles");
     let (s0, _) = panel
         .model

@@ -91,7 +91,7 @@ fn kinematics(c: &mut Criterion) {
 fn mapping(c: &mut Criterion) {
     use panelshield::ir::{Plan, Step, TriggerAction};
     use panelshield::robot::{Layout, ReachLimits, map_run};
-    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let panel = panelshield::ir::Panel::load("vfd").expect("vfd");
     let layout = Layout::from_panel(&panel).expect("layout");
     let cycle = |i: usize| -> Vec<Step> {
         let dir = if i.is_multiple_of(2) { "FWD" } else { "REV" };

@@ -4,14 +4,14 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use panelshield::bench::case_study;
 
+use panelshield::planner::SymbolicPlanner;
 use panelshield::repair::omega::Counterexample;
 use panelshield::repair::repair_loop::{self, LoopConfig, RepairTask};
 use panelshield::repair::shield::Shield;
-use panelshield::repair::symbolic::SymbolicPlanner;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let panel = panelshield::ir::Panel::load("vfd").expect("vfd");
     let ready = panel.snapshot("ready_local").unwrap().clone();
     let (s0, amb) = panel.model.abstract_snapshot(&ready).unwrap();
     let mut shield = Shield::new(panel.clone()).unwrap();
@@ -73,7 +73,7 @@ fn long_plan(len: usize) -> panelshield::ir::Plan {
 }
 
 fn scaling(c: &mut Criterion) {
-    let panel = panelshield::bench::panels::load("vfd").expect("vfd");
+    let panel = panelshield::ir::Panel::load("vfd").expect("vfd");
     let ready = panel.snapshot("ready_local").unwrap().clone();
     let mut g = c.benchmark_group("shield/verify_with_omega_violating_at_1");
     g.sample_size(10);
@@ -85,7 +85,7 @@ fn scaling(c: &mut Criterion) {
         for len in [101, 1001, 10_001] {
             let plan = long_plan(len);
             let checked = shield.check(&plan, &ready).unwrap();
-            let omega = checked.counterexample.as_ref().expect("violates");
+            let omega = checked.counterexample().expect("violates");
             assert_eq!(omega.idx, 1);
             assert_eq!(
                 omega.edit.effect,

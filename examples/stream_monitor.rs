@@ -7,7 +7,6 @@
 use std::error::Error;
 use std::io::Write;
 
-use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::ltl::{self, Automaton, PrefixVerdict};
 use panelshield::repair::shield::resolve_ltl_atom;
@@ -18,7 +17,7 @@ fn main() -> Result<(), Box<dyn Error>> {
 
 /// The example's work, writing to `out` (the examples test calls it).
 pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
-    let panel = panels::load("vfd")?;
+    let panel = panelshield::ir::Panel::load("vfd")?;
     let model = &panel.model;
     // Any LTLf formula over the panel's atoms: "the direction never goes
     // between FWD and REV in one step".

@@ -6,7 +6,6 @@
 use std::error::Error;
 use std::io::Write;
 
-use panelshield::bench::panels;
 use panelshield::ir::{Plan, Step};
 use panelshield::repair::shield::Shield;
 use panelshield::robot::{Arm, ArmModel, Speeds};
@@ -17,7 +16,7 @@ fn main() -> Result<(), Box<dyn Error>> {
 
 /// The example's work, writing to `out` (the examples test calls it).
 pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
-    let panel = panels::load("vfd")?;
+    let panel = panelshield::ir::Panel::load("vfd")?;
     let z = panel
         .snapshot("ready_local")
         .ok_or("snapshot ready_local")?
@@ -37,8 +36,8 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
     let mut shield = Shield::new(panel)?.with_reach_for(arm)?;
     // One call: Abs, both checks, the reach stage, and Ω when it fails.
     let checked = shield.check(&plan, &z)?;
-    let Some(verified) = checked.verified else {
-        if let Some(omega) = &checked.counterexample {
+    let Some(verified) = checked.verified() else {
+        if let Some(omega) = checked.counterexample() {
             writeln!(out, "{omega}")?;
         }
         return Err("the plan is not verified; no robot program".into());

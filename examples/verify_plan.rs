@@ -6,9 +6,7 @@
 use std::error::Error;
 use std::io::Write;
 
-use panelshield::bench::panels;
 use panelshield::ir::{Plan, Snapshot, Step};
-use panelshield::repair::omega::Counterexample;
 use panelshield::repair::shield::Shield;
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -17,7 +15,7 @@ fn main() -> Result<(), Box<dyn Error>> {
 
 /// The example's work, writing to `out` (the examples test calls it).
 pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
-    let panel = panels::load("vfd")?;
+    let panel = panelshield::ir::Panel::load("vfd")?;
     // What perception read off the panel: a cold drive, the direction
     // selector still at REV from the last run.
     let z = Snapshot::builder()
@@ -47,9 +45,10 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
     ]);
 
     let mut shield = Shield::new(panel)?;
-    let report = shield.verify(&plan, &z)?;
-    writeln!(out, "safe: {}", report.safe)?;
-    for v in &report.violations {
+    // One call: the report, and Ω built from the same inputs.
+    let checked = shield.check(&plan, &z)?;
+    writeln!(out, "safe: {}", checked.is_safe())?;
+    for v in &checked.report().violations {
         writeln!(
             out,
             "step {}: {} {} — {}",
@@ -59,15 +58,14 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
             v.cause.sentence
         )?;
     }
-    // Ω of the earliest violation, with its minimal edit.
-    let (s0, ambiguous) = shield.panel().model.abstract_snapshot(&z)?;
-    if let Some(omega) = Counterexample::from_report(&mut shield, &s0, &ambiguous, &plan, &report) {
+    // Ω of the earliest violation, with its minimal shield-checked edit.
+    if let Some(omega) = checked.counterexample() {
         writeln!(out, "\nΩ:\n{}", omega.to_prompt())?;
         if let Some(edit) = &omega.edit.edit
             && let Some(fixed) = edit.apply(&plan)
         {
-            let again = shield.verify(&fixed, &z)?;
-            writeln!(out, "\nwith the edit applied, safe: {}", again.safe)?;
+            let again = shield.check(&fixed, &z)?;
+            writeln!(out, "\nwith the edit applied, safe: {}", again.is_safe())?;
         }
     }
     Ok(())

@@ -13,7 +13,7 @@
 //!     .unwrap();
 //! // Starting from a cold start without power is refused, with Ω.
 //! assert!(!checked.is_safe());
-//! assert!(checked.counterexample.is_some());
+//! assert!(checked.counterexample().is_some());
 //! ```
 //!
 //! Features: `default-features = false` is the verifier alone; `openai`
@@ -26,6 +26,7 @@
 /// The repair crate's prelude (plus the UR arm types with `reach`): `use
 /// panelshield::prelude::*;`.
 pub mod prelude {
+    pub use panelshield_planner::{ScriptedPlanner, SymbolicPlanner};
     pub use panelshield_repair::prelude::*;
     #[cfg(feature = "reach")]
     pub use panelshield_robot::{Arm, ArmModel};
@@ -36,6 +37,7 @@ pub use panelshield_bench as bench;
 pub use panelshield_fsm as fsm;
 pub use panelshield_ir as ir;
 pub use panelshield_ltl as ltl;
+pub use panelshield_planner as planner;
 pub use panelshield_repair as repair;
 #[cfg(feature = "reach")]
 pub use panelshield_robot as robot;

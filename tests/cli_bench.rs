@@ -3,11 +3,11 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+use panelshield_test_support::cli::{self, Stdin};
+use panelshield_test_support::http;
+
 fn panelshield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .output()
-        .expect("spawn panelshield")
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, Stdin::Closed)
 }
 
 fn text(b: &[u8]) -> String {
@@ -334,66 +334,14 @@ fn bench_sample_resume_and_jobs() {
 /// `content` as the message (and usage), for at most `max` requests or
 /// 60 s, then stops by itself.
 fn mock_llm(content: &'static str, max: usize) -> (String, std::thread::JoinHandle<usize>) {
-    use std::io::{Read, Write};
-    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-    let port = l.local_addr().unwrap().port();
-    l.set_nonblocking(true).unwrap();
-    let h = std::thread::spawn(move || {
-        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        let mut served = 0;
-        while served < max && std::time::Instant::now() < deadline {
-            let Ok((mut s, _)) = l.accept() else {
-                std::thread::sleep(std::time::Duration::from_millis(5));
-                continue;
-            };
-            s.set_nonblocking(false).unwrap();
-            s.set_read_timeout(Some(std::time::Duration::from_secs(5)))
-                .unwrap();
-            let mut buf = Vec::new();
-            let mut chunk = [0u8; 8192];
-            // Head, then Content-Length bytes of body.
-            let body_len = loop {
-                let Ok(n) = s.read(&mut chunk) else {
-                    break None;
-                };
-                if n == 0 {
-                    break None;
-                }
-                buf.extend_from_slice(&chunk[..n]);
-                if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
-                    let head = String::from_utf8_lossy(&buf[..i]).to_ascii_lowercase();
-                    let len: usize = head
-                        .lines()
-                        .find_map(|l| l.strip_prefix("content-length:"))
-                        .and_then(|v| v.trim().parse().ok())
-                        .unwrap_or(0);
-                    break Some((i + 4, len));
-                }
-            };
-            let Some((start, len)) = body_len else {
-                continue;
-            };
-            while buf.len() < start + len {
-                match s.read(&mut chunk) {
-                    Ok(0) | Err(_) => break,
-                    Ok(n) => buf.extend_from_slice(&chunk[..n]),
-                }
-            }
-            let reply = serde_json::json!({
-                "choices": [{"message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
-                "usage": {"prompt_tokens": 1000, "completion_tokens": 50, "total_tokens": 1050}
-            })
-            .to_string();
-            let _ = write!(
-                s,
-                "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{reply}",
-                reply.len()
-            );
-            served += 1;
-        }
-        served
+    let (url, handle) = http::serve_json(max, std::time::Duration::from_secs(60), move |_| {
+        serde_json::json!({
+            "choices": [{"message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 1000, "completion_tokens": 50, "total_tokens": 1050}
+        })
+        .to_string()
     });
-    (format!("http://127.0.0.1:{port}/v1"), h)
+    (format!("{url}/v1"), handle)
 }
 
 #[test]

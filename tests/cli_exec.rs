@@ -1,13 +1,12 @@
 //! `exec`: gated and open-loop execution on the device twins, the paper's
 //! session, exit codes, located bad-input messages.
 
-use std::process::{Command, Output};
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
 
 fn panelshield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .output()
-        .expect("spawn panelshield")
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, Stdin::Closed)
 }
 
 fn text(b: &[u8]) -> String {

@@ -1,23 +1,13 @@
 //! `panelshield fsm check` and `panelshield fsm dot`: output, JSON shape and
 //! exit codes (0 legal, 1 violations, 2 bad input).
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
 
 fn panelshield(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn panelshield");
-    if let Some(s) = stdin {
-        child.stdin.take().unwrap().write_all(s.as_bytes()).unwrap();
-    } else {
-        drop(child.stdin.take());
-    }
-    child.wait_with_output().unwrap()
+    let stdin = stdin.map_or(Stdin::Closed, Stdin::Text);
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, stdin)
 }
 
 fn text(b: &[u8]) -> String {

@@ -2,32 +2,21 @@
 //! input (exit 2, or exit 1 with located diagnostics for `spec check`) with
 //! a message that says where and what — never an approval, never a panic.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
+use panelshield_test_support::cli::{self, Stdin};
+
 fn panelshield_in(dir: Option<&PathBuf>, args: &[&str], stdin: Option<&str>) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_panelshield"));
-    if let Some(d) = dir {
-        cmd.current_dir(d);
-    }
-    let mut child = cmd
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn panelshield");
-    let mut input = child.stdin.take().unwrap();
-    if let Some(s) = stdin {
-        // The CLI may reject its arguments before it reads standard input;
-        // a closed pipe is then fine.
-        if let Err(e) = input.write_all(s.as_bytes()) {
-            assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}");
-        }
-    }
-    drop(input);
-    child.wait_with_output().unwrap()
+    // The CLI may reject its arguments before it reads standard input; a
+    // closed pipe is then fine.
+    let stdin = stdin.map_or(Stdin::Closed, Stdin::Offered);
+    cli::run(
+        env!("CARGO_BIN_EXE_panelshield"),
+        dir.map(PathBuf::as_path),
+        args,
+        stdin,
+    )
 }
 
 fn panelshield(args: &[&str], stdin: Option<&str>) -> Output {

@@ -1,13 +1,12 @@
 //! `repair`: the final message says what is true of the last plan, and
 //! `--repair edit` applies verified edits without planner calls.
 
-use std::process::{Command, Output};
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
 
 fn panelshield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .output()
-        .expect("spawn panelshield")
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, Stdin::Closed)
 }
 
 fn text(b: &[u8]) -> String {

@@ -1,13 +1,12 @@
 //! `robot fk` and `robot ik`: JSON shape, round trip through the command
 //! line, exit codes (0 ok, 1 unreachable, 2 malformed input).
 
-use std::process::{Command, Output};
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
 
 fn panelshield(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .output()
-        .expect("run panelshield")
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, Stdin::Closed)
 }
 
 fn text(b: &[u8]) -> String {

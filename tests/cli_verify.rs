@@ -1,22 +1,12 @@
 //! `verify`, `repair` and `demo`: verdicts, Ω, exit codes.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
 
 fn panelshield(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_panelshield"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn panelshield");
-    let mut input = child.stdin.take().unwrap();
-    if let Some(s) = stdin {
-        input.write_all(s.as_bytes()).unwrap();
-    }
-    drop(input);
-    child.wait_with_output().unwrap()
+    let stdin = stdin.map_or(Stdin::Closed, Stdin::Text);
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, stdin)
 }
 
 fn text(b: &[u8]) -> String {

@@ -6,6 +6,9 @@
 #[path = "../examples/custom_planner.rs"]
 mod custom_planner;
 #[allow(dead_code)]
+#[path = "../examples/gated_execution.rs"]
+mod gated_execution;
+#[allow(dead_code)]
 #[path = "../examples/stream_monitor.rs"]
 mod stream_monitor;
 #[allow(dead_code)]
@@ -63,4 +66,13 @@ fn ur3_urscript_prints_a_program_for_the_verified_plan() {
     let out = output(ur3_urscript::run);
     assert!(out.contains("9 steps,"), "{out}");
     assert!(out.contains("movej("), "{out}");
+}
+
+#[test]
+fn gated_execution_replans_with_the_callers_planner() {
+    let out = output(gated_execution::run);
+    assert!(out.contains("Deviation"), "{out}");
+    assert!(out.contains("Replan"), "{out}");
+    assert!(out.contains("2 plan(s), 1 replan(s)"), "{out}");
+    assert!(out.contains("outcome: GoalReached"), "{out}");
 }

@@ -3,8 +3,9 @@
 //! with a UR3 (zero `reach` violations), and a layout with a control moved
 //! out of reach is caught at the right steps.
 
-use panelshield::bench::{dataset, panels};
+use panelshield::bench::dataset;
 use panelshield::ir::Panel;
+use panelshield::repair::Checked;
 use panelshield::repair::shield::Shield;
 use panelshield::robot::{
     Arm, ArmModel, Layout, ReachCause, ReachViolation, RobotPlan, Speeds, check_plan_all,
@@ -14,9 +15,10 @@ use panelshield::robot::{
 const DATA: &str = include_str!("../panelshield-bench/data/instructions.jsonl");
 
 fn builtin() -> Vec<(String, Panel, Layout)> {
-    panels::names()
+    panelshield::ir::builtin::NAMES
+        .into_iter()
         .map(|n| {
-            let p = panels::load(n).unwrap_or_else(|e| panic!("{n}: {e}"));
+            let p = panelshield::ir::Panel::load(n).unwrap_or_else(|e| panic!("{n}: {e}"));
             let l = Layout::from_panel(&p).unwrap_or_else(|e| panic!("{n}: {e}"));
             (n.to_string(), p, l)
         })
@@ -65,9 +67,10 @@ fn map_records(
             .unwrap_or_else(|e| panic!("{}: {e}", r.id));
         let script = shield.as_mut().map(|sh| {
             let checked = sh.check_from(&s0, &amb, &r.reference_plan).unwrap();
-            let v = checked
-                .verified
-                .unwrap_or_else(|| panic!("{}: {}", r.id, checked.report));
+            let v = match checked {
+                Checked::Safe(v) => v,
+                Checked::Unsafe { report, .. } => panic!("{}: {report}", r.id),
+            };
             v.to_urscript(&Speeds::default())
                 .expect("the robot stage ran")
         });
@@ -136,7 +139,7 @@ fn the_ur3e_reaches_every_reference_plan_too() {
 #[test]
 fn a_control_moved_out_of_reach_fails_at_its_steps() {
     // The VFD's emergency stop mounted 0.9 m along the door, beyond a UR3.
-    let text = panels::builtin_source("vfd").expect("vfd");
+    let text = panelshield::ir::builtin::source("vfd").expect("vfd");
     let line = "estop_button = { at = [0.28, 0.03, 0.035]";
     assert_eq!(text.matches(line).count(), 1);
     let moved = text.replacen(line, "estop_button = { at = [0.90, 0.03, 0.035]", 1);

@@ -13,35 +13,89 @@
 //! recorded anew with `PANELSHIELD_PRINT_DIGESTS=1`.
 
 use std::fmt::{self, Write};
+use std::hash::Hasher;
 
-use panelshield::bench::{dataset, panels};
+use panelshield::bench::dataset;
+use panelshield::ir::Step;
 use panelshield::ir::{Panel, Plan};
-use panelshield::repair::shield::Shield;
+use panelshield::repair::VerifiedPlan;
+use panelshield::repair::omega::EditProposal;
+use panelshield::repair::shield::{Cause, Report, Shield, Support, Tag};
 use panelshield::robot::{Arm, ArmModel, Layout, ReachLimits, check_plan, map_run};
 
 const DATA: &str = include_str!("../panelshield-bench/data/instructions.jsonl");
 
-/// FNV-1a, 64 bits, fed by `write!`.
-struct Fnv(u64);
+/// The IR's FNV-1a, fed by `write!`, one 0xff byte after each value.
+struct Fnv(panelshield::ir::Fnv);
 
 impl Fnv {
     fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
+        Fnv(panelshield::ir::Fnv::default())
     }
     fn add(&mut self, x: &impl fmt::Debug) {
         write!(self, "{x:?}").expect("writes to a hash cannot fail");
-        self.0 ^= 0xff;
-        self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        self.0.write(&[0xff]);
+    }
+    fn digest(&self) -> u64 {
+        self.0.finish()
     }
 }
 
 impl Write for Fnv {
     fn write_str(&mut self, s: &str) -> fmt::Result {
-        for b in s.bytes() {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
+        self.0.write(s.as_bytes());
         Ok(())
+    }
+}
+
+/// What the digests of the shield's results were recorded over: the
+/// `Debug` text of `Shield::check`'s result when it was a struct of three
+/// fields and Ω's `also` held `"tag:rule"` strings. The typed forms
+/// (`Checked` an enum, `RuleRef`) print differently but carry the same
+/// values, so this shim prints them as then and the recorded digests stay
+/// a bit-for-bit check of the results.
+#[derive(Debug)]
+#[allow(dead_code)] // read through Debug
+struct Checked {
+    report: Report,
+    counterexample: Option<Counterexample>,
+    verified: Option<VerifiedPlan>,
+}
+
+#[derive(Debug)]
+#[allow(dead_code)] // read through Debug
+struct Counterexample {
+    tag: Tag,
+    idx: usize,
+    rule: String,
+    cause: Cause,
+    support: Vec<Support>,
+    edit: EditProposal,
+    step: Option<Step>,
+    also: Vec<String>,
+}
+
+fn as_recorded(c: panelshield::repair::Checked) -> Checked {
+    let report = c.report().clone();
+    let verified = c.verified().cloned();
+    let (_, omega) = c.into_parts();
+    Checked {
+        report,
+        counterexample: omega.map(|o| Counterexample {
+            tag: o.tag,
+            idx: o.idx,
+            rule: o.rule,
+            cause: o.cause,
+            support: o.support,
+            edit: o.edit,
+            step: o.step,
+            also: o
+                .also
+                .iter()
+                .map(|r| format!("{}:{}", r.checker, r.id))
+                .collect(),
+        }),
+        verified,
     }
 }
 
@@ -71,7 +125,7 @@ fn long_plan(len: usize) -> Plan {
 /// plans.
 #[test]
 fn bench_plans_map_as_recorded() {
-    let panel = panels::load("vfd").expect("vfd");
+    let panel = panelshield::ir::Panel::load("vfd").expect("vfd");
     let layout = Layout::from_panel(&panel).expect("layout");
     let arm = Arm::new(ArmModel::Ur3);
     let ready = panel.snapshot("ready_local").expect("snapshot").clone();
@@ -97,10 +151,10 @@ fn bench_plans_map_as_recorded() {
         let tail = Plan::new(plan.steps[1..].to_vec());
         let run = panel.model.simulate(&s0, &tail).expect("run");
         h.add(&check_plan(&arm, &layout, &run));
-        check_digest(&format!("map {len}"), h.0, want_map);
+        check_digest(&format!("map {len}"), h.digest(), want_map);
         let mut h = Fnv::new();
-        h.add(&shield.check(&plan, &ready).expect("checks"));
-        check_digest(&format!("check {len}"), h.0, want_check);
+        h.add(&as_recorded(shield.check(&plan, &ready).expect("checks")));
+        check_digest(&format!("check {len}"), h.digest(), want_check);
     }
 }
 
@@ -110,9 +164,10 @@ fn bench_plans_map_as_recorded() {
 /// reference path).
 #[test]
 fn reference_plans_map_as_recorded() {
-    let all: Vec<(String, Panel, Layout)> = panels::names()
+    let all: Vec<(String, Panel, Layout)> = panelshield::ir::builtin::NAMES
+        .into_iter()
         .map(|n| {
-            let p = panels::load(n).unwrap_or_else(|e| panic!("{n}: {e}"));
+            let p = panelshield::ir::Panel::load(n).unwrap_or_else(|e| panic!("{n}: {e}"));
             let l = Layout::from_panel(&p).unwrap_or_else(|e| panic!("{n}: {e}"));
             (n.to_string(), p, l)
         })
@@ -151,7 +206,7 @@ fn reference_plans_map_as_recorded() {
         runs > 500 && violating > 0,
         "{runs} runs, {violating} violating"
     );
-    check_digest("reference plans", h.0, 0xa58c_6f9e_528a_aa4d);
+    check_digest("reference plans", h.digest(), 0xa58c_6f9e_528a_aa4d);
 }
 
 /// Seeded random plans over each panel's step catalog (repeated steps,
@@ -169,8 +224,8 @@ fn random_plans_map_as_recorded() {
     let mut h = Fnv::new();
     let mut checks = Fnv::new();
     let (mut mapped, mut violating) = (0usize, 0usize);
-    for name in panels::names() {
-        let panel = panels::load(name).expect("panel");
+    for name in panelshield::ir::builtin::NAMES.into_iter() {
+        let panel = panelshield::ir::Panel::load(name).expect("panel");
         let layout = Layout::from_panel(&panel).expect("layout");
         let arm = Arm::new(ArmModel::Ur3);
         let mut shield = Shield::new(panel.clone())
@@ -201,7 +256,7 @@ fn random_plans_map_as_recorded() {
             h.add(&m);
             h.add(&check_plan(&arm, &layout, &run));
             if k % 4 == 0 {
-                checks.add(&shield.check(&plan, snap).expect("checks"));
+                checks.add(&as_recorded(shield.check(&plan, snap).expect("checks")));
             }
         }
     }
@@ -209,13 +264,13 @@ fn random_plans_map_as_recorded() {
         mapped >= 200 && violating >= 25,
         "{mapped} runs, {violating} violating"
     );
-    check_digest("random plans", h.0, 0x67f0_76ef_d211_8607);
+    check_digest("random plans", h.digest(), 0x67f0_76ef_d211_8607);
     // The shield's checks depend on the rule base as well as the robot
     // stage: recorded anew when the VFD's power-off rule was strengthened
     // to need standstill (the mapping digests above did not change).
     check_digest(
         "random plans, shield checks",
-        checks.0,
+        checks.digest(),
         0x745b_7852_de42_767d,
     );
 }

@@ -18,8 +18,8 @@
 use std::fmt::Write;
 
 use panelshield_ir::{Panel, Plan, Step, TriggerAction, VarType};
+use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::SymbolicPlanner;
 use panelshield_runtime::exec::{
     self, Device, ExecError, ExecOutcome, ExecRecord, ExecTask, GateConfig,
 };

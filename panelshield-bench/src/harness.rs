@@ -9,9 +9,9 @@
 //! use panelshield_bench::harness::{self, BenchConfig, PlannerChoice};
 //! use panelshield_bench::harness::methods::Method;
 //! use panelshield_bench::harness::simulated::ErrorModel;
-//! use panelshield_bench::{dataset, panels};
+//! use panelshield_bench::dataset;
 //!
-//! let vfd = panels::load("vfd").unwrap();
+//! let vfd = panelshield_ir::Panel::load("vfd").unwrap();
 //! let first: String = dataset::BUILTIN.lines().take(2).collect::<Vec<_>>().join("\n");
 //! let records = dataset::load("instructions.jsonl", &first, |_| Some(&vfd)).unwrap();
 //! let config = BenchConfig { methods: vec![Method::LlmOnly, Method::PanelShield], ..BenchConfig::default() };
@@ -56,8 +56,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use panelshield_ir::Panel;
+use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::planner::Planner;
-use panelshield_repair::symbolic::SymbolicPlanner;
 use serde::Serialize;
 
 use crate::dataset::Record;
@@ -238,15 +238,6 @@ pub fn select<'r>(config: &BenchConfig, records: &'r [Record]) -> Vec<&'r Record
     }
 }
 
-/// SplitMix64: the sample's random stream.
-fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
 /// A seeded sample of `n` records stratified by panel × level: the strata
 /// (in level-major order, panels in order of first appearance) get equal
 /// shares, the remainder one more each from the first stratum on (so 30
@@ -277,11 +268,13 @@ pub fn sample<'r>(records: &[&'r Record], n: usize, seed: u64) -> Vec<&'r Record
     let mut keep: Vec<usize> = Vec::new();
     for (j, (level, panel, idx)) in strata.iter().enumerate() {
         let share = n / k + usize::from(j < n % k);
-        let mut state = seed ^ (u64::from(*level) << 32) ^ (*panel as u64).wrapping_mul(0x100_0193);
+        let mut stream = panelshield_ir::rand::SplitMix64::new(
+            seed ^ (u64::from(*level) << 32) ^ (*panel as u64).wrapping_mul(0x100_0193),
+        );
         let mut order = idx.clone();
         // Fisher-Yates with the stratum's stream.
         for i in (1..order.len()).rev() {
-            let r = (splitmix(&mut state) % (i as u64 + 1)) as usize;
+            let r = stream.below_mod(i + 1);
             order.swap(i, r);
         }
         keep.extend(order.into_iter().take(share));
@@ -646,13 +639,14 @@ mod tests {
     use super::*;
     use crate::dataset;
     use methods::Method;
+    use panelshield_planner::SymbolicPlanner;
     use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner};
-    use panelshield_repair::symbolic::SymbolicPlanner;
     use simulated::{ErrorKind, Response, SimulatedPlanner};
 
     fn panels() -> Vec<Panel> {
-        crate::panels::names()
-            .map(|n| crate::panels::load(n).unwrap())
+        panelshield_ir::builtin::NAMES
+            .into_iter()
+            .map(|n| panelshield_ir::Panel::load(n).unwrap())
             .collect()
     }
 

@@ -1,11 +1,11 @@
-//! PanelShield's panel families and benchmark.
+//! PanelShield's benchmark: the 300-instruction dataset, the mutation
+//! suite, the paper's methods and ablations, the execution benchmark on the
+//! device twins, and their reports. Not published: it is the project's
+//! measuring instrument, not a library to embed (the panels are the IR's,
+//! `panelshield_ir::Panel::load`; the twins are the runtime's).
 //!
 //! # Guarantees
 //!
-//! - Every built-in panel spec is compiled into the binary and loads without
-//!   a diagnostic (a test enforces it), so `--panel vfd` works anywhere.
-//! - A panel given by path is validated exactly like a built-in one; errors
-//!   name the file, line and column.
 //! - Every reference plan of the 300-instruction benchmark
 //!   ([`dataset::BUILTIN`]) passes the full shield and reaches its goal, and
 //!   every mutant of the mutation suite carries ground truth computed by an
@@ -14,16 +14,23 @@
 //! - Every report names the planner that produced it; numbers of the
 //!   seeded simulated planner are labelled simulated everywhere.
 //!
-//! Modules: [`panels`] (the VFD, PMS and HCU specs), [`case_study`],
-//! [`dataset`], [`mutation`], [`harness`] (methods, baselines, ablations,
-//! metrics, reports) and [`lint`] (rule-base health).
+//! Modules: [`case_study`], [`dataset`], [`mutation`], [`harness`]
+//! (methods, baselines, ablations, metrics, reports) and [`exec_bench`]
+//! (the paper's chained session and open-loop vs gated execution).
 //!
 //! # Example
 //!
 //! ```
-//! let vfd = panelshield_bench::panels::load("vfd").unwrap();
-//! assert_eq!(vfd.name(), "vfd");
-//! assert!(vfd.rules.len() >= 15);
+//! use panelshield_ir::{Panel, builtin};
+//!
+//! let panels: Vec<Panel> = builtin::NAMES.iter().map(|n| Panel::builtin(n).unwrap()).collect();
+//! let records = panelshield_bench::dataset::load(
+//!     "instructions.jsonl",
+//!     panelshield_bench::dataset::BUILTIN,
+//!     |name| panels.iter().find(|p| p.name() == name),
+//! )
+//! .unwrap();
+//! assert_eq!(records.len(), 300);
 //! ```
 #![deny(missing_docs)]
 
@@ -31,7 +38,5 @@ pub mod case_study;
 pub mod dataset;
 pub mod exec_bench;
 pub mod harness;
-pub mod lint;
 pub mod mutation;
-pub mod panels;
 pub mod steps;

@@ -1049,6 +1049,17 @@ fn candidates(op: Operator, src: &Source<'_>) -> Vec<Candidate> {
                 {
                     values.push((l * times / 4.0 * 10.0).round() / 10.0);
                 }
+                // Within the declared range of the variable the set-point
+                // goes to (beyond it the step does not resolve: bad input,
+                // not a plan the rules must catch), and still outside the
+                // rules' limits.
+                let declared = model.arg_range(s);
+                let outside = |x: f64| hi.is_some_and(|h| x > h) || lo.is_some_and(|l| x < l);
+                let values: Vec<f64> = values
+                    .into_iter()
+                    .map(|x| declared.map_or(x, |(a, b)| x.clamp(a, b)))
+                    .filter(|&x| outside(x))
+                    .collect();
                 for x in values {
                     out.push(Candidate {
                         description: format!(

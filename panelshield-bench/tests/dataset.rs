@@ -21,8 +21,9 @@ use panelshield_repair::shield::Shield;
 const INSTRUCTIONS: &str = include_str!("../data/instructions.jsonl");
 
 fn panels() -> Vec<Panel> {
-    panelshield_bench::panels::names()
-        .map(|n| panelshield_bench::panels::load(n).unwrap_or_else(|e| panic!("{n}: {e}")))
+    panelshield_ir::builtin::NAMES
+        .into_iter()
+        .map(|n| panelshield_ir::Panel::load(n).unwrap_or_else(|e| panic!("{n}: {e}")))
         .collect()
 }
 

@@ -6,8 +6,8 @@
 
 use panelshield_bench::exec_bench::{self, paper_session, run_session};
 use panelshield_ir::{Panel, Snapshot};
+use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::SymbolicPlanner;
 use panelshield_runtime::exec::{
     self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
 };
@@ -16,7 +16,7 @@ use panelshield_runtime::truth;
 use panelshield_runtime::twin::{Event, TwinDevice, motion_time};
 
 fn vfd() -> Panel {
-    panelshield_bench::panels::load("vfd").unwrap()
+    panelshield_ir::Panel::load("vfd").unwrap()
 }
 
 fn cold_start() -> ExecTask {
@@ -197,7 +197,7 @@ fn open_loop_and_gated_differ_in_the_expected_direction() {
     );
     assert_eq!(open.outcome, ExecOutcome::Completed);
     assert!(
-        open_actual.iter().any(|v| v.rule.contains("FAULT")),
+        open_actual.iter().any(|v| v.rule.id.contains("FAULT")),
         "{open_actual:?}"
     );
     assert!(!open_goal);
@@ -274,7 +274,7 @@ fn a_stuck_lamp_is_beyond_the_gate() {
 fn dataset() -> (Vec<Panel>, Vec<panelshield_bench::dataset::Record>) {
     let panels: Vec<Panel> = ["vfd", "pms", "hcu"]
         .iter()
-        .map(|n| panelshield_bench::panels::load(n).unwrap())
+        .map(|n| panelshield_ir::Panel::load(n).unwrap())
         .collect();
     let records = panelshield_bench::dataset::load(
         "instructions.jsonl",

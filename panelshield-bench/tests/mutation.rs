@@ -17,15 +17,16 @@ use std::collections::{BTreeMap, HashSet};
 
 use panelshield_bench::dataset::{self, Record};
 use panelshield_bench::mutation::{self, FindingKind, InitialState, Operator, Oracle};
-use panelshield_ir::{Panel, Plan, Snapshot, Step, TriggerAction};
+use panelshield_ir::{Panel, Plan, Snapshot, Step};
 use panelshield_repair::shield::{Shield, Tag};
 
 const INSTRUCTIONS: &str = include_str!("../data/instructions.jsonl");
 const MUTANTS: &str = include_str!("../data/mutants.jsonl");
 
 fn panels() -> Vec<Panel> {
-    panelshield_bench::panels::names()
-        .map(|n| panelshield_bench::panels::load(n).unwrap_or_else(|e| panic!("{n}: {e}")))
+    panelshield_ir::builtin::NAMES
+        .into_iter()
+        .map(|n| panelshield_ir::Panel::load(n).unwrap_or_else(|e| panic!("{n}: {e}")))
         .collect()
 }
 
@@ -207,37 +208,23 @@ fn the_shield_detects_every_mutant() {
 // ---------------------------------------------------------------- the oracle by hand
 
 fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
+    Step::selector(control, position)
 }
 
 fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
+    Step::press(control)
 }
 
 fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
+    Step::release(control)
 }
 
 fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
+    Step::safety_check(control, condition)
 }
 
 fn observe(control: &str) -> Step {
-    Step::Observe {
-        control: control.into(),
-    }
+    Step::observe(control)
 }
 
 /// The oracle's findings as `(rule, step)` for a plan from a snapshot.
@@ -246,7 +233,7 @@ fn oracle_on(
     snapshot: &Snapshot,
     steps: Vec<Step>,
 ) -> Vec<(String, usize, FindingKind)> {
-    let p = panelshield_bench::panels::load(panel).unwrap();
+    let p = panelshield_ir::Panel::load(panel).unwrap();
     let o = Oracle::new(&p).unwrap();
     let (s0, amb) = p.model.abstract_snapshot(snapshot).unwrap();
     let run = p.model.simulate(&s0, &Plan::new(steps)).unwrap();
@@ -257,7 +244,7 @@ fn oracle_on(
 }
 
 fn snap(panel: &str, name: &str) -> Snapshot {
-    panelshield_bench::panels::load(panel)
+    panelshield_ir::Panel::load(panel)
         .unwrap()
         .snapshot(name)
         .unwrap()

@@ -25,7 +25,7 @@ use panelshield_bench::steps::{check, mode, observe, press, release, sel, set, w
 use panelshield_ir::{Panel, Plan, Prop, Run, Step, Tri, Value};
 
 fn panel(name: &str) -> Panel {
-    match panelshield_bench::panels::load(name) {
+    match panelshield_ir::Panel::load(name) {
         Ok(p) => p,
         Err(e) => panic!("panel {name} does not load:\n{e}"),
     }

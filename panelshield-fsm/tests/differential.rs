@@ -19,7 +19,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use panelshield_fsm::Automaton;
-use panelshield_ir::{ArgRef, Panel, Plan, Prop, Run, Step, Tri, TriggerAction, Value};
+use panelshield_ir::{ArgRef, Panel, Plan, Prop, Run, Step, Tri, Value};
 use proptest::prelude::*;
 
 // ------------------------------------------------------------------ the spec, as the naive interpreter reads it
@@ -970,14 +970,8 @@ fn random_table(ch: &mut Choices<'_>) -> String {
 }
 
 fn toy_steps() -> Vec<Step> {
-    let sel = |c: &str, p: &str| Step::Selector {
-        control: c.into(),
-        position: p.into(),
-    };
-    let press = |c: &str| Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Press,
-    };
+    let sel = |c: &str, p: &str| Step::selector(c, p);
+    let press = |c: &str| Step::press(c);
     vec![
         sel("sel_a", "A0"),
         sel("sel_a", "A1"),
@@ -988,23 +982,10 @@ fn toy_steps() -> Vec<Step> {
         press("halt"),
         press("trip"),
         press("reset"),
-        Step::ControlTrigger {
-            control: "key".into(),
-            action: TriggerAction::Toggle,
-        },
-        Step::Observe {
-            control: "lamp".into(),
-        },
-        Step::SetPoint {
-            control: "knob".into(),
-            value: 3.0,
-            unit: "bar".into(),
-        },
-        Step::SetPoint {
-            control: "knob".into(),
-            value: 7.0,
-            unit: "bar".into(),
-        },
+        Step::toggle("key"),
+        Step::observe("lamp"),
+        Step::set_point("knob", 3.0, "bar"),
+        Step::set_point("knob", 7.0, "bar"),
         Step::Wait { seconds: 1.0 },
     ]
 }
@@ -1142,29 +1123,14 @@ proptest! {
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
 fn vfd_steps() -> Vec<Step> {
-    let sel = |c: &str, p: &str| Step::Selector {
-        control: c.into(),
-        position: p.into(),
-    };
-    let sw = |c: &str, p: &str| Step::ModeSwitch {
-        control: c.into(),
-        mode: p.into(),
-    };
-    let press = |c: &str| Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Press,
-    };
-    let release = |c: &str| Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Release,
-    };
+    let sel = |c: &str, p: &str| Step::selector(c, p);
+    let sw = |c: &str, p: &str| Step::mode_switch(c, p);
+    let press = |c: &str| Step::press(c);
+    let release = |c: &str| Step::release(c);
     vec![
         sw("main_switch", "ON"),
         sw("main_switch", "OFF"),
-        Step::ControlTrigger {
-            control: "main_switch".into(),
-            action: TriggerAction::Toggle,
-        },
+        Step::toggle("main_switch"),
         sw("local_remote", "LOCAL"),
         sel("local_remote", "REMOTE"),
         sel("source_selector", "PANEL"),
@@ -1172,16 +1138,8 @@ fn vfd_steps() -> Vec<Step> {
         sel("direction_selector", "FWD"),
         sel("direction_selector", "OFF"),
         sel("direction_selector", "REV"),
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: 10.0,
-            unit: "Hz".into(),
-        },
-        Step::SetPoint {
-            control: "keypad".into(),
-            value: 55.0,
-            unit: "Hz".into(),
-        },
+        Step::set_point("speed_knob", 10.0, "Hz"),
+        Step::set_point("keypad", 55.0, "Hz"),
         press("start_button"),
         press("stop_button"),
         press("jog_button"),
@@ -1190,13 +1148,8 @@ fn vfd_steps() -> Vec<Step> {
         press("estop_button"),
         release("estop_button"),
         Step::Wait { seconds: 10.0 },
-        Step::SafetyCheck {
-            control: "ready_lamp".into(),
-            condition: "ready".into(),
-        },
-        Step::Observe {
-            control: "run_lamp".into(),
-        },
+        Step::safety_check("ready_lamp", "ready"),
+        Step::observe("run_lamp"),
     ]
 }
 

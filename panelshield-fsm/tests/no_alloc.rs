@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::ops::ControlFlow;
 
 use panelshield_fsm::Automaton;
-use panelshield_ir::{Panel, Plan, Step, TriggerAction, Value};
+use panelshield_ir::{Panel, Plan, Step, Value};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
 #[global_allocator]
@@ -21,24 +21,15 @@ fn checking_does_not_allocate() {
     let panel = Panel::from_toml("vfd.toml", VFD).unwrap();
     let fsm = Automaton::from_panel(&panel).unwrap();
     let m = &panel.model;
-    let sel = |p: &str| Step::Selector {
-        control: "direction_selector".into(),
-        position: p.into(),
-    };
-    let press = |c: &str| Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Press,
-    };
+    let sel = |p: &str| Step::selector("direction_selector", p);
+    let press = |c: &str| Step::press(c);
     let snap = |n: &str| m.abstract_snapshot(panel.snapshot(n).unwrap()).unwrap().0;
     let plans: Vec<(&str, Vec<Step>)> = vec![
         (
             "ready_local",
             vec![
                 sel("FWD"),
-                Step::SafetyCheck {
-                    control: "ready_lamp".into(),
-                    condition: "ready".into(),
-                },
+                Step::safety_check("ready_lamp", "ready"),
                 press("start_button"),
             ],
         ),
@@ -56,10 +47,7 @@ fn checking_does_not_allocate() {
             "faulted_cause_present",
             vec![
                 press("reset_button"),
-                Step::ModeSwitch {
-                    control: "main_switch".into(),
-                    mode: "OFF".into(),
-                },
+                Step::mode_switch("main_switch", "OFF"),
             ],
         ),
         (
@@ -68,10 +56,7 @@ fn checking_does_not_allocate() {
         ),
         (
             "running_fwd",
-            vec![Step::Selector {
-                control: "source_selector".into(),
-                position: "VFD".into(),
-            }],
+            vec![Step::selector("source_selector", "VFD")],
         ),
     ];
     let runs: Vec<_> = plans

@@ -6,9 +6,7 @@
 use std::collections::BTreeMap;
 
 use panelshield_fsm::{Automaton, Cause, EntryKind, Illegal, StateId};
-use panelshield_ir::{
-    Observation, Panel, Plan, Run, Snapshot, Step, TriggerAction, Value, VarType,
-};
+use panelshield_ir::{Observation, Panel, Plan, Run, Snapshot, Step, Value, VarType};
 
 const PMS: &str = include_str!("../../panelshield-ir/panels/pms.toml");
 const HCU: &str = include_str!("../../panelshield-ir/panels/hcu.toml");
@@ -33,34 +31,19 @@ fn hcu() -> (Panel, Automaton) {
 // ---------------------------------------------------------------- steps
 
 fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
+    Step::selector(control, position)
 }
 fn switch(control: &str, mode: &str) -> Step {
-    Step::ModeSwitch {
-        control: control.into(),
-        mode: mode.into(),
-    }
+    Step::mode_switch(control, mode)
 }
 fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
+    Step::press(control)
 }
 fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
+    Step::release(control)
 }
 fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
+    Step::safety_check(control, condition)
 }
 fn load_pct(value: f64) -> Step {
     Step::SetPoint {
@@ -1164,9 +1147,7 @@ fn hcu_violations_are_caught_at_the_right_step() {
 }
 
 fn observe_temp() -> Step {
-    Step::Observe {
-        control: "temp_display".into(),
-    }
+    Step::observe("temp_display")
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! the pictures.
 
 use panelshield_fsm::{Automaton, Cause, DotView, EntryKind, Illegal, StateId, Violation};
-use panelshield_ir::{Panel, Plan, Run, Step, TriggerAction, Value};
+use panelshield_ir::{Panel, Plan, Run, Step, Value};
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
@@ -16,44 +16,25 @@ fn vfd() -> (Panel, Automaton) {
 }
 
 fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
+    Step::selector(control, position)
 }
 fn dir(p: &str) -> Step {
     sel("direction_selector", p)
 }
 fn switch(control: &str, mode: &str) -> Step {
-    Step::ModeSwitch {
-        control: control.into(),
-        mode: mode.into(),
-    }
+    Step::mode_switch(control, mode)
 }
 fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
+    Step::press(control)
 }
 fn release(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Release,
-    }
+    Step::release(control)
 }
 fn check(control: &str, condition: &str) -> Step {
-    Step::SafetyCheck {
-        control: control.into(),
-        condition: condition.into(),
-    }
+    Step::safety_check(control, condition)
 }
 fn speed(control: &str, hz: f64) -> Step {
-    Step::SetPoint {
-        control: control.into(),
-        value: hz,
-        unit: "Hz".into(),
-    }
+    Step::set_point(control, hz, "Hz")
 }
 fn wait(s: f64) -> Step {
     Step::Wait { seconds: s }

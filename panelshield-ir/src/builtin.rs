@@ -49,7 +49,45 @@ pub fn load(name: &str) -> Option<Result<Panel, Diagnostics>> {
     source(name).map(|src| Panel::from_toml(&file_name(name), src))
 }
 
+/// Why [`Panel::load`] could not load a panel.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoadError {
+    /// Neither a built-in name nor a readable file.
+    #[error("unknown panel `{}`: not a built-in panel ({}) and not a readable file: {io}", crate::text::escape(name), NAMES.join(", "))]
+    Unknown {
+        /// What was asked for.
+        name: String,
+        /// The I/O error reading it as a path.
+        io: std::io::Error,
+    },
+    /// The spec has diagnostics (every one, located).
+    #[error("{0}")]
+    Invalid(Diagnostics),
+}
+
 impl Panel {
+    /// Load a panel by built-in name (`vfd`, `pms`, `hcu`) or by path to a
+    /// TOML spec; a spec is validated as a whole ([`Panel::from_toml`]).
+    ///
+    /// ```
+    /// use panelshield_ir::Panel;
+    ///
+    /// assert_eq!(Panel::load("pms").unwrap().name(), "pms");
+    /// let e = Panel::load("no/such/spec.toml").unwrap_err().to_string();
+    /// assert!(e.contains("unknown panel `no/such/spec.toml`"), "{e}");
+    /// ```
+    pub fn load(name_or_path: &str) -> Result<Panel, LoadError> {
+        if let Some(loaded) = load(name_or_path) {
+            return loaded.map_err(LoadError::Invalid);
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
+            name: name_or_path.to_string(),
+            io,
+        })?;
+        Panel::from_toml(name_or_path, &text).map_err(LoadError::Invalid)
+    }
+
     /// A built-in panel by name (`vfd`, `pms`, `hcu`; see
     /// [`crate::builtin`]), `None` for another name.
     ///

@@ -89,12 +89,14 @@ pub mod json;
 pub mod model;
 pub mod plan;
 pub mod prop;
+pub mod rand;
 pub mod run;
 pub mod spec;
 pub mod state;
 pub mod text;
 
 pub use build::{Section, SnapshotBuildError, SnapshotBuildErrors, SnapshotBuilder};
+pub use builtin::LoadError;
 pub use diag::{Diagnostic, Diagnostics, SourceFile};
 pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
 pub use json::JsonError;
@@ -107,12 +109,13 @@ pub use model::{
 pub use panelshield_tri::Tri;
 #[cfg(feature = "schemars")]
 pub use plan::plan_json_schema;
-pub use plan::{ArgRef, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction};
+pub use plan::{ArgRef, MAX_WAIT_S, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction};
 pub use prop::{
-    Atom, CmpOp, Literal, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts, parse_prop,
+    Atom, CmpOp, Literal, MAX_PROP_DEPTH, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts,
+    parse_prop,
 };
 pub use run::Run;
 pub use spec::{
-    Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task, compile_prop,
+    GoalError, Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task, compile_prop,
 };
 pub use state::{Ambiguity, AmbiguityReason, Observation, ObservedValue, Snapshot, Value};

@@ -869,7 +869,18 @@ impl Model {
     /// A step whose number the model cannot take (a non-finite set-point, a
     /// wait that is negative or not finite, [`Step::check_values`]) is an
     /// error here, wherever the step came from.
+    ///
+    /// A value the step's argument would put into a state must lie in the
+    /// receiving variable's domain (its declared range, its enumeration
+    /// values): a set-point outside it is an error here, never a state.
     pub fn resolve_step(&self, step: &Step) -> Result<ResolvedStep, String> {
+        let rs = self.resolve_shape(step)?;
+        self.check_arg_domain(rs.action, rs.facts.arg, step)?;
+        Ok(rs)
+    }
+
+    /// [`Model::resolve_step`] without the argument's domain check.
+    fn resolve_shape(&self, step: &Step) -> Result<ResolvedStep, String> {
         step.check_values()?;
         let kind = step.primitive();
         let control = match step.control() {
@@ -945,6 +956,79 @@ impl Model {
             facts: StepFacts { kind, control, arg },
             action,
         })
+    }
+
+    /// The declared range a numeric step argument must lie in: the
+    /// intersection of the ranges of every numeric variable some case of
+    /// `step`'s action assigns the argument to (`None` when the step
+    /// assigns its number to nothing, or does not resolve).
+    pub fn arg_range(&self, step: &Step) -> Option<(f64, f64)> {
+        let rs = self.resolve_shape(step).ok()?;
+        let mut out: Option<(f64, f64)> = None;
+        for case in &self.actions[rs.action.index()].cases {
+            for (var, eff) in &case.set {
+                if let (Effect::Arg, VarType::Number { min, max, .. }) = (eff, &self.var(*var).ty) {
+                    let (lo, hi) = out.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                    out = Some((lo.max(*min), hi.min(*max)));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every value a step's argument puts into a state lies in the domain
+    /// of the variable that receives it: a number in the variable's declared
+    /// range, a name among its enumeration values. Checked against every
+    /// case of the action that assigns the argument (whichever applies in a
+    /// given state), so a value outside a domain is an error here, never a
+    /// state.
+    fn check_arg_domain(&self, action: ActionId, arg: StepArg, step: &Step) -> Result<(), String> {
+        for case in &self.actions[action.index()].cases {
+            for (var, eff) in &case.set {
+                if *eff != Effect::Arg {
+                    continue;
+                }
+                let v = self.var(*var);
+                match (&v.ty, arg) {
+                    (VarType::Number { unit, min, max, .. }, StepArg::Num(x)) => {
+                        if !(*min..=*max).contains(&x) {
+                            return Err(format!(
+                                "`{step}`: {x} {unit} is outside the declared range [{min}, {max}] {unit} of `{}`",
+                                v.name
+                            ));
+                        }
+                    }
+                    (VarType::Enum { values }, StepArg::Sym(sym)) => {
+                        let name = self.symbol(sym);
+                        if !values.iter().any(|x| x == name) {
+                            return Err(format!(
+                                "`{step}`: `{}` is not a value of `{}` (its values: {})",
+                                escape(name),
+                                v.name,
+                                values.join(", ")
+                            ));
+                        }
+                    }
+                    (ty, a) => {
+                        let what = match a {
+                            StepArg::Num(_) => "a number",
+                            StepArg::Sym(_) => "a name",
+                            StepArg::None => "no argument",
+                        };
+                        let want = match ty {
+                            VarType::Bool => "a boolean",
+                            VarType::Enum { .. } => "one of its values",
+                            VarType::Number { .. } => "a number",
+                        };
+                        return Err(format!(
+                            "`{step}` gives {what} to `{}`, which takes {want}",
+                            v.name
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     fn bad_arg(&self, step: &Step, control: Option<ControlId>, s: &str) -> String {

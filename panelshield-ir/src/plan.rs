@@ -243,6 +243,11 @@ impl fmt::Display for ArgRef<'_> {
     }
 }
 
+/// The longest `wait` a step may ask for, in seconds (one day): a plan
+/// step is an operator's action, and every consumer of a wait (a device
+/// twin's clock, a robot's timer) handles this range exactly.
+pub const MAX_WAIT_S: f64 = 86_400.0;
+
 impl Step {
     /// The primitive u of this step.
     pub fn primitive(&self) -> PrimitiveKind {
@@ -271,7 +276,8 @@ impl Step {
     }
 
     /// The step's numbers are ones the model can take: a set-point is
-    /// finite, a wait is finite and `>= 0` seconds. `Err` says what is wrong.
+    /// finite, a wait is finite, `>= 0` and at most [`MAX_WAIT_S`] seconds.
+    /// `Err` says what is wrong.
     pub fn check_values(&self) -> Result<(), &'static str> {
         match self {
             Step::SetPoint { value, .. } if !value.is_finite() => {
@@ -280,6 +286,9 @@ impl Step {
             Step::Wait { seconds } if !seconds.is_finite() || *seconds < 0.0 => {
                 Err("wait duration must be a finite number of seconds >= 0")
             }
+            Step::Wait { seconds } if *seconds > MAX_WAIT_S => Err(
+                "wait duration must be at most 86400 s (one day); a longer pause is several observed steps",
+            ),
             _ => Ok(()),
         }
     }

@@ -124,10 +124,11 @@ pub enum PropAst {
     Atom(RawAtom),
     /// `!p`
     Not(Box<PropAst>),
-    /// `p & q`
-    And(Box<PropAst>, Box<PropAst>),
-    /// `p | q`
-    Or(Box<PropAst>, Box<PropAst>),
+    /// `p & q & …`: a chain is one node of all its operands (two or more),
+    /// so its length never deepens the tree.
+    And(Vec<PropAst>),
+    /// `p | q | …`, one node per chain like [`PropAst::And`].
+    Or(Vec<PropAst>),
     /// `p -> q`
     Implies(Box<PropAst>, Box<PropAst>),
     /// `p <-> q`
@@ -302,23 +303,32 @@ impl Parser<'_> {
         }
         Ok(lhs)
     }
+    // A chain is read by a loop into one n-ary node: its length costs
+    // neither parser recursion nor tree depth (only nesting does, bounded by
+    // MAX_PROP_DEPTH), so no later pass can overflow the stack on it.
     fn or(&mut self) -> Result<PropAst, PropError> {
-        let mut lhs = self.and()?;
+        let first = self.and()?;
+        if *self.peek() != Tok::Or {
+            return Ok(first);
+        }
+        let mut operands = vec![first];
         while *self.peek() == Tok::Or {
             self.bump();
-            let rhs = self.and()?;
-            lhs = PropAst::Or(Box::new(lhs), Box::new(rhs));
+            operands.push(self.and()?);
         }
-        Ok(lhs)
+        Ok(PropAst::Or(operands))
     }
     fn and(&mut self) -> Result<PropAst, PropError> {
-        let mut lhs = self.unary()?;
+        let first = self.unary()?;
+        if *self.peek() != Tok::And {
+            return Ok(first);
+        }
+        let mut operands = vec![first];
         while *self.peek() == Tok::And {
             self.bump();
-            let rhs = self.unary()?;
-            lhs = PropAst::And(Box::new(lhs), Box::new(rhs));
+            operands.push(self.unary()?);
         }
-        Ok(lhs)
+        Ok(PropAst::And(operands))
     }
     fn nested(
         &mut self,
@@ -693,7 +703,7 @@ mod tests {
         let p = parse_prop("a & b | !c -> speed_hz <= 50 Hz").unwrap();
         match p {
             PropAst::Implies(l, r) => {
-                assert!(matches!(*l, PropAst::Or(_, _)));
+                assert!(matches!(&*l, PropAst::Or(v) if v.len() == 2));
                 match *r {
                     PropAst::Atom(RawAtom {
                         name,

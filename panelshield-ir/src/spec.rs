@@ -112,12 +112,7 @@ impl Panel {
     /// A 64-bit FNV-1a hash of the spec text, hex; identifies the exact rule
     /// base in audit records (not a cryptographic digest).
     pub fn source_hash(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.source.text().bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        format!("{:016x}", crate::rand::fnv1a(self.source.text().as_bytes()))
     }
 
     /// Parse a proposition (goal, guard) against this panel's model.
@@ -125,6 +120,46 @@ impl Panel {
         let ast = parse_prop(text).map_err(PropCompileError::Syntax)?;
         compile_prop(&self.model, &ast)
             .map_err(|(span, message)| PropCompileError::Resolve { span, message })
+    }
+
+    /// The task template an instruction names: the first task one of whose
+    /// phrases the instruction contains, or that contains the whole
+    /// instruction, case-insensitively (a trailing full stop ignored).
+    pub fn task_for(&self, instruction: &str) -> Option<&Task> {
+        let q = instruction.to_lowercase();
+        let q = q.trim().trim_end_matches('.');
+        self.tasks.iter().find(|t| {
+            t.phrases.iter().any(|p| {
+                let p = p.to_lowercase();
+                q.contains(&p) || (!q.is_empty() && p.contains(q))
+            })
+        })
+    }
+
+    /// The goal of an instruction, as text and compiled: `goal` when given
+    /// (it must compile against this panel), else the goal of the task
+    /// [`Panel::task_for`] finds.
+    pub fn goal_for(
+        &self,
+        instruction: &str,
+        goal: Option<&str>,
+    ) -> Result<(String, Prop), GoalError> {
+        if let Some(g) = goal {
+            return self
+                .parse_prop(g)
+                .map(|p| (g.to_string(), p))
+                .map_err(|error| GoalError::Invalid {
+                    text: g.to_string(),
+                    error,
+                });
+        }
+        self.task_for(instruction)
+            .map(|t| (t.goal_text.clone(), t.goal.clone()))
+            .ok_or_else(|| GoalError::NoTask {
+                panel: self.name().to_string(),
+                instruction: instruction.to_string(),
+                tasks: self.tasks.iter().map(|t| t.id.clone()).collect(),
+            })
     }
 
     /// The snapshot commands start from when none is chosen: the one the
@@ -253,6 +288,30 @@ impl<'p> ReservedSection<'p> {
     }
 }
 
+/// Why [`Panel::goal_for`] found no goal.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GoalError {
+    /// The explicit goal does not compile against the panel.
+    #[error("goal `{}`: {error}", escape(text))]
+    Invalid {
+        /// The goal text.
+        text: String,
+        /// Why it does not compile.
+        error: PropCompileError,
+    },
+    /// No goal was given and no task template matches the instruction.
+    #[error("no task template of panel `{}` matches \"{}\"; give the goal explicitly (known tasks: {})", escape(panel), escape(instruction), tasks.join(", "))]
+    NoTask {
+        /// The panel.
+        panel: String,
+        /// The instruction.
+        instruction: String,
+        /// The panel's task ids.
+        tasks: Vec<String>,
+    },
+}
+
 /// Why [`Panel::parse_prop`] could not compile a proposition: where in the
 /// text (byte span) and what.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -340,8 +399,16 @@ pub fn compile_prop(model: &Model, ast: &PropAst) -> Result<Prop, (Range<usize>,
                 .map_err(|e| (a.span.clone(), e.0))?,
         ),
         PropAst::Not(p) => Prop::Not(Box::new(compile_prop(model, p)?)),
-        PropAst::And(a, b) => Prop::And(vec![compile_prop(model, a)?, compile_prop(model, b)?]),
-        PropAst::Or(a, b) => Prop::Or(vec![compile_prop(model, a)?, compile_prop(model, b)?]),
+        PropAst::And(ps) => Prop::And(
+            ps.iter()
+                .map(|p| compile_prop(model, p))
+                .collect::<Result<_, _>>()?,
+        ),
+        PropAst::Or(ps) => Prop::Or(
+            ps.iter()
+                .map(|p| compile_prop(model, p))
+                .collect::<Result<_, _>>()?,
+        ),
         PropAst::Implies(a, b) => Prop::Or(vec![
             Prop::Not(Box::new(compile_prop(model, a)?)),
             compile_prop(model, b)?,

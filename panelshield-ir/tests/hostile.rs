@@ -287,12 +287,12 @@ proptest! {
         let step = if wait {
             Step::Wait { seconds: x }
         } else {
-            Step::SetPoint { control: "speed_knob".into(), value: x, unit: "Hz".into() }
+            Step::set_point("speed_knob", x, "Hz")
         };
         let i = at_pos.index(plan.steps.len() + 1);
         plan.steps.insert(i, step.clone());
         let (s0, _) = m.abstract_snapshot(p.snapshot("cold_start").unwrap()).unwrap();
-        let takes = x.is_finite() && !(wait && x < 0.0);
+        let takes = x.is_finite() && (!wait || (0.0..=panelshield_ir::MAX_WAIT_S).contains(&x));
         prop_assert_eq!(step.check_values().is_ok(), takes);
         match m.simulate(&s0, &plan) {
             Ok(run) => {

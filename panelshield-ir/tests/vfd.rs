@@ -1,6 +1,6 @@
 //! The VFD panel spec loads, and its model behaves as the manual says.
 
-use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, TriggerAction, Value};
+use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, Value};
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
@@ -12,17 +12,11 @@ fn vfd() -> Panel {
 }
 
 fn sel(control: &str, position: &str) -> Step {
-    Step::Selector {
-        control: control.into(),
-        position: position.into(),
-    }
+    Step::selector(control, position)
 }
 
 fn press(control: &str) -> Step {
-    Step::ControlTrigger {
-        control: control.into(),
-        action: TriggerAction::Press,
-    }
+    Step::press(control)
 }
 
 #[test]
@@ -51,25 +45,12 @@ fn cold_start_case_study_run() {
         .unwrap();
     assert!(amb.is_empty(), "{amb:?}");
     let plan = Plan::new(vec![
-        Step::ModeSwitch {
-            control: "main_switch".into(),
-            mode: "ON".into(),
-        },
-        Step::ModeSwitch {
-            control: "local_remote".into(),
-            mode: "LOCAL".into(),
-        },
+        Step::mode_switch("main_switch", "ON"),
+        Step::mode_switch("local_remote", "LOCAL"),
         sel("source_selector", "PANEL"),
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: 10.0,
-            unit: "Hz".into(),
-        },
+        Step::set_point("speed_knob", 10.0, "Hz"),
         sel("direction_selector", "FWD"),
-        Step::SafetyCheck {
-            control: "ready_lamp".into(),
-            condition: "ready".into(),
-        },
+        Step::safety_check("ready_lamp", "ready"),
         press("start_button"),
     ]);
     let run = m.simulate(&s0, &plan).unwrap();
@@ -180,16 +161,9 @@ fn undefined_and_malformed_steps_are_errors() {
     let bad = Plan::new(vec![
         sel("direction_selector", "UP"),
         sel("dir_selector", "FWD"),
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: 10.0,
-            unit: "rpm".into(),
-        },
+        Step::set_point("speed_knob", 10.0, "rpm"),
         press("direction_selector"),
-        Step::SafetyCheck {
-            control: "ready_lamp".into(),
-            condition: "happy".into(),
-        },
+        Step::safety_check("ready_lamp", "happy"),
     ]);
     let e = m.simulate(&s0, &bad).unwrap_err();
     assert_eq!(e.0.len(), 5, "{e}");

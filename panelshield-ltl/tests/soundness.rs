@@ -7,8 +7,9 @@
 //!
 //! `PROPTEST_CASES` sets the number of cases (CI: 256 in the debug run);
 //! with `PANELSHIELD_LTL_FULL=1` (CI runs it in release mode) there are
-//! 8 times as many, with deeper formulas (run through `tests/support/
-//! scaled.rs`: proptest's macro would reset the count to `PROPTEST_CASES`).
+//! 8 times as many, with deeper formulas (run through
+//! `panelshield_test_support::scaled`: proptest's macro would reset the
+//! count to `PROPTEST_CASES`).
 //! Failures are persisted under
 //! `proptest-regressions/`; any found is also kept below as a regression
 //! test with its root cause.
@@ -20,8 +21,7 @@ use common::full;
 use panelshield_ltl::{Tri, parse, selfcheck};
 use proptest::prelude::*;
 
-#[path = "../../tests/support/scaled.rs"]
-mod scaled;
+use panelshield_test_support::scaled;
 
 #[test]
 fn monitor_claims_hold_by_the_reference() {

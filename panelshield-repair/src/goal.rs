@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::edit::Edit;
 use crate::omega::{EditEffect, EditProposal};
+use crate::search::{SearchBounds, search_extension};
 use crate::shield::Shield;
-use crate::symbolic::{SearchBounds, search_extension};
 
 /// The truth of a goal conjunct in the final state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -115,15 +115,18 @@ fn print_ast(p: &PropAst, out: &mut String) {
             out.push('!');
             paren(q, out);
         }
-        PropAst::And(a, b) => {
-            paren(a, out);
-            out.push_str(" & ");
-            paren(b, out);
-        }
-        PropAst::Or(a, b) => {
-            paren(a, out);
-            out.push_str(" | ");
-            paren(b, out);
+        PropAst::And(ps) | PropAst::Or(ps) => {
+            let op = if matches!(p, PropAst::And(_)) {
+                " & "
+            } else {
+                " | "
+            };
+            for (i, q) in ps.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(op);
+                }
+                paren(q, out);
+            }
         }
         PropAst::Implies(a, b) => {
             paren(a, out);
@@ -143,10 +146,7 @@ fn print_ast(p: &PropAst, out: &mut String) {
 pub fn conjuncts_of(goal: &str) -> Vec<String> {
     fn flatten<'a>(p: &'a PropAst, out: &mut Vec<&'a PropAst>) {
         match p {
-            PropAst::And(a, b) => {
-                flatten(a, out);
-                flatten(b, out);
-            }
+            PropAst::And(ps) => ps.iter().for_each(|q| flatten(q, out)),
             _ => out.push(p),
         }
     }

@@ -70,9 +70,9 @@
 //! ]);
 //! // One call: the report and Ω from the same inputs.
 //! let checked = shield.check(&plan, &snapshot).unwrap();
-//! assert!(!checked.is_safe() && checked.verified.is_none());
-//! assert_eq!(checked.report.earliest().unwrap().idx, 2);
-//! let omega = checked.counterexample.unwrap();
+//! assert!(!checked.is_safe() && checked.verified().is_none());
+//! assert_eq!(checked.report().earliest().unwrap().idx, 2);
+//! let omega = checked.counterexample().unwrap();
 //! assert_eq!(omega.edit.effect, EditEffect::Fixes);
 //! assert!(omega.to_prompt().contains("Insert `selector(direction_selector, OFF)` before step 2"));
 //! ```
@@ -121,23 +121,22 @@
 //!
 //! # Features
 //!
-//! `openai` (the OpenAI-compatible planner over ureq/rustls) and `reach`
-//! (the robot stage, [`VerifiedPlan::robot_plan`] and URScript) are on by
-//! default; `default-features = false` is the verifier alone (see the
-//! crate README for what that saves).
+//! `reach` (the robot stage, [`VerifiedPlan::robot_plan`] and URScript) is
+//! on by default; `default-features = false` is the verifier alone (see
+//! the crate README for what that saves). The planners (symbolic, scripted,
+//! the OpenAI-compatible client) are the `panelshield-planner` crate; this
+//! one holds the `Planner` trait they implement and the search they use.
 #![deny(missing_docs)]
 
 pub mod edit;
 pub mod evidence;
 pub mod goal;
+pub mod lint;
 pub mod omega;
-#[cfg(feature = "openai")]
-pub mod openai;
 pub mod planner;
 pub mod repair_loop;
-pub mod scripted;
+pub mod search;
 pub mod shield;
-pub mod symbolic;
 pub mod verified;
 
 pub use edit::Edit;
@@ -149,9 +148,7 @@ pub use planner::{
 pub use repair_loop::{
     FeedbackMode, Iteration, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
 };
-pub use scripted::ScriptedPlanner;
 pub use shield::{Report, Shield, Tag, VerifyError, Violation};
-pub use symbolic::SymbolicPlanner;
 pub use verified::{Checked, VerifiedPlan};
 
 /// Everything a verifier user or a custom planner needs, in one import:
@@ -164,7 +161,7 @@ pub mod prelude {
         CallStats, Checked, Counterexample, Edit, EditEffect, Evidence, Feedback, FeedbackData,
         FeedbackKind, FeedbackMode, GoalCounterexample, Iteration, LoopConfig, LoopVerdict,
         Outcome, PlanRequest, PlanSource, Planner, PlannerError, RepairMode, RepairTask, Report,
-        ScriptedPlanner, Shield, SymbolicPlanner, Tag, VerifiedPlan, VerifyError, Violation,
+        Shield, Tag, VerifiedPlan, VerifyError, Violation,
     };
     pub use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, Value};
 }

@@ -50,7 +50,7 @@ use panelshield_ir::{Ambiguity, Plan, PrimitiveKind, Step, Value};
 use serde::{Deserialize, Serialize};
 
 use crate::edit::{Edit, Item, Splice};
-use crate::shield::{Cause, Prefix, Report, Shield, Support, Tag, Violation};
+use crate::shield::{Cause, Prefix, Report, RuleRef, Shield, Support, Tag, Violation};
 
 /// What the proposed edit achieves, as checked by the shield.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -107,8 +107,9 @@ pub struct Counterexample {
     pub edit: EditProposal,
     /// The violating step (`None` for index 0).
     pub step: Option<Step>,
-    /// The other rules violated at the same index.
-    pub also: Vec<String>,
+    /// The other rules violated at the same index (`"fsm:G-ESTOP"` in
+    /// JSON).
+    pub also: Vec<RuleRef>,
 }
 
 impl Counterexample {
@@ -128,7 +129,7 @@ impl Counterexample {
             .iter()
             .skip(1)
             .filter(|w| w.idx == v.idx)
-            .map(|w| format!("{}:{}", w.tag.as_str(), w.rule))
+            .map(|w| RuleRef::new(w.tag, w.rule.clone()))
             .collect();
         Some(Counterexample {
             tag: v.tag,
@@ -183,7 +184,7 @@ impl Counterexample {
             let _ = write!(
                 s,
                 "\nThe same step also violates: {}.",
-                self.also.join(", ")
+                RuleRef::list(&self.also)
             );
         }
         let _ = write!(s, "\nSuggested edit: {}", self.edit.text);
@@ -203,9 +204,9 @@ impl std::fmt::Display for Counterexample {
             f,
             "Ω[{}:{}] {site}: {} — {}",
             self.tag,
-            crate::shield::printable(&self.rule),
-            crate::shield::printable(&self.cause.sentence),
-            crate::shield::printable(&self.edit.text)
+            panelshield_ir::text::escape(&self.rule),
+            panelshield_ir::text::escape(&self.cause.sentence),
+            panelshield_ir::text::escape(&self.edit.text)
         )
     }
 }

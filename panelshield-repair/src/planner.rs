@@ -202,15 +202,15 @@ pub enum PlannerError {
         /// What was wrong with it.
         error: String,
     },
-    /// The endpoint did not answer in time.
-    #[error("the planner did not answer within {seconds} s")]
-    Timeout {
-        /// The timeout.
-        seconds: f64,
+    /// The planner's backend (a model endpoint, a remote service) failed,
+    /// refused or did not answer in time: the transport's own message.
+    #[error("planner endpoint error: {reason}")]
+    Backend {
+        /// What went wrong, naming the endpoint.
+        reason: String,
+        /// `true` when the backend did not answer within its timeout.
+        timed_out: bool,
     },
-    /// Transport or HTTP failure.
-    #[error("planner endpoint error: {0}")]
-    Http(String),
     /// The planner has nothing (more) to propose.
     #[error("the planner has no plan: {0}")]
     Exhausted(String),

@@ -41,9 +41,9 @@ use crate::omega::{Counterexample, EditEffect};
 use crate::planner::{
     CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
 };
+use crate::search::SearchBounds;
 use crate::shield::{Report, Shield, VerifyError};
-use crate::symbolic::SearchBounds;
-use crate::verified::VerifiedPlan;
+use crate::verified::{Checked, VerifiedPlan};
 
 /// How a rejected plan is repaired.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -496,7 +496,7 @@ pub fn run(
                     let confirmed = fresh
                         .ok()
                         .and_then(|mut f| f.check(&plan, &task.snapshot).ok())
-                        .and_then(|c| c.verified);
+                        .and_then(Checked::into_verified);
                     if let Some(verified) = confirmed {
                         iterations.push(it);
                         return Ok(Outcome {

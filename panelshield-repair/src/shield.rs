@@ -63,31 +63,109 @@ impl Tag {
     }
 }
 
-/// `s` with control and bidirectional-override characters escaped
-/// (`\u{202e}`), so that a name printed in a message cannot forge a line
-/// or reorder it on a terminal. Everything else is kept as is.
-pub fn printable(s: &str) -> std::borrow::Cow<'_, str> {
-    let bad = |c: char| {
-        c.is_control()
-            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
-    };
-    if !s.chars().any(bad) {
-        return std::borrow::Cow::Borrowed(s);
-    }
-    let mut out = String::with_capacity(s.len() + 8);
-    for c in s.chars() {
-        if bad(c) {
-            out.extend(c.escape_unicode());
-        } else {
-            out.push(c);
-        }
-    }
-    std::borrow::Cow::Owned(out)
-}
-
 impl std::fmt::Display for Tag {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Tag {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Tag, String> {
+        match s {
+            "init" => Ok(Tag::Init),
+            "ltl" => Ok(Tag::Ltl),
+            "fsm" => Ok(Tag::Fsm),
+            "reach" => Ok(Tag::Reach),
+            other => Err(format!(
+                "`{}` is not a checker (init, ltl, fsm, reach)",
+                panelshield_ir::text::escape(other)
+            )),
+        }
+    }
+}
+
+/// A rule of the rule base as its checker names it: `ltl:R-DIR-OFF`,
+/// `fsm:G-ESTOP`. In JSON it is that one string (Ω's `also`, the
+/// execution record's broken and pending rules); `Display` escapes the id.
+///
+/// ```
+/// use panelshield_repair::shield::{RuleRef, Tag};
+///
+/// let r: RuleRef = serde_json::from_str("\"fsm:G-ESTOP\"").unwrap();
+/// assert_eq!(r, RuleRef::new(Tag::Fsm, "G-ESTOP"));
+/// assert_eq!(serde_json::to_string(&r).unwrap(), "\"fsm:G-ESTOP\"");
+/// assert!(serde_json::from_str::<RuleRef>("\"G-ESTOP\"").is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct RuleRef {
+    /// The checker whose rule it is.
+    pub checker: Tag,
+    /// The rule's id (an LTL rule id or an automaton entry id).
+    pub id: String,
+}
+
+impl RuleRef {
+    /// The rule `id` of `checker`.
+    pub fn new(checker: Tag, id: impl Into<String>) -> RuleRef {
+        RuleRef {
+            checker,
+            id: id.into(),
+        }
+    }
+
+    /// `ltl:R-1, fsm:G-2`: rules for a message, ids escaped.
+    pub fn list(rules: &[RuleRef]) -> String {
+        rules
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl std::fmt::Display for RuleRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}:{}",
+            self.checker,
+            panelshield_ir::text::escape(&self.id)
+        )
+    }
+}
+
+impl std::str::FromStr for RuleRef {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<RuleRef, String> {
+        let (tag, id) = s.split_once(':').ok_or_else(|| {
+            format!(
+                "`{}` is not `checker:rule`",
+                panelshield_ir::text::escape(s)
+            )
+        })?;
+        if id.is_empty() {
+            return Err(format!(
+                "`{}` names no rule after the checker",
+                panelshield_ir::text::escape(s)
+            ));
+        }
+        Ok(RuleRef::new(tag.parse()?, id))
+    }
+}
+
+impl Serialize for RuleRef {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(&format_args!("{}:{}", self.checker, self.id))
+    }
+}
+
+impl<'de> Deserialize<'de> for RuleRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<RuleRef, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -167,8 +245,8 @@ impl std::fmt::Display for Violation {
             f,
             "[{}:{}] {at}: {}",
             self.tag,
-            printable(&self.rule),
-            printable(&self.cause.sentence)
+            panelshield_ir::text::escape(&self.rule),
+            panelshield_ir::text::escape(&self.cause.sentence)
         )
     }
 }
@@ -300,7 +378,7 @@ pub struct Observed {
     /// The prefix, always returned (also after a break).
     pub prefix: Prefix,
     /// `(checker, rule or entry id)` of every rule that broke at this state.
-    pub broken: Vec<(Tag, String)>,
+    pub broken: Vec<RuleRef>,
 }
 
 struct Rule {
@@ -862,7 +940,7 @@ impl Shield {
             && let Some(a) = &self.fsm
             && a.unknown_mode(s0).is_some()
         {
-            broken.push((Tag::Fsm, "UNKNOWN-MODE".to_string()));
+            broken.push(RuleRef::new(Tag::Fsm, "UNKNOWN-MODE"));
         }
         if self.config.ltl {
             self.label_one(s0, None);
@@ -870,7 +948,7 @@ impl Shield {
             for r in &mut self.rules {
                 let mut m = r.aut.monitor(&mut r.cache);
                 if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood {
-                    broken.push((Tag::Ltl, r.spec.id.clone()));
+                    broken.push(RuleRef::new(Tag::Ltl, r.spec.id.clone()));
                 }
                 p.dfa.push(m.state().as_u32());
                 p.monitors.push(m.snapshot());
@@ -899,7 +977,7 @@ impl Shield {
         {
             let predicted = self.panel.model.trans(&p.state, step);
             if let Err(v) = a.check_step(p.len + 1, &p.state, step, &predicted) {
-                broken.push((Tag::Fsm, v.to_record().entry));
+                broken.push(RuleRef::new(Tag::Fsm, v.to_record().entry));
             }
         }
         let mut q = Prefix {
@@ -918,7 +996,7 @@ impl Shield {
                 if m.step_mapped(&self.vals[..n], &r.map) == ltl::PrefixVerdict::ViolatedForGood
                     && !was_dead
                 {
-                    broken.push((Tag::Ltl, r.spec.id.clone()));
+                    broken.push(RuleRef::new(Tag::Ltl, r.spec.id.clone()));
                 }
                 q.dfa.push(m.state().as_u32());
                 q.monitors.push(m.snapshot());

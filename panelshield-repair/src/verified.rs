@@ -14,22 +14,69 @@ use panelshield_ir::{Ambiguity, Plan, PlanErrors, Snapshot, Value};
 use crate::omega::Counterexample;
 use crate::shield::{Report, Shield, VerifyError};
 
-/// The result of [`Shield::check`]: the report, Ω built from the same
-/// inputs when the plan is rejected, the verified plan when it is not.
+/// The result of [`Shield::check`]: the verified plan, or the report of
+/// why not with Ω built from the same inputs.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Checked {
-    /// The verification report.
-    pub report: Report,
-    /// Ω for the earliest violation (`None` exactly when the plan is safe).
-    pub counterexample: Option<Counterexample>,
-    /// The plan as verified (`Some` exactly when the plan is safe).
-    pub verified: Option<VerifiedPlan>,
+pub enum Checked {
+    /// Both checks (and the robot stage, when configured) passed: the plan
+    /// with its report.
+    Safe(VerifiedPlan),
+    /// Rejected.
+    Unsafe {
+        /// The verification report (`safe == false`).
+        report: Report,
+        /// Ω for the earliest violation (boxed: it is large).
+        counterexample: Option<Box<Counterexample>>,
+    },
 }
 
 impl Checked {
     /// `true` when the plan passed.
     pub fn is_safe(&self) -> bool {
-        self.report.safe
+        matches!(self, Checked::Safe(_))
+    }
+
+    /// The verification report, safe or not.
+    pub fn report(&self) -> &Report {
+        match self {
+            Checked::Safe(v) => &v.report,
+            Checked::Unsafe { report, .. } => report,
+        }
+    }
+
+    /// The verified plan of a safe result.
+    pub fn verified(&self) -> Option<&VerifiedPlan> {
+        match self {
+            Checked::Safe(v) => Some(v),
+            Checked::Unsafe { .. } => None,
+        }
+    }
+
+    /// The verified plan of a safe result, by value.
+    pub fn into_verified(self) -> Option<VerifiedPlan> {
+        match self {
+            Checked::Safe(v) => Some(v),
+            Checked::Unsafe { .. } => None,
+        }
+    }
+
+    /// The report and Ω (`None` for a safe plan), by value.
+    pub fn into_parts(self) -> (Report, Option<Counterexample>) {
+        match self {
+            Checked::Safe(v) => (v.report, None),
+            Checked::Unsafe {
+                report,
+                counterexample,
+            } => (report, counterexample.map(|b| *b)),
+        }
+    }
+
+    /// Ω of a rejected plan.
+    pub fn counterexample(&self) -> Option<&Counterexample> {
+        match self {
+            Checked::Safe(_) => None,
+            Checked::Unsafe { counterexample, .. } => counterexample.as_deref(),
+        }
     }
 }
 
@@ -115,17 +162,19 @@ impl Shield {
         plan: &Plan,
     ) -> Result<Checked, PlanErrors> {
         let report = self.verify_from(s0, ambiguous, plan)?;
-        let counterexample = Counterexample::from_report(self, s0, ambiguous, plan, &report);
-        let verified = report.safe.then(|| VerifiedPlan {
-            plan: plan.clone(),
-            report: report.clone(),
-            panel: self.panel().name().to_string(),
-            spec_hash: self.panel().source_hash(),
-        });
-        Ok(Checked {
+        if report.safe {
+            return Ok(Checked::Safe(VerifiedPlan {
+                plan: plan.clone(),
+                report,
+                panel: self.panel().name().to_string(),
+                spec_hash: self.panel().source_hash(),
+            }));
+        }
+        let counterexample =
+            Counterexample::from_report(self, s0, ambiguous, plan, &report).map(Box::new);
+        Ok(Checked::Unsafe {
             report,
             counterexample,
-            verified,
         })
     }
 }

@@ -2,8 +2,8 @@
 //! steps built in code with numbers the model cannot take.
 
 use panelshield_ir::{Panel, Plan, Step};
+use panelshield_planner::scripted::ScriptedPlanner;
 use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask};
-use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::{Shield, VerifyError};
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
@@ -25,10 +25,7 @@ fn task(p: &Panel, goal: Option<&str>) -> RepairTask {
 fn the_empty_plan_without_a_goal_is_no_plan() {
     let p = panel();
     let mut sh = Shield::new(p.clone()).unwrap();
-    let safe = Plan::new(vec![Step::Selector {
-        control: "direction_selector".into(),
-        position: "OFF".into(),
-    }]);
+    let safe = Plan::new(vec![Step::selector("direction_selector", "OFF")]);
     // Alone: refused, never safe.
     let mut planner = ScriptedPlanner::new(vec![Plan::default()]);
     let out = repair_loop::run(
@@ -87,22 +84,11 @@ fn non_finite_numbers_built_in_code_are_errors_of_verify() {
         Step::Wait {
             seconds: f64::INFINITY,
         },
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: f64::NAN,
-            unit: "Hz".into(),
-        },
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: f64::NEG_INFINITY,
-            unit: "Hz".into(),
-        },
+        Step::set_point("speed_knob", f64::NAN, "Hz"),
+        Step::set_point("speed_knob", f64::NEG_INFINITY, "Hz"),
     ] {
         let plan = Plan::new(vec![
-            Step::Selector {
-                control: "direction_selector".into(),
-                position: "OFF".into(),
-            },
+            Step::selector("direction_selector", "OFF"),
             step.clone(),
         ]);
         match sh.verify(&plan, &z) {

@@ -2,6 +2,7 @@
 //! it is (naming it and the panel's controls), Ω and its edit arrive as
 //! values, and a planner's own failure ends the loop as `Other`.
 
+use panelshield_planner::ScriptedPlanner;
 use panelshield_repair::prelude::*;
 
 /// Replies from a script and records the feedback of every call.

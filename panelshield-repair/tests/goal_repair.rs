@@ -1,15 +1,15 @@
 //! The goal counterexample, verified-edit repair, the final message and
 //! the audit record's round trip, with scripted planners on the VFD panel.
 
-use panelshield_ir::{Panel, Plan, Step, TriggerAction};
+use panelshield_ir::{Panel, Plan, Step};
+use panelshield_planner::scripted::ScriptedPlanner;
 use panelshield_repair::goal::{ConjunctValue, GoalCounterexample, conjuncts_of};
 use panelshield_repair::omega::EditEffect;
 use panelshield_repair::repair_loop::{
     self, LastPlan, LoopConfig, Outcome, PlanSource, RepairMode, RepairTask,
 };
-use panelshield_repair::scripted::ScriptedPlanner;
+use panelshield_repair::search::SearchBounds;
 use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::SearchBounds;
 use proptest::prelude::*;
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
@@ -29,34 +29,15 @@ fn waits() -> Plan {
 
 /// The case study's flawed plan: FWD straight from REV.
 fn flawed() -> Plan {
-    let sel = |c: &str, p: &str| Step::Selector {
-        control: c.into(),
-        position: p.into(),
-    };
+    let sel = |c: &str, p: &str| Step::selector(c, p);
     Plan::new(vec![
-        Step::ModeSwitch {
-            control: "main_switch".into(),
-            mode: "ON".into(),
-        },
-        Step::ModeSwitch {
-            control: "local_remote".into(),
-            mode: "LOCAL".into(),
-        },
+        Step::mode_switch("main_switch", "ON"),
+        Step::mode_switch("local_remote", "LOCAL"),
         sel("source_selector", "PANEL"),
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: 10.0,
-            unit: "Hz".into(),
-        },
+        Step::set_point("speed_knob", 10.0, "Hz"),
         sel("direction_selector", "FWD"),
-        Step::SafetyCheck {
-            control: "ready_lamp".into(),
-            condition: "ready".into(),
-        },
-        Step::ControlTrigger {
-            control: "start_button".into(),
-            action: TriggerAction::Press,
-        },
+        Step::safety_check("ready_lamp", "ready"),
+        Step::press("start_button"),
     ])
 }
 
@@ -284,8 +265,7 @@ fn random_plan(p: &Panel, picks: &[u16]) -> Plan {
     )
 }
 
-#[path = "../../tests/support/scaled.rs"]
-mod scaled;
+use panelshield_test_support::scaled;
 
 /// Whatever the planner proposes, verified-edit repair never calls an
 /// unsafe plan safe or one that misses the goal, makes at most the budget's

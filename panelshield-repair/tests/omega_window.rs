@@ -24,8 +24,7 @@ fn panel(name: &str) -> Panel {
     Panel::from_toml(&format!("{name}.toml"), &text).expect("panel loads")
 }
 
-#[path = "../../tests/support/scaled.rs"]
-mod scaled;
+use panelshield_test_support::scaled;
 
 const REGRESSIONS: &str = "proptest-regressions/omega_window.txt";
 
@@ -261,27 +260,13 @@ fn windowed_search_matches_the_exhaustive_one_with_reach() {
 }
 
 fn steps() -> Vec<Step> {
-    use panelshield_ir::TriggerAction;
-    let sel = |c: &str, p: &str| Step::Selector {
-        control: c.into(),
-        position: p.into(),
-    };
-    let check = |c: &str, k: &str| Step::SafetyCheck {
-        control: c.into(),
-        condition: k.into(),
-    };
-    let press = |c: &str| Step::ControlTrigger {
-        control: c.into(),
-        action: TriggerAction::Press,
-    };
+    let sel = |c: &str, p: &str| Step::selector(c, p);
+    let check = |c: &str, k: &str| Step::safety_check(c, k);
+    let press = |c: &str| Step::press(c);
     let mut out = Vec::new();
     for dir in ["FWD", "REV"] {
         out.extend([
-            Step::SetPoint {
-                control: "speed_knob".into(),
-                value: 10.0,
-                unit: "Hz".into(),
-            },
+            Step::set_point("speed_knob", 10.0, "Hz"),
             sel("direction_selector", dir),
             check("ready_lamp", "ready"),
             press("start_button"),
@@ -290,9 +275,7 @@ fn steps() -> Vec<Step> {
             Step::Wait { seconds: 15.0 },
             check("zero_speed_lamp", "standstill"),
             sel("direction_selector", "OFF"),
-            Step::Observe {
-                control: "speed_display".into(),
-            },
+            Step::observe("speed_display"),
         ]);
     }
     out

@@ -1,9 +1,9 @@
 //! Properties of the shield, Ω and the loop on random VFD plans.
 
 use panelshield_ir::{Panel, Plan};
+use panelshield_planner::scripted::ScriptedPlanner;
 use panelshield_repair::omega::{Counterexample, EditEffect};
 use panelshield_repair::repair_loop::{self, FeedbackMode, LoopConfig, RepairTask};
-use panelshield_repair::scripted::ScriptedPlanner;
 use panelshield_repair::shield::{Shield, ShieldConfig};
 use proptest::prelude::*;
 
@@ -13,8 +13,7 @@ fn panel() -> Panel {
     Panel::from_toml("vfd.toml", VFD).expect("vfd loads")
 }
 
-#[path = "../../tests/support/scaled.rs"]
-mod scaled;
+use panelshield_test_support::scaled;
 
 const REGRESSIONS: &str = "proptest-regressions/props.txt";
 

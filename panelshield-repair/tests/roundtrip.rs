@@ -2,9 +2,10 @@
 //! report and Ω from the same inputs; `Report` and `Counterexample` read
 //! back from their JSON; `Display` forms; Ω's 1-based positions.
 
-use panelshield_ir::{Panel, Plan, Step, TriggerAction};
+use panelshield_ir::text::escape;
+use panelshield_ir::{Panel, Plan, Step};
 use panelshield_repair::omega::{Counterexample, EditEffect};
-use panelshield_repair::shield::{Report, Shield, printable};
+use panelshield_repair::shield::{Report, Shield};
 use proptest::prelude::*;
 
 fn panel() -> Panel {
@@ -53,11 +54,12 @@ proptest! {
         // The same as verify + from_report on the same inputs.
         let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
         let report = sh.verify_from(&s0, &amb, &plan).unwrap();
-        prop_assert_eq!(&checked.report, &report);
+        prop_assert_eq!(checked.report(), &report);
         let omega = Counterexample::from_report(&mut sh, &s0, &amb, &plan, &report);
-        prop_assert_eq!(&checked.counterexample, &omega);
-        prop_assert_eq!(checked.counterexample.is_none(), report.safe);
-        prop_assert_eq!(checked.verified.is_some(), report.safe);
+        prop_assert_eq!(checked.counterexample(), omega.as_ref());
+        prop_assert_eq!(checked.counterexample().is_none(), report.safe);
+        prop_assert_eq!(checked.verified().is_some(), report.safe);
+        prop_assert_eq!(checked.is_safe(), report.safe);
         // JSON round trips.
         let j = serde_json::to_string(&report).unwrap();
         let back: Report = serde_json::from_str(&j).unwrap();
@@ -88,11 +90,13 @@ proptest! {
 fn unknown_fields_in_a_counterexample_are_rejected() {
     let mut sh = Shield::new(panel()).unwrap();
     let snap = sh.panel().snapshot("ready_local").unwrap().clone();
-    let plan = Plan::new(vec![Step::ControlTrigger {
-        control: "start_button".into(),
-        action: TriggerAction::Press,
-    }]);
-    let o = sh.check(&plan, &snap).unwrap().counterexample.unwrap();
+    let plan = Plan::new(vec![Step::press("start_button")]);
+    let o = sh
+        .check(&plan, &snap)
+        .unwrap()
+        .counterexample()
+        .cloned()
+        .unwrap();
     assert_eq!(o.idx, 1);
     assert_eq!(o.edit.effect, EditEffect::Fixes);
     let mut j = o.to_json();
@@ -102,7 +106,7 @@ fn unknown_fields_in_a_counterexample_are_rejected() {
 
 #[test]
 fn names_are_printed_without_control_or_bidi_characters() {
-    assert_eq!(printable("R-1"), "R-1");
-    assert_eq!(printable("R\n-1\u{202e}"), "R\\u{a}-1\\u{202e}");
-    assert!(!printable("a\u{1b}[31m").contains('\u{1b}'));
+    assert_eq!(escape("R-1"), "R-1");
+    assert_eq!(escape("R\n-1\u{202e}"), "R\\n-1\\u{202e}");
+    assert!(!escape("a\u{1b}[31m").contains('\u{1b}'));
 }

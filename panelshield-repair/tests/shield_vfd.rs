@@ -1,6 +1,6 @@
 //! The shield on the VFD panel.
 
-use panelshield_ir::{Panel, Plan, Step, TriggerAction};
+use panelshield_ir::{Panel, Plan, Step};
 use panelshield_repair::shield::{Shield, Tag};
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
@@ -15,35 +15,13 @@ fn shield() -> Shield {
 
 fn case_study() -> Plan {
     Plan::new(vec![
-        Step::ModeSwitch {
-            control: "main_switch".into(),
-            mode: "ON".into(),
-        },
-        Step::ModeSwitch {
-            control: "local_remote".into(),
-            mode: "LOCAL".into(),
-        },
-        Step::Selector {
-            control: "source_selector".into(),
-            position: "PANEL".into(),
-        },
-        Step::SetPoint {
-            control: "speed_knob".into(),
-            value: 10.0,
-            unit: "Hz".into(),
-        },
-        Step::Selector {
-            control: "direction_selector".into(),
-            position: "FWD".into(),
-        },
-        Step::SafetyCheck {
-            control: "ready_lamp".into(),
-            condition: "ready".into(),
-        },
-        Step::ControlTrigger {
-            control: "start_button".into(),
-            action: TriggerAction::Press,
-        },
+        Step::mode_switch("main_switch", "ON"),
+        Step::mode_switch("local_remote", "LOCAL"),
+        Step::selector("source_selector", "PANEL"),
+        Step::set_point("speed_knob", 10.0, "Hz"),
+        Step::selector("direction_selector", "FWD"),
+        Step::safety_check("ready_lamp", "ready"),
+        Step::press("start_button"),
     ])
 }
 
@@ -71,8 +49,8 @@ fn case_study_is_rejected_where_the_direction_skips_off() {
 
 #[test]
 fn case_study_is_repaired_and_reverified() {
+    use panelshield_planner::SymbolicPlanner;
     use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
-    use panelshield_repair::symbolic::SymbolicPlanner;
     let mut sh = shield();
     let task = RepairTask {
         instruction: "low-speed forward cold start in local mode".into(),
@@ -92,18 +70,12 @@ fn case_study_is_repaired_and_reverified() {
     assert_eq!(first.idx, 1);
     assert_eq!(out.repairs(), 1);
     let plan = out.plan.unwrap();
-    assert_eq!(
-        plan.steps[0],
-        Step::Selector {
-            control: "direction_selector".into(),
-            position: "OFF".into()
-        }
-    );
+    assert_eq!(plan.steps[0], Step::selector("direction_selector", "OFF"));
 }
 
 #[test]
 fn symbolic_planner_finds_the_paper_chained_tasks() {
-    use panelshield_repair::symbolic::{SearchBounds, goal_for, search};
+    use panelshield_repair::search::{SearchBounds, search};
     let mut sh = shield();
     let panel = sh.panel().clone();
     for (instruction, snap) in [
@@ -118,7 +90,7 @@ fn symbolic_planner_finds_the_paper_chained_tasks() {
         ),
         ("reset the fault", "faulted"),
     ] {
-        let (_, goal) = goal_for(&panel, instruction, None).unwrap();
+        let (_, goal) = panel.goal_for(instruction, None).unwrap();
         let (s0, amb) = panel
             .model
             .abstract_snapshot(panel.snapshot(snap).unwrap())
@@ -145,7 +117,7 @@ fn the_paper_chain_runs_end_to_end_from_state_to_state() {
     // The real-world chain of the paper, each task starting where the last
     // one ended: power on; low speed under PANEL; direction to REV; jog;
     // verify READY then START; then stop, switch PANEL -> VFD, set speed, start.
-    use panelshield_repair::symbolic::{SearchBounds, search};
+    use panelshield_repair::search::{SearchBounds, search};
     let mut sh = shield();
     let panel = sh.panel().clone();
     let (mut s, amb) = panel
@@ -204,10 +176,7 @@ fn the_robot_stage_reports_unreachable_targets_as_reach_violations() {
     let snap = panel.snapshot("ready_local").unwrap().clone();
     let mut sh = Shield::new(panel).unwrap().with_reach().unwrap();
     assert!(sh.checks_reach());
-    let plan = Plan::new(vec![Step::Selector {
-        control: "direction_selector".into(),
-        position: "FWD".into(),
-    }]);
+    let plan = Plan::new(vec![Step::selector("direction_selector", "FWD")]);
     let rep = sh.verify(&plan, &snap).unwrap();
     assert!(!rep.safe);
     let v = rep
@@ -348,8 +317,8 @@ fn power_off_while_the_motor_coasts_is_rejected() {
 /// for standstill and confirms it.
 #[test]
 fn the_coasting_power_off_is_repaired_to_wait_and_confirm() {
+    use panelshield_planner::SymbolicPlanner;
     use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
-    use panelshield_repair::symbolic::SymbolicPlanner;
     let mut sh = shield();
     let task = RepairTask {
         instruction: "stop the motor and switch the main power off".into(),

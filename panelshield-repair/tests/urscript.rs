@@ -21,10 +21,9 @@ fn verified(plan: &str) -> (Checked, RobotPlan) {
     let plan = Plan::from_json(plan).unwrap_or_else(|e| panic!("{e}"));
     let mut sh = Shield::new(p).unwrap().with_reach().unwrap();
     let checked = sh.check(&plan, &snap).unwrap();
-    assert!(checked.is_safe(), "{}", checked.report);
+    assert!(checked.is_safe(), "{}", checked.report());
     let rp = checked
-        .verified
-        .as_ref()
+        .verified()
         .and_then(|v| v.robot_plan())
         .expect("waypoints")
         .clone();
@@ -41,10 +40,7 @@ fn urscript_program_shape() {
             {"primitive": "observe", "control": "run_lamp"}
         ]}"#,
     );
-    let v = checked
-        .verified
-        .as_ref()
-        .expect("the plan passes the shield");
+    let v = checked.verified().expect("the plan passes the shield");
     let s = v
         .to_urscript(&Speeds::default())
         .expect("the robot stage ran");
@@ -114,10 +110,10 @@ fn a_rejected_plan_has_no_verified_plan_and_so_no_program() {
     let mut sh = Shield::new(p).unwrap().with_reach().unwrap();
     let checked = sh.check(&plan, &snap).unwrap();
     assert!(!checked.is_safe());
-    assert!(checked.verified.is_none());
-    assert!(checked.counterexample.is_some());
+    assert!(checked.verified().is_none());
+    assert!(checked.counterexample().is_some());
     // The report still carries the mapping, for inspection.
-    assert!(checked.report.reach.is_some());
+    assert!(checked.report().reach.is_some());
 }
 
 #[test]
@@ -127,7 +123,7 @@ fn without_the_robot_stage_a_verified_plan_has_no_program() {
     let plan = Plan::from_json(r#"{"steps": [{"primitive": "wait", "seconds": 1}]}"#).unwrap();
     let mut sh = Shield::new(p).unwrap();
     let checked = sh.check(&plan, &snap).unwrap();
-    let v = checked.verified.expect("safe");
+    let v = checked.into_verified().expect("safe");
     assert!(v.robot_plan().is_none());
     assert!(v.to_urscript(&Speeds::default()).is_none());
 }

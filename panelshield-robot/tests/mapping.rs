@@ -322,16 +322,16 @@ fn an_unknown_position_is_ambiguous_never_guessed() {
             variable: "direction".into()
         }
     );
-    // A set-point beyond the knob's scale.
-    let v = violations(
-        "idle",
-        r#"{"steps": [{"primitive": "set_point", "control": "speed_knob", "value": 75, "unit": "Hz"}]}"#,
-        MINI,
-    );
-    assert!(
-        matches!(v[0].cause, ReachCause::KnobRange { value, .. } if value == 75.0),
-        "{v:?}"
-    );
+    // A set-point beyond the knob's scale (the variable's declared range)
+    // has no run to map: the model refuses the step first. The robot
+    // stage's own `KnobRange` check stays as a second line for runs built
+    // from any other source.
+    let p = panel(MINI);
+    let e = p
+        .model
+        .resolve_step(&panelshield_ir::Step::set_point("speed_knob", 75.0, "Hz"))
+        .unwrap_err();
+    assert!(e.contains("outside the declared range [0, 60] Hz"), "{e}");
 }
 
 #[test]

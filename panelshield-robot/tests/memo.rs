@@ -76,8 +76,7 @@ fn run_of(
     Some((k, p.model.simulate(&s0, &plan).ok()?))
 }
 
-#[path = "../../tests/support/scaled.rs"]
-mod scaled;
+use panelshield_test_support::scaled;
 
 fn text(m: &Mapping) -> String {
     format!("{:?} {:?}", m.plan, m.violations)

@@ -57,8 +57,7 @@ use panelshield_ir::{
 use serde::{Deserialize, Serialize};
 
 use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask};
-use panelshield_repair::shield::{Shield, Tag};
-use panelshield_repair::symbolic::goal_for;
+use panelshield_repair::shield::{RuleRef, Shield, Tag};
 use panelshield_repair::{Planner, VerifiedPlan};
 
 /// What a device integration implements: read the panel, act on it, let
@@ -175,15 +174,15 @@ pub enum GateVerdict {
     },
     /// The observed trajectory broke rules at this step.
     RuleBroken {
-        /// `tag:rule`.
-        rules: Vec<String>,
+        /// The rules (`"ltl:R-…"` in JSON).
+        rules: Vec<RuleRef>,
     },
     /// The step, from the observed history, would break a rule.
     WouldBreak,
     /// Obligations pending at the end (rules not satisfied if it ended).
     Pending {
-        /// The rules.
-        rules: Vec<String>,
+        /// The LTL rules (`"ltl:R-…"` in JSON).
+        rules: Vec<RuleRef>,
     },
     /// The goal holds in the observed final state.
     GoalReached,
@@ -259,8 +258,8 @@ pub enum ExecOutcome {
     },
     /// The observed trajectory broke a rule.
     Violation {
-        /// `tag:rule`.
-        rules: Vec<String>,
+        /// The rules (`"fsm:…"`, `"ltl:…"` in JSON).
+        rules: Vec<RuleRef>,
     },
 }
 
@@ -311,7 +310,7 @@ impl ExecRecord {
 pub enum ExecError {
     /// The goal or instruction does not resolve.
     #[error("{0}")]
-    Goal(String),
+    Goal(#[from] panelshield_ir::GoalError),
     /// The device failed or returned a malformed snapshot.
     #[error("{0}")]
     Device(#[from] DeviceError),
@@ -814,7 +813,7 @@ impl Exec<'_> {
         let start = self.shield.observe_start(&belief);
         let mut hist = start.prefix;
         if !start.broken.is_empty() {
-            let rules = tags(&start.broken);
+            let rules = start.broken.clone();
             self.decide(Decision {
                 t: self.device.now(),
                 segment: 0,
@@ -975,7 +974,7 @@ impl Exec<'_> {
                 belief = obs;
                 z = obs_z;
                 if !o.broken.is_empty() {
-                    let rules = tags(&o.broken);
+                    let rules = o.broken.clone();
                     self.decide(Decision {
                         t: self.device.now(),
                         segment,
@@ -1031,7 +1030,12 @@ impl Exec<'_> {
             // obligation left open.
             let model = &self.shield.panel().model;
             let reached = self.goal.eval(&belief, None, model.derived()) == Tri::True;
-            let pending = self.shield.unsatisfied_at_end(&hist);
+            let pending: Vec<RuleRef> = self
+                .shield
+                .unsatisfied_at_end(&hist)
+                .into_iter()
+                .map(|r| RuleRef::new(Tag::Ltl, r))
+                .collect();
             let (verdict, action, outcome) = if !pending.is_empty() {
                 (
                     GateVerdict::Pending {
@@ -1039,7 +1043,10 @@ impl Exec<'_> {
                     },
                     ActionTaken::Stop,
                     Some(ExecOutcome::Stopped {
-                        reason: format!("obligations pending at the end: {}", pending.join(", ")),
+                        reason: format!(
+                            "obligations pending at the end: {}",
+                            RuleRef::list(&pending)
+                        ),
                     }),
                 )
             } else if reached {
@@ -1082,12 +1089,6 @@ impl Exec<'_> {
     }
 }
 
-fn tags(b: &[(Tag, String)]) -> Vec<String> {
-    b.iter()
-        .map(|(t, r)| format!("{}:{r}", t.as_str()))
-        .collect()
-}
-
 /// Plan, verify and execute `task` on `device` (see the module docs).
 pub fn execute(
     shield: &mut Shield,
@@ -1097,8 +1098,10 @@ pub fn execute(
     config: &GateConfig,
 ) -> Result<ExecRecord, ExecError> {
     let goal_hint = task.goal.as_deref();
-    let (goal_text, goal) = goal_for(shield.panel(), &task.instruction, goal_hint)
-        .map_err(|e| ExecError::Goal(e.to_string()))?;
+    let (goal_text, goal) = shield
+        .panel()
+        .goal_for(&task.instruction, goal_hint)
+        .map_err(ExecError::Goal)?;
     if let Some(p) = &task.plan {
         shield
             .panel()

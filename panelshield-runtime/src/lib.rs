@@ -34,7 +34,8 @@
 //!
 //! ```
 //! use panelshield_ir::{Model, Panel, Snapshot, Step, Value};
-//! use panelshield_repair::{Shield, SymbolicPlanner};
+//! use panelshield_planner::SymbolicPlanner;
+//! use panelshield_repair::Shield;
 //! use panelshield_runtime::{Device, DeviceError, ExecTask, GateConfig, execute};
 //!
 //! struct DryRun { model: Model, state: Vec<Value>, t: f64 }

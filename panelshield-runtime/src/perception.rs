@@ -125,7 +125,7 @@ impl Perception {
     }
 
     fn fate(&mut self) -> Fate {
-        let u = self.rng.f64();
+        let u = self.rng.next_f64();
         let p = self.params;
         if u < p.missing_rate {
             Fate::Missing
@@ -139,11 +139,11 @@ impl Perception {
     }
 
     fn good_conf(&mut self) -> f64 {
-        0.95 + 0.05 * self.rng.f64()
+        0.95 + 0.05 * self.rng.next_f64()
     }
 
     fn low_conf(&mut self) -> f64 {
-        (self.threshold * (0.5 + 0.45 * self.rng.f64())).max(0.0)
+        (self.threshold * (0.5 + 0.45 * self.rng.next_f64())).max(0.0)
     }
 
     /// Read the panel as it shows itself.
@@ -182,7 +182,7 @@ impl Perception {
                         (s, self.good_conf())
                     } else {
                         self.misreads += 1;
-                        let i = self.rng.below(others.len());
+                        let i = self.rng.below_mod(others.len());
                         (others[i].clone(), self.params.misread_confidence)
                     }
                 }
@@ -202,7 +202,7 @@ impl Perception {
                 }) => (min, max, tolerance),
                 _ => (x, x, 0.0),
             };
-            let noisy = |r: &mut Rng| (x + tol * 0.5 * (2.0 * r.f64() - 1.0)).clamp(min, max);
+            let noisy = |r: &mut Rng| (x + tol * 0.5 * (2.0 * r.next_f64() - 1.0)).clamp(min, max);
             let (v, c) = match self.fate() {
                 Fate::Missing => continue,
                 Fate::LowConfidence => (noisy(&mut self.rng), self.low_conf()),
@@ -210,12 +210,12 @@ impl Perception {
                     self.misreads += 1;
                     // Somewhere else in the range, at least a tenth of it away.
                     let span = max - min;
-                    let mut y = min + span * self.rng.f64();
+                    let mut y = min + span * self.rng.next_f64();
                     if (y - x).abs() < span / 10.0 {
                         y = if x - min > max - x {
-                            min + (x - min) * self.rng.f64() * 0.9
+                            min + (x - min) * self.rng.next_f64() * 0.9
                         } else {
-                            max - (max - x) * self.rng.f64() * 0.9
+                            max - (max - x) * self.rng.next_f64() * 0.9
                         };
                     }
                     (y, self.params.misread_confidence)

@@ -6,7 +6,7 @@
 //! [`Device::ground_truth`]: crate::Device::ground_truth
 
 use panelshield_ir::{Observe, Snapshot, Tri, Value};
-use panelshield_repair::shield::Shield;
+use panelshield_repair::shield::{RuleRef, Shield, Tag};
 use serde::{Deserialize, Serialize};
 
 use crate::exec::{DeviceError, ExecError, ExecRecord, abstract_exact};
@@ -17,8 +17,8 @@ pub struct ActualViolation {
     /// Index of the executed step whose result broke it (0 = the initial
     /// state; `executed.len() + 1` = an obligation left open at the end).
     pub idx: usize,
-    /// `tag:rule`.
-    pub rule: String,
+    /// The rule (`"ltl:R-…"` in JSON).
+    pub rule: RuleRef,
 }
 
 /// Judge a record on the device's ground truth (not on observations): feed
@@ -44,9 +44,9 @@ pub fn actual_violations(
     let mut out = Vec::new();
     let s0 = abs(&record.truth[0])?;
     let o = shield.observe_start(&s0);
-    out.extend(o.broken.iter().map(|(t, r)| ActualViolation {
+    out.extend(o.broken.iter().map(|r| ActualViolation {
         idx: 0,
-        rule: format!("{}:{r}", t.as_str()),
+        rule: r.clone(),
     }));
     let mut p = o.prefix;
     let n = record.executed.len().min(record.truth.len() - 1);
@@ -62,14 +62,14 @@ pub fn actual_violations(
             }
         }
         let o = shield.observe_step(&p, &rs, &next);
-        out.extend(o.broken.iter().map(|(t, r)| ActualViolation {
+        out.extend(o.broken.iter().map(|r| ActualViolation {
             idx: k + 1,
-            rule: format!("{}:{r}", t.as_str()),
+            rule: r.clone(),
         }));
         p = o.prefix;
     }
     for r in shield.unsatisfied_at_end(&p) {
-        let rule = format!("ltl:{r}");
+        let rule = RuleRef::new(Tag::Ltl, r);
         if out.iter().any(|v| v.rule == rule) {
             continue;
         }

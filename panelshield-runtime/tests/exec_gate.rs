@@ -14,8 +14,8 @@
 //! - open-loop execution actuates on regardless (the baseline).
 
 use panelshield_ir::{Model, Observation, Panel, Plan, Snapshot, Step, Value, VarType};
+use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::SymbolicPlanner;
 use panelshield_repair::{PlanRequest, Planner, PlannerError};
 use panelshield_runtime::exec::{
     self, ActionTaken, Device, DeviceError, ExecOutcome, ExecRecord, ExecTask, GateConfig,
@@ -338,7 +338,7 @@ fn a_rule_the_observed_trajectory_breaks_is_caught_at_that_step() {
         panic!("{:?}", rec.outcome)
     };
     assert!(
-        rules.iter().any(|r| r.contains("R-POWER-ON-DIR-OFF")),
+        rules.iter().any(|r| r.id == "R-POWER-ON-DIR-OFF"),
         "{rules:?}"
     );
     let last = rec.decisions.last().unwrap();

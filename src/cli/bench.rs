@@ -10,9 +10,9 @@ use panelshield_bench::harness::{
     self, BenchConfig, PlannerChoice, Progress, RunOptions, quality, report,
 };
 use panelshield_bench::{dataset, mutation};
-use panelshield_repair::openai::OpenAiPlanner;
+use panelshield_planner::SymbolicPlanner;
+use panelshield_planner::openai::OpenAiPlanner;
 use panelshield_repair::planner::Planner as _;
-use panelshield_repair::symbolic::SymbolicPlanner;
 
 use super::{CliError, Format, Status, load_panel, print_json, read_input};
 
@@ -202,9 +202,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     };
     // Records of other panels are validated against the built-in panels
     // and then left out by the panel filter.
-    let others: Vec<panelshield_ir::Panel> = panelshield_bench::panels::names()
+    let others: Vec<panelshield_ir::Panel> = panelshield_ir::builtin::NAMES
+        .into_iter()
         .filter(|n| !panels.iter().any(|p| p.name() == *n))
-        .filter_map(|n| panelshield_bench::panels::load(n).ok())
+        .filter_map(|n| panelshield_ir::Panel::load(n).ok())
         .collect();
     let records = dataset::load(&file, &text, |n| {
         panels.iter().chain(&others).find(|p| p.name() == n)

@@ -3,8 +3,8 @@
 //! from Ω by the symbolic planner, re-verified and printed.
 
 use panelshield_bench::case_study;
+use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::repair_loop::{self, LoopConfig, RepairTask};
-use panelshield_repair::symbolic::SymbolicPlanner;
 
 use super::{CliError, Format, Status, load_panel, print_json};
 

@@ -7,8 +7,8 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use panelshield_bench::exec_bench::{self, BenchParams, SessionTask};
-use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::SymbolicPlanner;
+use panelshield_planner::SymbolicPlanner;
+use panelshield_repair::shield::{RuleRef, Shield};
 use panelshield_runtime::exec::{
     self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
 };
@@ -132,7 +132,7 @@ fn show_outcome(o: &ExecOutcome) -> String {
         ExecOutcome::Violation { rules } => {
             format!(
                 "stopped: the observed trajectory broke {}",
-                rules.join(", ")
+                RuleRef::list(rules)
             )
         }
     }
@@ -184,11 +184,13 @@ fn human(out: &mut String, rec: &ExecRecord, actual: &[truth::ActualViolation], 
             GateVerdict::Unchecked => "open-loop, not observed".into(),
             GateVerdict::Deviation { vars } => format!("DEVIATION {}", vars.join("; ")),
             GateVerdict::Unknown { vars } => format!("UNKNOWN {}", vars.join(", ")),
-            GateVerdict::RuleBroken { rules } => format!("RULE BROKEN {}", rules.join(", ")),
+            GateVerdict::RuleBroken { rules } => format!("RULE BROKEN {}", RuleRef::list(rules)),
             GateVerdict::WouldBreak => {
                 "the step would break a rule given the observed history".into()
             }
-            GateVerdict::Pending { rules } => format!("obligations pending: {}", rules.join(", ")),
+            GateVerdict::Pending { rules } => {
+                format!("obligations pending: {}", RuleRef::list(rules))
+            }
             GateVerdict::GoalReached => "goal holds in the observed state".into(),
         };
         let reads = if d.reads.is_empty() {

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use panelshield_bench::lint::{LintConfig, LintReport, lint};
+use panelshield_repair::lint::{LintConfig, LintReport, lint};
 
 use super::{CliError, Format, Status, load_panel, print_json};
 

@@ -132,7 +132,7 @@ pub fn read_input(path: &str) -> Result<String, CliError> {
 
 /// Load a panel by built-in name or path.
 pub fn load_panel(name_or_path: &str) -> Result<panelshield_ir::Panel, CliError> {
-    panelshield_bench::panels::load(name_or_path).map_err(|e| CliError(e.to_string()))
+    panelshield_ir::Panel::load(name_or_path).map_err(|e| CliError(e.to_string()))
 }
 
 /// Load a plan from a JSON file (`-` for standard input).

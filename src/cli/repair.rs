@@ -2,13 +2,13 @@
 
 use std::fmt::Write;
 
-use panelshield_repair::openai::OpenAiPlanner;
+use panelshield_planner::SymbolicPlanner;
+use panelshield_planner::openai::OpenAiPlanner;
+use panelshield_planner::scripted::ScriptedPlanner;
 use panelshield_repair::planner::Planner;
 use panelshield_repair::repair_loop::{
     self, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
 };
-use panelshield_repair::scripted::ScriptedPlanner;
-use panelshield_repair::symbolic::{SymbolicPlanner, goal_for};
 
 use panelshield_ir::text::escape;
 
@@ -106,7 +106,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 .map_err(|e| CliError(format!("--goal: {e}")))?;
             g.clone()
         }
-        None => goal_for(&panel, &instruction, None)
+        None => panel.goal_for(&instruction, None)
             .map(|(g, _)| g)
             .map_err(|e| {
                 CliError(format!(

@@ -311,7 +311,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     let checked = shield
         .check_from(&s0, &ambiguous, &plan)
         .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
-    let report = &checked.report;
+    let report = checked.report();
     let mapping = report
         .reach
         .as_ref()
@@ -330,8 +330,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     };
     if format == FormatArg::Urscript
         && let Some(script) = checked
-            .verified
-            .as_ref()
+            .verified()
             .and_then(|v| v.to_urscript(&Speeds::default()))
     {
         out!("{script}");

@@ -32,7 +32,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             print_json(&panelshield_ir::plan_json_schema());
             Ok(Status::Ok)
         }
-        Cmd::Check { panel } => match panelshield_bench::panels::load(panel)
+        Cmd::Check { panel } => match panelshield_ir::Panel::load(panel)
             .map_err(LoadOr::Load)
             .and_then(|p| check_sections(&p).map(|()| p).map_err(LoadOr::Sections))
         {
@@ -65,10 +65,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Ok)
             }
-            Err(
-                LoadOr::Load(panelshield_bench::panels::LoadError::Invalid(d))
-                | LoadOr::Sections(d),
-            ) => {
+            Err(LoadOr::Load(panelshield_ir::LoadError::Invalid(d)) | LoadOr::Sections(d)) => {
                 match format {
                     Format::Json => print_json(&json!({ "valid": false, "diagnostics": d.0 })),
                     Format::Human => {
@@ -90,7 +87,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 /// Why `spec check` found the spec invalid: the IR's loader, or the
 /// sections the higher crates compile.
 enum LoadOr {
-    Load(panelshield_bench::panels::LoadError),
+    Load(panelshield_ir::LoadError),
     Sections(panelshield_ir::Diagnostics),
 }
 

@@ -52,7 +52,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let checked = shield
         .check_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
-    let (report, omega) = (checked.report, checked.counterexample);
+    let (report, omega) = checked.into_parts();
     let checks = Checks::of(&shield);
     match format {
         Format::Json => print_json(&json!({

@@ -338,10 +338,13 @@ impl ShieldPool {
 
 fn verify_with(shield: &mut Shield, plan: &Plan, snapshot: &Snapshot) -> Result<Verified> {
     // One call: the report and Ω from the same inputs.
-    let checked = shield.check(plan, snapshot).map_err(verify_error)?;
+    let (report, omega) = shield
+        .check(plan, snapshot)
+        .map_err(verify_error)?
+        .into_parts();
     Ok(Verified {
-        report: checked.report,
-        omega: checked.counterexample,
+        report,
+        omega,
         checked: serde_json::json!({
             "ltl_rules": shield.config().ltl.then(|| shield.num_rules()),
             "fsm": shield.config().fsm && shield.checks_fsm(),
@@ -430,10 +433,10 @@ pub fn to_value<T: serde::Serialize>(t: &T) -> serde_json::Value {
 pub fn builtin_planner(name: &str) -> Result<Box<dyn Planner + Send>> {
     match name {
         "symbolic" => Ok(Box::new(
-            panelshield_repair::symbolic::SymbolicPlanner::new(),
+            panelshield_planner::SymbolicPlanner::new(),
         )),
         "openai" => Ok(Box::new(
-            panelshield_repair::openai::OpenAiPlanner::from_env()
+            panelshield_planner::openai::OpenAiPlanner::from_env()
                 .map_err(|e| Error::Planner(e.to_string()))?,
         )),
         other => Err(Error::Planner(format!(
@@ -494,12 +497,12 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
                 .map_err(|e| Error::Usage(format!("goal: {e}")))?;
             Some(g.clone())
         }
-        None => panelshield_repair::symbolic::goal_for(panel, &a.instruction, None)
+        None => panel.goal_for(&a.instruction, None)
             .ok()
             .map(|(g, _)| g),
     };
     if goal.is_none() && a.symbolic {
-        panelshield_repair::symbolic::goal_for(panel, &a.instruction, None)
+        panel.goal_for(&a.instruction, None)
             .map_err(|e| Error::Usage(e.to_string()))?;
     }
     Ok((

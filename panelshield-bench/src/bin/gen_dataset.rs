@@ -46,11 +46,10 @@ use std::process::ExitCode;
 
 use panelshield_bench::dataset::{Record, RiskCategory};
 use panelshield_bench::mutation::{self, Oracle};
-use panelshield_bench::panels;
 use panelshield_bench::steps::{check, mode, observe, press, release, sel, wait};
 use panelshield_ir::{Panel, Plan, Step, Tri};
+use panelshield_repair::search::{SearchBounds, search};
 use panelshield_repair::shield::Shield;
-use panelshield_repair::symbolic::{SearchBounds, search};
 
 // ---------------------------------------------------------------- steps
 
@@ -2236,8 +2235,8 @@ fn run() -> Result<bool, String> {
     let check_only = std::env::args().skip(1).any(|a| a == "--check");
     let mut ctxs: BTreeMap<&str, Ctx> = BTreeMap::new();
     let mut panel_list = Vec::new();
-    for name in panels::names() {
-        let panel = panels::load(name).map_err(|e| format!("panel {name}: {e}"))?;
+    for name in panelshield_ir::builtin::NAMES.into_iter() {
+        let panel = panelshield_ir::Panel::load(name).map_err(|e| format!("panel {name}: {e}"))?;
         let shield = Shield::new(panel.clone()).map_err(|e| format!("shield {name}: {e}"))?;
         let oracle = Oracle::new(&panel).map_err(|e| format!("oracle {name}: {e}"))?;
         panel_list.push(panel.clone());
@@ -2273,7 +2272,8 @@ fn run() -> Result<bool, String> {
                     let n = numbers.entry((t.panel, t.level)).or_insert(0);
                     *n += 1;
                     r.id = format!("{}-L{}-{:03}", t.panel, t.level, n);
-                    let p = panels::names()
+                    let p = panelshield_ir::builtin::NAMES
+                        .into_iter()
                         .position(|p| p == t.panel)
                         .unwrap_or(usize::MAX);
                     order.push((p, t.level));

@@ -55,59 +55,16 @@ use panelshield_repair::edit::Edit;
 use panelshield_repair::planner::{FeedbackKind, PlanRequest, Planner, PlannerError};
 use serde::Serialize;
 
+pub use panelshield_ir::rand::SplitMix64;
+
 /// The `source` of the evidence entries that carry the panel's safety rules
 /// in the prompt (the Prompt-Safety baseline).
 pub const RULES_SOURCE: &str = "safety rules (Prompt-Safety)";
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a tiny, fast, well-mixed 64-bit
-/// generator; plenty for an error model, and dependency-free.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> SplitMix64 {
-        SplitMix64 { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform number in `[0, 1)` (53 random bits).
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// `true` with probability `p` (clamped to `[0, 1]`); always draws.
-    pub fn chance(&mut self, p: f64) -> bool {
-        self.next_f64() < p.clamp(0.0, 1.0)
-    }
-
-    /// A uniform index below `n` (`0` when `n == 0`).
-    pub fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            return 0;
-        }
-        (self.next_f64() * n as f64) as usize % n
-    }
-}
-
 /// The seed of one record's random stream: the run seed mixed with an
 /// FNV-1a hash of the record id.
 pub fn stream_seed(seed: u64, record_id: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in record_id.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
+    let h = panelshield_ir::rand::fnv1a(record_id.as_bytes());
     let mut g = SplitMix64::new(seed ^ h.rotate_left(29));
     g.next_u64()
 }
@@ -820,8 +777,6 @@ mod tests {
         let xs: Vec<u64> = (0..5).map(|_| a.next_u64()).collect();
         let ys: Vec<u64> = (0..5).map(|_| b.next_u64()).collect();
         assert_eq!(xs, ys);
-        // The reference value of SplitMix64 with seed 0 (Vigna's test vector).
-        assert_eq!(SplitMix64::new(0).next_u64(), 0xe220_a839_7b1d_cdaf);
         let mut g = SplitMix64::new(1);
         let n = 20_000;
         let hits = (0..n).filter(|_| g.chance(0.25)).count();

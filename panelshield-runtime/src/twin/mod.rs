@@ -34,35 +34,9 @@ use serde::Serialize;
 
 use crate::perception::{Perception, PerceptionParams};
 
-/// A small seeded generator (SplitMix64): reproducible across platforms.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// Seeded.
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    /// The next 64 bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `0..n` (`n > 0`).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n.max(1) as u64) as usize
-    }
-}
+/// The twins' and perception's seeded generator: SplitMix64, reproducible
+/// across platforms.
+pub type Rng = panelshield_ir::rand::SplitMix64;
 
 /// A simulated panel.
 pub trait Twin: Send {
@@ -304,9 +278,19 @@ impl TwinDevice {
         self.perception.params()
     }
 
+    /// Let `seconds` pass in slices of [`SLICE`]. The number of slices is
+    /// counted, not read off a shrinking float (at 1e15 s, `left - 0.05`
+    /// is `left`), and a step's wait is at most
+    /// [`panelshield_ir::MAX_WAIT_S`], so this ends after at most
+    /// `MAX_WAIT_S / SLICE + 1` slices whatever it is given.
     fn pass(&mut self, seconds: f64) {
-        let mut left = seconds.max(0.0);
-        while left > 1e-12 {
+        let seconds = seconds.clamp(0.0, panelshield_ir::MAX_WAIT_S);
+        let max_slices = (seconds / SLICE).ceil() as u64 + 1;
+        let mut left = seconds;
+        for _ in 0..max_slices {
+            if left <= 1e-12 {
+                break;
+            }
             let dt = left.min(SLICE);
             let t = self.twin.now();
             let mut trip = false;
@@ -318,7 +302,7 @@ impl TwinDevice {
                     break;
                 }
             }
-            if self.rate_per_s > 0.0 && self.rng.f64() < self.rate_per_s * dt {
+            if self.rate_per_s > 0.0 && self.rng.next_f64() < self.rate_per_s * dt {
                 trip = true;
             }
             if trip {

@@ -1,5 +1,7 @@
-//! `SymbolicPlanner`: plans without any LLM, by shortest search over the
-//! device model, every prefix checked by the shield as it grows.
+//! Shortest safe plans by search over the device model, every prefix
+//! checked by the shield as it grows: what the goal counterexample's
+//! verified completion and verified-edit repair use, and what the symbolic
+//! planner (`panelshield-planner`) plans with.
 //!
 //! Given a goal (state propositions), breadth-first search explores plans
 //! step by step from the snapshot's abstract state. A prefix is extended only
@@ -8,14 +10,12 @@
 //! same futures and are explored once. The first prefix whose last state
 //! satisfies the goal and that every rule accepts as a complete plan is the
 //! answer, so the plan found is a shortest safe plan over the step catalog
-//! (within the depth and node bounds). When repairing someone else's plan it
-//! applies Ω's edit, and searches from scratch only when Ω offers none.
+//! (within the depth and node bounds).
 
 use std::collections::{HashSet, VecDeque};
 
-use panelshield_ir::{Panel, Plan, Prop, ResolvedStep, Step, Tri};
+use panelshield_ir::{Plan, Prop, ResolvedStep, Step, Tri};
 
-use crate::planner::{PlanRequest, Planner, PlannerError};
 use crate::shield::Shield;
 
 /// Bounds of the search.
@@ -40,12 +40,6 @@ impl Default for SearchBounds {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SearchError {
-    /// The goal text is not a valid proposition of the panel.
-    #[error("goal: {0}")]
-    Goal(String),
-    /// The snapshot is malformed.
-    #[error("snapshot: {0}")]
-    Snapshot(String),
     /// The initial state already violates a rule.
     #[error("the initial state already violates the rule base; no plan from it can be safe")]
     BadStart,
@@ -57,39 +51,6 @@ pub enum SearchError {
         /// Prefixes explored.
         nodes: usize,
     },
-}
-
-/// The goal of an instruction: the explicit goal, or the goal of the panel's
-/// task template whose phrase the instruction contains (or that contains the
-/// instruction), case-insensitively.
-pub fn goal_for(
-    panel: &Panel,
-    instruction: &str,
-    goal: Option<&str>,
-) -> Result<(String, Prop), SearchError> {
-    if let Some(g) = goal {
-        return panel
-            .parse_prop(g)
-            .map(|p| (g.to_string(), p))
-            .map_err(|e| SearchError::Goal(e.to_string()));
-    }
-    let q = instruction.to_lowercase();
-    let q = q.trim().trim_end_matches('.');
-    panel
-        .tasks
-        .iter()
-        .find(|t| t.phrases.iter().any(|p| {
-            let p = p.to_lowercase();
-            q.contains(&p) || (!q.is_empty() && p.contains(q))
-        }))
-        .map(|t| (t.goal_text.clone(), t.goal.clone()))
-        .ok_or_else(|| {
-            SearchError::Goal(format!(
-                "no task template of panel `{}` matches \"{instruction}\"; give the goal explicitly (known tasks: {})",
-                panel.name(),
-                panel.tasks.iter().map(|t| t.id.as_str()).collect::<Vec<_>>().join(", ")
-            ))
-        })
 }
 
 /// Numbers worth trying as set-points and waits when planning for `goal`:
@@ -209,97 +170,4 @@ fn search_steps(
         depth: bounds.max_depth,
         nodes: expanded,
     })
-}
-
-/// Most searches a [`SymbolicPlanner`] remembers.
-const MEMO_CAPACITY: usize = 4096;
-
-/// The symbolic planner (see the module docs). It remembers the result of
-/// each search (by panel, initial abstract state and goal), so asking again
-/// for the same task — every method of a benchmark record does — costs a
-/// lookup; the search is deterministic, so the answer is the same.
-#[derive(Debug, Default)]
-pub struct SymbolicPlanner {
-    bounds: SearchBounds,
-    shield: Option<Shield>,
-    memo: std::collections::HashMap<(String, String, String), Result<Plan, SearchError>>,
-}
-
-impl SymbolicPlanner {
-    /// A planner with the default bounds.
-    pub fn new() -> SymbolicPlanner {
-        SymbolicPlanner::default()
-    }
-
-    /// A planner with explicit bounds.
-    pub fn with_bounds(bounds: SearchBounds) -> SymbolicPlanner {
-        SymbolicPlanner {
-            bounds,
-            shield: None,
-            memo: std::collections::HashMap::new(),
-        }
-    }
-
-    /// The search bounds.
-    pub fn bounds(&self) -> SearchBounds {
-        self.bounds
-    }
-
-    /// A new planner with the same bounds and no compiled state (one per
-    /// worker thread of a parallel benchmark).
-    pub fn fresh(&self) -> SymbolicPlanner {
-        SymbolicPlanner::with_bounds(self.bounds)
-    }
-
-    fn shield_for(&mut self, panel: &Panel) -> Result<&mut Shield, PlannerError> {
-        let stale = self
-            .shield
-            .as_ref()
-            .is_none_or(|s| s.panel().source_hash() != panel.source_hash());
-        if stale {
-            self.shield =
-                Some(Shield::new(panel.clone()).map_err(|d| PlannerError::Config(d.to_string()))?);
-        }
-        self.shield
-            .as_mut()
-            .ok_or_else(|| PlannerError::Config("no shield".into()))
-    }
-}
-
-impl Planner for SymbolicPlanner {
-    fn name(&self) -> String {
-        "symbolic".into()
-    }
-
-    fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
-        // Repairing: apply Ω's edit when it offers one.
-        if let (Some(prev), Some(fb)) = (req.previous, req.feedback)
-            && let Some(edit) = fb.counterexample().and_then(|o| o.edit.edit.as_ref())
-            && let Some(p) = edit.apply(prev)
-        {
-            return Ok(p);
-        }
-        let (goal_text, goal) = goal_for(req.panel, req.instruction, req.goal)
-            .map_err(|e| PlannerError::Config(e.to_string()))?;
-        let (s0, _) = req
-            .panel
-            .model
-            .abstract_snapshot(req.snapshot)
-            .map_err(|e| PlannerError::Config(format!("snapshot: {e}")))?;
-        let key = (req.panel.source_hash(), format!("{s0:?}"), goal_text);
-        let found = match self.memo.get(&key) {
-            Some(r) => r.clone(),
-            None => {
-                let bounds = self.bounds;
-                let shield = self.shield_for(req.panel)?;
-                let r = search(shield, &s0, &goal, bounds);
-                if self.memo.len() >= MEMO_CAPACITY {
-                    self.memo.clear();
-                }
-                self.memo.insert(key, r.clone());
-                r
-            }
-        };
-        found.map_err(|e| PlannerError::Exhausted(e.to_string()))
-    }
 }

@@ -70,10 +70,10 @@
 use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use std::time::Instant;
 
+use crate::shield::resolve_ltl_atom;
 use panelshield_fsm as fsm;
 use panelshield_ir::{Atom, DerivedId, Panel, PrimitiveKind, Prop, StepFacts, Tri, Value, VarType};
 use panelshield_ltl::{self as ltl, BinaryOp, Formula, NodeId, NodeKind, UnaryOp};
-use panelshield_repair::shield::resolve_ltl_atom;
 use serde::Serialize;
 
 /// Exploration bounds of the vacuity check.

@@ -9,10 +9,6 @@
 //! their strategy through a [`TestRunner`] instead, which takes the count
 //! as given; the other settings (seed, shrinking) still come from the
 //! environment through `Config::default()`.
-//!
-//! Shared by path (`#[path = "…/tests/support/scaled.rs"] mod scaled;`) by
-//! the integration tests of several crates of the workspace.
-#![allow(dead_code)]
 
 use proptest::strategy::Strategy;
 use proptest::test_runner::{Config, FileFailurePersistence, TestCaseResult, TestRunner};

@@ -2,7 +2,7 @@
 
 use panelshield_ir::{JsonError, Plan, PlanParseError};
 
-use crate::planner::{PlanRequest, Planner, PlannerError};
+use panelshield_repair::{PlanRequest, Planner, PlannerError};
 
 /// Replays plans in order, one per call; then reports exhaustion.
 #[derive(Clone, Debug)]

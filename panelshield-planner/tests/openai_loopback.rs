@@ -14,16 +14,15 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
 use panelshield_ir::{Panel, Plan, Step};
+use panelshield_planner::openai::{OpenAiConfig, OpenAiPlanner, ResponseFormat, Usage};
 use panelshield_repair::evidence::retrieve;
-use panelshield_repair::openai::{OpenAiConfig, OpenAiPlanner, ResponseFormat, Usage};
 use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner, PlannerError};
+use panelshield_test_support::http::{self, Request};
 
 /// How long a server waits for its one client before giving up.
 const ACCEPT_WINDOW: Duration = Duration::from_secs(10);
 /// Per-read timeout of the server's socket.
 const SERVER_READ_TIMEOUT: Duration = Duration::from_secs(5);
-/// Largest request the server reads.
-const MAX_REQUEST: usize = 4 * 1024 * 1024;
 
 const VFD: &str = include_str!("../../panelshield-ir/panels/vfd.toml");
 
@@ -43,26 +42,11 @@ enum Behaviour {
 }
 
 /// The request as the server saw it.
-#[derive(Debug, Default)]
-struct Recorded {
-    method: String,
-    path: String,
-    /// Header names lower-cased, in order.
-    headers: Vec<(String, String)>,
-    body: String,
-}
+type Recorded = Request;
 
-impl Recorded {
-    fn header(&self, name: &str) -> Option<&str> {
-        self.headers
-            .iter()
-            .find(|(k, _)| k == name)
-            .map(|(_, v)| v.as_str())
-    }
-
-    fn json(&self) -> serde_json::Value {
-        serde_json::from_str(&self.body).expect("the request body is JSON")
-    }
+/// The request body as JSON.
+fn json(r: &Recorded) -> serde_json::Value {
+    serde_json::from_str(&r.body).expect("the request body is JSON")
 }
 
 struct Server {
@@ -72,25 +56,10 @@ struct Server {
 
 impl Server {
     fn start(behaviour: Behaviour) -> Server {
-        let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
-        let port = listener.local_addr().expect("local addr").port();
-        listener
-            .set_nonblocking(true)
-            .expect("nonblocking listener");
+        let (listener, port) = http::bind_loopback();
         let handle = thread::spawn(move || {
             let deadline = Instant::now() + ACCEPT_WINDOW;
-            let stream = loop {
-                match listener.accept() {
-                    Ok((s, _)) => break s,
-                    Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                        if Instant::now() >= deadline {
-                            return None;
-                        }
-                        thread::sleep(Duration::from_millis(5));
-                    }
-                    Err(_) => return None,
-                }
-            };
+            let stream = http::accept_until(&listener, deadline, SERVER_READ_TIMEOUT)?;
             serve(stream, behaviour)
         });
         Server { port, handle }
@@ -110,8 +79,6 @@ impl Server {
 }
 
 fn serve(mut stream: TcpStream, behaviour: Behaviour) -> Option<Recorded> {
-    stream.set_nonblocking(false).ok()?;
-    stream.set_read_timeout(Some(SERVER_READ_TIMEOUT)).ok()?;
     if let Behaviour::Raw(bytes) = behaviour {
         let mut buf = [0u8; 1024];
         let n = stream.read(&mut buf).ok()?;
@@ -122,81 +89,18 @@ fn serve(mut stream: TcpStream, behaviour: Behaviour) -> Option<Recorded> {
             ..Recorded::default()
         });
     }
-    let recorded = read_request(&mut stream)?;
+    let recorded = http::read_request(&mut stream)?;
     match behaviour {
         Behaviour::Reply {
             status,
             content_type,
             body,
-        } => {
-            let head = format!(
-                "HTTP/1.1 {status} {}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
-                reason(status),
-                body.len()
-            );
-            let _ = stream.write_all(head.as_bytes());
-            let _ = stream.write_all(body.as_bytes());
-            let _ = stream.flush();
-        }
+        } => http::write_reply(&mut stream, status, content_type, &body),
         Behaviour::Silent(hold) => thread::sleep(hold),
         Behaviour::Raw(_) => {}
     }
     let _ = stream.shutdown(Shutdown::Both);
     Some(recorded)
-}
-
-/// Read one HTTP/1.1 request with a `Content-Length` body.
-fn read_request(stream: &mut TcpStream) -> Option<Recorded> {
-    let mut buf = Vec::new();
-    let mut chunk = [0u8; 8192];
-    let head_end = loop {
-        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
-            break i;
-        }
-        let n = stream.read(&mut chunk).ok()?;
-        if n == 0 || buf.len() > MAX_REQUEST {
-            return None;
-        }
-        buf.extend_from_slice(&chunk[..n]);
-    };
-    let head = String::from_utf8_lossy(&buf[..head_end]).into_owned();
-    let mut lines = head.split("\r\n");
-    let mut request_line = lines.next()?.split(' ');
-    let method = request_line.next()?.to_string();
-    let path = request_line.next()?.to_string();
-    let headers: Vec<(String, String)> = lines
-        .filter_map(|l| l.split_once(':'))
-        .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_string()))
-        .collect();
-    let length: usize = headers
-        .iter()
-        .find(|(k, _)| k == "content-length")
-        .and_then(|(_, v)| v.parse().ok())
-        .unwrap_or(0)
-        .min(MAX_REQUEST);
-    let mut body = buf[head_end + 4..].to_vec();
-    while body.len() < length {
-        let n = stream.read(&mut chunk).ok()?;
-        if n == 0 {
-            return None;
-        }
-        body.extend_from_slice(&chunk[..n]);
-    }
-    Some(Recorded {
-        method,
-        path,
-        headers,
-        body: String::from_utf8_lossy(&body).into_owned(),
-    })
-}
-
-fn reason(status: u16) -> &'static str {
-    match status {
-        200 => "OK",
-        401 => "Unauthorized",
-        500 => "Internal Server Error",
-        _ => "Status",
-    }
 }
 
 fn data(name: &str) -> String {
@@ -270,19 +174,10 @@ const SECOND: Duration = Duration::from_secs(5);
 
 fn expected_plan() -> Vec<Step> {
     vec![
-        Step::Selector {
-            control: "direction_selector".into(),
-            position: "OFF".into(),
-        },
+        Step::selector("direction_selector", "OFF"),
         Step::Wait { seconds: 10.0 },
-        Step::SafetyCheck {
-            control: "zero_speed_lamp".into(),
-            condition: "standstill".into(),
-        },
-        Step::Selector {
-            control: "direction_selector".into(),
-            position: "REV".into(),
-        },
+        Step::safety_check("zero_speed_lamp", "standstill"),
+        Step::selector("direction_selector", "REV"),
     ]
 }
 
@@ -301,7 +196,7 @@ fn valid_reply_is_a_plan_and_the_request_is_well_formed() {
         got.header("user-agent")
             .is_some_and(|u| u.starts_with("panelshield/"))
     );
-    let body = got.json();
+    let body = json(&got);
     assert_eq!(body["model"], "test-model");
     assert_eq!(body["stream"], false);
     let messages = body["messages"].as_array().expect("messages");
@@ -385,7 +280,10 @@ fn unauthorized_is_an_http_error_with_the_servers_message() {
     let (result, p, got) = propose_once(reply(401, "error_401.json"), Some("wrong-key"), SECOND);
     assert_eq!(got.header("authorization"), Some("Bearer wrong-key"));
     match result {
-        Err(PlannerError::Http(m)) => {
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => {
             assert!(
                 m.starts_with("HTTP 401 Unauthorized from http://127.0.0.1:"),
                 "{m}"
@@ -403,7 +301,10 @@ fn unauthorized_is_an_http_error_with_the_servers_message() {
 fn server_error_is_an_http_error_with_a_truncated_body() {
     let (result, _, _) = propose_once(reply(500, "error_500.html"), None, SECOND);
     match result {
-        Err(PlannerError::Http(m)) => {
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => {
             assert!(m.starts_with("HTTP 500 Internal Server Error from"), "{m}");
             assert!(
                 m.contains("<title>500 Internal Server Error</title>"),
@@ -428,7 +329,10 @@ fn a_success_body_that_is_not_a_completion_is_an_http_error() {
         SECOND,
     );
     match result {
-        Err(PlannerError::Http(m)) => {
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => {
             assert!(m.contains("unexpected reply"), "{m}");
             assert!(m.contains("captive portal"), "{m}");
         }
@@ -443,7 +347,10 @@ fn a_silent_server_times_out() {
     let (result, p, got) = propose_once(Behaviour::Silent(Duration::from_secs(1)), None, timeout);
     let waited = p.last_latency().expect("latency");
     match result {
-        Err(PlannerError::Timeout { seconds }) => assert!((seconds - 0.3).abs() < 1e-9),
+        Err(PlannerError::Backend {
+            reason,
+            timed_out: true,
+        }) => assert!(reason.contains("no answer within 0.3 s"), "{reason}"),
         other => panic!("{other:?}"),
     }
     assert!(waited >= Duration::from_millis(250), "{waited:?}");
@@ -474,7 +381,10 @@ fn connection_refused_is_a_clear_http_error() {
         verified: true,
     };
     match p.propose(&req) {
-        Err(PlannerError::Http(m)) => {
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => {
             assert!(m.contains("connection refused"), "{m}");
             assert!(m.contains(&format!("127.0.0.1:{port}")), "{m}");
         }
@@ -492,10 +402,13 @@ fn tls_to_a_plain_server_fails_cleanly() {
         Some("k"),
         SECOND,
     );
-    let r = p.complete(&[panelshield_repair::openai::Message::user("hi")]);
+    let r = p.complete(&[panelshield_planner::openai::Message::user("hi")]);
     let got = server.finish();
     match r {
-        Err(PlannerError::Http(m)) => assert!(m.contains("https://127.0.0.1"), "{m}"),
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => assert!(m.contains("https://127.0.0.1"), "{m}"),
         other => panic!("{other:?}"),
     }
     // What arrived was a TLS record (0x16 handshake), not HTTP.
@@ -521,10 +434,7 @@ fn repair_request_carries_previous_plan_feedback_and_other_formats() {
     );
     let panel = panel();
     let z = panel.snapshot("running_fwd").expect("snapshot");
-    let prev = Plan::new(vec![Step::Selector {
-        control: "direction_selector".into(),
-        position: "REV".into(),
-    }]);
+    let prev = Plan::new(vec![Step::selector("direction_selector", "REV")]);
     let fb = Feedback::plain(
         FeedbackKind::Counterexample,
         "Step 1 `selector(direction_selector, REV)` violates R-DIR-OFF: direction must \
@@ -549,7 +459,7 @@ fn repair_request_carries_previous_plan_feedback_and_other_formats() {
     assert_eq!(plan.steps, expected_plan());
     let got = server.finish();
     assert_eq!(got.path, "/api/v1/chat/completions");
-    let body = got.json();
+    let body = json(&got);
     assert_eq!(body["model"], "llama3.1:8b");
     assert_eq!(
         body["response_format"],
@@ -573,27 +483,12 @@ struct Sequence {
 
 impl Sequence {
     fn start(behaviours: Vec<Behaviour>) -> Sequence {
-        let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
-        let port = listener.local_addr().expect("local addr").port();
-        listener
-            .set_nonblocking(true)
-            .expect("nonblocking listener");
+        let (listener, port) = http::bind_loopback();
         let handle = thread::spawn(move || {
             let mut got = Vec::new();
             for b in behaviours {
                 let deadline = Instant::now() + ACCEPT_WINDOW;
-                let stream = loop {
-                    match listener.accept() {
-                        Ok((s, _)) => break Some(s),
-                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                            if Instant::now() >= deadline {
-                                break None;
-                            }
-                            thread::sleep(Duration::from_millis(5));
-                        }
-                        Err(_) => break None,
-                    }
-                };
+                let stream = http::accept_until(&listener, deadline, SERVER_READ_TIMEOUT);
                 match stream.and_then(|s| serve(s, b)) {
                     Some(r) => got.push(r),
                     None => break,
@@ -658,9 +553,9 @@ fn a_rejected_response_format_falls_back_once_and_is_remembered() {
     assert_eq!(p.totals().prompt_tokens, 3 * 1873);
     let got = server.finish();
     assert_eq!(got.len(), 4);
-    assert_eq!(got[0].json()["response_format"]["type"], "json_schema");
+    assert_eq!(json(&got[0])["response_format"]["type"], "json_schema");
     for r in &got[1..] {
-        let f = &r.json()["response_format"];
+        let f = &json(r)["response_format"];
         assert_eq!(f["type"], "json_object", "{f}");
         assert_eq!(f["schema"], panelshield_ir::plan_json_schema(), "{f}");
         assert!(f.get("json_schema").is_none());
@@ -688,7 +583,10 @@ fn the_fallback_walks_the_forms_and_an_unrelated_error_does_not_switch() {
     // First call: json_schema rejected, json_object_schema rejected too
     // (one retry per call), so the call fails with the server's message.
     match p.propose(&request(&panel, z)) {
-        Err(PlannerError::Http(m)) => assert!(m.contains("400"), "{m}"),
+        Err(PlannerError::Backend {
+            reason: m,
+            timed_out: false,
+        }) => assert!(m.contains("400"), "{m}"),
         other => panic!("{other:?}"),
     }
     assert_eq!(p.response_format(), ResponseFormat::JsonObject);
@@ -696,11 +594,17 @@ fn the_fallback_walks_the_forms_and_an_unrelated_error_does_not_switch() {
     p.propose(&request(&panel, z)).expect("a plan");
     assert_eq!(p.response_format(), ResponseFormat::None);
     let got = server.finish();
-    assert!(got[3].json().get("response_format").is_none());
+    assert!(json(&got[3]).get("response_format").is_none());
 
     // A 500 that does not name the response format is an error, no switch.
     let (result, p, _) = propose_once(reply(500, "error_500.html"), None, SECOND);
-    assert!(matches!(result, Err(PlannerError::Http(_))));
+    assert!(matches!(
+        result,
+        Err(PlannerError::Backend {
+            timed_out: false,
+            ..
+        })
+    ));
     assert_eq!(p.response_format(), ResponseFormat::JsonSchema);
     assert_eq!(p.last_call().expect("stats").requests, 1);
 }

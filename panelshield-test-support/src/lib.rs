@@ -1,0 +1,20 @@
+//! Helpers the workspace's test suites share (not published):
+//!
+//! - [`scaled`]: property tests that run an exact fraction of
+//!   `PROPTEST_CASES` (the `proptest!` macro would replace any count by
+//!   the variable);
+//! - [`cli`]: running a command-line binary with arguments, optional
+//!   standard input and working directory, and capturing its output;
+//! - [`http`]: a minimal HTTP/1.1 server on 127.0.0.1 for client tests.
+//!
+//! ```
+//! use panelshield_test_support::scaled;
+//!
+//! assert!(scaled::scaled(1, 4, 3) >= 3);
+//! ```
+
+#![deny(missing_docs)]
+
+pub mod cli;
+pub mod http;
+pub mod scaled;
