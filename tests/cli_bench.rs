@@ -550,5 +550,21 @@ states = { dir = "OFF" }
     // Always FWD implies never OFF.
     assert!(has("implied", "R-NOT-OFF", "R-FWD"), "{v}");
     assert!(!has("implied", "R-FWD", "R-NOT-OFF"), "{v}");
+    // With the list capped at nothing the findings are still counted, and
+    // the text does not call the rule base clean.
+    let o = panelshield(&[
+        "lint",
+        "--panel",
+        path.to_str().unwrap(),
+        "--max-findings",
+        "0",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(!out.contains("clean"), "{out}");
+    assert!(
+        out.contains("none listed (--max-findings caps the list)"),
+        "{out}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

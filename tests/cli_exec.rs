@@ -166,6 +166,12 @@ fn bad_input_exits_2_with_a_located_message() {
     }
     let o = panelshield(&["exec", "--panel", "pms", "--session", "paper"]);
     assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(err.contains("runs on the vfd panel, not `pms`"), "{err}");
+    assert!(
+        !err.contains("cold_start"),
+        "blames a state never given: {err}"
+    );
     let o = panelshield(&["exec", "--panel", "vfd", "--instruction", "make coffee"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -411,4 +417,21 @@ fn version_names_the_source_revision() {
         out.contains("(git ") || out.contains("(source revision unknown)"),
         "{out}"
     );
+}
+
+/// The shipped example inputs work as `examples/data/README.md` says.
+#[test]
+fn the_example_inputs_verify_as_documented() {
+    let data = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/data/");
+    let snap = format!("{data}vfd_running_forward.json");
+    for (plan, code) in [
+        ("vfd_coasting_power_off.json", 1),
+        ("vfd_stop_and_power_off.json", 0),
+    ] {
+        let plan = format!("{data}{plan}");
+        let o = panelshield(&[
+            "verify", "--panel", "vfd", "--plan", &plan, "--state", &snap,
+        ]);
+        assert_eq!(o.status.code(), Some(code), "{plan}: {}", text(&o.stdout));
+    }
 }

@@ -281,7 +281,9 @@ fn dot_draws_the_tables_and_the_product() {
 fn dot_with_format_json_is_a_usage_error() {
     let o = panelshield(&["--format", "json", "fsm", "dot", "--panel", "vfd"], None);
     assert_eq!(o.status.code(), Some(2));
-    assert!(o.stdout.is_empty(), "printed DOT anyway");
+    // Not DOT: the error as JSON (and on stderr).
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("a JSON error, not DOT");
+    assert_eq!(v["error"]["exit_code"], 2);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--format json"), "{err}");
 }

@@ -605,3 +605,47 @@ fn a_closed_stdout_ends_quietly_not_in_a_panic() {
         assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");
     }
 }
+
+/// With `--format json` an error is one JSON object on stdout (kind,
+/// message, exit code 2) as well as the message on stderr, for bad input
+/// and for bad usage alike.
+#[test]
+fn json_errors_are_json_objects_on_stdout() {
+    for (args, want) in [
+        (
+            vec![
+                "--format",
+                "json",
+                "verify",
+                "--panel",
+                "vfd",
+                "--plan",
+                "/no/such/plan.json",
+            ],
+            "/no/such/plan.json",
+        ),
+        (
+            vec![
+                "--format", "json", "verify", "--panel", "toaster", "--plan", "-",
+            ],
+            "toaster",
+        ),
+        (
+            vec!["--format=json", "verify", "--no-such-flag"],
+            "--no-such-flag",
+        ),
+        (
+            vec!["--format", "json", "fsm", "dot", "--panel", "vfd"],
+            "--format json",
+        ),
+    ] {
+        let o = panelshield(&args, Some("{\"steps\": []}"));
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout)
+            .unwrap_or_else(|e| panic!("{args:?}: stdout is not JSON ({e}): {}", text(&o.stdout)));
+        assert_eq!(v["error"]["exit_code"], 2, "{v}");
+        let msg = v["error"]["message"].as_str().unwrap();
+        assert!(msg.contains(want), "{args:?}: {msg}");
+        assert!(!o.stderr.is_empty(), "{args:?}");
+    }
+}

@@ -215,3 +215,53 @@ fn plan_and_state_cannot_both_be_stdin() {
         );
     }
 }
+
+/// The run's JSON is typed: booleans, numbers (units once, under `units`),
+/// enumeration names and `{lo, hi}` intervals; `state` is the snapshot's
+/// bare name and the reason a default was chosen is `state_note`.
+#[test]
+fn run_json_values_are_typed_and_the_state_is_a_name() {
+    let plan =
+        r#"{"steps": [{"primitive": "mode_switch", "control": "main_switch", "mode": "ON"}]}"#;
+    let o = panelshield(
+        &["--format", "json", "run", "--panel", "vfd", "--plan", "-"],
+        Some(plan),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["state"], "cold_start");
+    assert!(
+        v["state_note"]
+            .as_str()
+            .unwrap()
+            .contains("default snapshot"),
+        "{v}"
+    );
+    assert_eq!(v["units"]["speed_ref"], "Hz");
+    let s0 = &v["states"][0]["values"];
+    assert_eq!(s0["main_power"], false);
+    assert_eq!(s0["direction"], "REV");
+    // A reading at confidence: the tolerance band, as an interval.
+    assert!(
+        s0["speed_ref"]["lo"].is_number() && s0["speed_ref"]["hi"].is_number(),
+        "{s0}"
+    );
+    assert_eq!(v["states"][1]["values"]["main_power"], true);
+    let o = panelshield(
+        &[
+            "--format",
+            "json",
+            "run",
+            "--panel",
+            "vfd",
+            "--plan",
+            "-",
+            "--state",
+            "ready_local",
+        ],
+        Some(plan),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["state"], "ready_local");
+    assert!(v["state_note"].is_null(), "{v}");
+}

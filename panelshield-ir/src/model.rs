@@ -154,6 +154,23 @@ impl Variable {
         }
     }
 
+    /// A value of this variable as typed JSON: `null` when unknown, a
+    /// boolean, the enumeration value's name, a number when exact, and
+    /// `{"lo": …, "hi": …}` for an interval (the unit is the variable's).
+    pub fn value_json(&self, v: Value) -> serde_json::Value {
+        match (v, &self.ty) {
+            (Value::Bool(b), _) => serde_json::Value::Bool(b),
+            (Value::Enum(i), VarType::Enum { values }) => values
+                .get(usize::from(i))
+                .map_or(serde_json::Value::Null, |n| {
+                    serde_json::Value::String(n.clone())
+                }),
+            (Value::Num { lo, hi }, _) if lo == hi => serde_json::json!(lo),
+            (Value::Num { lo, hi }, _) => serde_json::json!({ "lo": lo, "hi": hi }),
+            _ => serde_json::Value::Null,
+        }
+    }
+
     /// Index of an enumeration value.
     pub fn value_index(&self, name: &str) -> Option<u16> {
         match &self.ty {

@@ -45,7 +45,8 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
             outln!(
                 "The initial plan (as an LLM that skipped clause VFD-M-4.2 writes it) is verified first.\n"
             );
-            out!("{}", super::repair::render(&out, case_study::SNAPSHOT));
+            let state = super::StateChoice::named(case_study::SNAPSHOT.into());
+            out!("{}", super::repair::render(&out, &state));
         }
     }
     Ok(if out.is_safe() {

@@ -139,7 +139,11 @@ fn show_outcome(o: &ExecOutcome) -> String {
 }
 
 /// The shield's verdict on a given plan, from the declared start state.
-fn given_plan_human(out: &mut String, state: &str, rep: &panelshield_repair::shield::Report) {
+fn given_plan_human(
+    out: &mut String,
+    state: &super::StateChoice,
+    rep: &panelshield_repair::shield::Report,
+) {
     if rep.safe {
         let _ = writeln!(out, "given plan: safe from {state} (verified as given)");
         return;
@@ -262,17 +266,18 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         (None, Some("paper")) => Some("cold_start"),
         (s, _) => s,
     };
+    // The session's panel is checked before its default state is looked
+    // up, so the message names what was given (`--panel`), not a state the
+    // session chose.
+    if args.session.as_deref() == Some("paper") && panel.name() != "vfd" {
+        return Err(CliError(format!(
+            "--session paper runs on the vfd panel, not `{}`",
+            panel.name()
+        )));
+    }
     let (state_name, snap) = load_snapshot(&panel, state)?;
     let tasks: Vec<SessionTask> = match args.session.as_deref() {
-        Some("paper") => {
-            if panel.name() != "vfd" {
-                return Err(CliError(format!(
-                    "--session paper runs on the vfd panel, not `{}`",
-                    panel.name()
-                )));
-            }
-            exec_bench::paper_session()
-        }
+        Some("paper") => exec_bench::paper_session(),
         Some(other) => {
             return Err(CliError(format!(
                 "--session `{other}`: the built-in session is `paper`"
@@ -328,7 +333,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         match format {
             Format::Json => print_json(&serde_json::json!({
                 "panel": panel.name(),
-                "state": state_name,
+                "state": state_name, "state_note": state_name.note,
                 "given_plan": { "safe": false, "violations": rep.violations },
                 "refused": "the given plan is unsafe and --no-repair forbids repairing it",
                 "ok": false,
@@ -374,7 +379,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     match format {
         Format::Json => print_json(&serde_json::json!({
             "panel": panel.name(),
-            "device": { "kind": "twin", "seed": seed, "state": state_name,
+            "device": { "kind": "twin", "seed": seed, "state": state_name, "state_note": state_name.note,
                         "events": events, "perception": params, "stats": dev.stats },
             "gate": config,
             "given_plan": given.as_ref().map(|(plan, rep)| serde_json::json!({

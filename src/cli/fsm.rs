@@ -96,7 +96,7 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
                 .collect();
             print_json(&json!({
                 "panel": panel.name(),
-                "state": state_name,
+                "state": state_name, "state_note": state_name.note,
                 "ambiguous": ambiguous,
                 "steps": run.len(),
                 "legal": violations.is_empty(),
@@ -170,7 +170,7 @@ fn check_text(
     panel: &Panel,
     fsm: &Automaton,
     run: &Run,
-    state_name: &str,
+    state_name: &super::StateChoice,
     violations: &[Violation<'_>],
 ) -> String {
     use std::fmt::Write;

@@ -70,8 +70,14 @@ pub fn render(r: &LintReport) -> String {
             " (bounded)"
         }
     );
-    if r.findings.is_empty() {
+    let omitted: usize = r.omitted.iter().map(|(_, n)| n).sum();
+    if r.findings.is_empty() && omitted == 0 {
         let _ = writeln!(s, "clean: no finding");
+    } else if r.findings.is_empty() {
+        let _ = writeln!(
+            s,
+            "{omitted} finding(s), none listed (--max-findings caps the list):"
+        );
     } else {
         let _ = writeln!(s, "{} finding(s):", r.findings.len());
         for f in &r.findings {

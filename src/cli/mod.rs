@@ -159,10 +159,13 @@ pub fn state_is_path(arg: &str) -> bool {
 /// spec names as its `default_snapshot`. Returns the name it was taken
 /// from, with why when it was not chosen explicitly (printed by every
 /// command, so the choice is visible).
+///
+/// The choice's `Display` is the name with its note (for people); as JSON
+/// it is the bare name, the note goes in a field of its own.
 pub fn load_snapshot(
     panel: &panelshield_ir::Panel,
     state: Option<&str>,
-) -> Result<(String, panelshield_ir::Snapshot), CliError> {
+) -> Result<(StateChoice, panelshield_ir::Snapshot), CliError> {
     let names = || {
         let n: Vec<&str> = panel.snapshots.iter().map(|(n, _)| n.as_str()).collect();
         if n.is_empty() {
@@ -176,9 +179,13 @@ pub fn load_snapshot(
             .default_snapshot()
             .map(|(n, s)| {
                 (
-                    format!(
-                        "{n} (the panel's default snapshot, `default_snapshot` in its spec; pass --state to choose)"
-                    ),
+                    StateChoice {
+                        name: n.to_string(),
+                        note: Some(
+                            "the panel's default snapshot, `default_snapshot` in its spec; pass --state to choose"
+                                .into(),
+                        ),
+                    },
                     s.clone(),
                 )
             })
@@ -193,7 +200,7 @@ pub fn load_snapshot(
             let text = read_input(arg)?;
             let s = panelshield_ir::Snapshot::from_json(&text)
                 .map_err(|e| CliError(format!("{}: snapshot JSON, {e}", escape(arg))))?;
-            Ok((escape(arg).into_owned(), s))
+            Ok((StateChoice::named(escape(arg).into_owned()), s))
         }
         Some(name) => {
             let Some(s) = panel.snapshot(name) else {
@@ -210,7 +217,7 @@ pub fn load_snapshot(
                     "warning: --state `{name}` is the panel's snapshot `{name}`; a file `{name}` exists too and is not read (write ./{name} to read the file)"
                 );
             }
-            Ok((name.to_string(), s.clone()))
+            Ok((StateChoice::named(name.to_string()), s.clone()))
         }
     }
 }
@@ -241,11 +248,43 @@ pub struct Loaded {
     /// The plan.
     pub plan: panelshield_ir::Plan,
     /// The snapshot's name (or file), as printed by every command.
-    pub state_name: String,
+    pub state_name: StateChoice,
     /// The initial symbolic state, Abs of the snapshot.
     pub s0: Vec<panelshield_ir::Value>,
     /// The snapshot's ambiguous observations.
     pub ambiguous: Vec<panelshield_ir::Ambiguity>,
+}
+
+/// Which snapshot a command starts from: its name (or the file's path,
+/// escaped) and, when the command chose it, why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StateChoice {
+    /// The snapshot's name or file.
+    pub name: String,
+    /// Why this one, when the user did not name it.
+    pub note: Option<String>,
+}
+
+impl StateChoice {
+    /// A snapshot the user named.
+    pub fn named(name: String) -> StateChoice {
+        StateChoice { name, note: None }
+    }
+}
+
+impl fmt::Display for StateChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.note {
+            Some(n) => write!(f, "{} ({n})", self.name),
+            None => f.write_str(&self.name),
+        }
+    }
+}
+
+impl serde::Serialize for StateChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name)
+    }
 }
 
 impl PlanInput {
@@ -350,6 +389,20 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
+            if e.use_stderr() {
+                // Usage errors too are one JSON object on stdout when JSON
+                // was asked for (the arguments did not parse, so look for
+                // the option itself).
+                let args: Vec<String> = std::env::args().collect();
+                let json = args
+                    .windows(2)
+                    .any(|w| w[0] == "--format" && w[1] == "json")
+                    || args.iter().any(|a| a == "--format=json");
+                if json {
+                    let _ = e.print();
+                    return json_error(&e.kind().to_string(), &e.to_string());
+                }
+            }
             let _ = e.print();
             return if e.use_stderr() {
                 ExitCode::from(2)
@@ -380,7 +433,24 @@ pub fn main() -> ExitCode {
             // input, and no input may forge or reorder a line of it.
             let lines: Vec<_> = e.0.lines().map(escape).collect();
             eprintln!("error: {}", lines.join("\n"));
+            if cli.format == FormatArg::Json {
+                return json_error("bad_input", &e.0);
+            }
             ExitCode::from(2)
         }
     }
+}
+
+/// Exit 2 with the error as one JSON object on stdout (`--format json`):
+/// `{"error": {"kind", "message", "exit_code": 2}}`. The message is the
+/// same text as on stderr (it names the argument, file, line and column
+/// where the input has them).
+fn json_error(kind: &str, message: &str) -> ExitCode {
+    let doc = serde_json::json!({
+        "error": { "kind": kind, "message": message.trim_end(), "exit_code": 2 }
+    });
+    if let Ok(text) = serde_json::to_string_pretty(&doc) {
+        write_stdout(format_args!("{text}\n"));
+    }
+    ExitCode::from(2)
 }

@@ -142,7 +142,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 }
 
 /// Each iteration's plan, Ω and edit, then the verdict.
-pub fn render(out: &Outcome, state: &str) -> String {
+pub fn render(out: &Outcome, state: &super::StateChoice) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,

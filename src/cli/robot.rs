@@ -355,7 +355,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
         print_json(&json!({
             "panel": panel.name(),
             "model": model.name(),
-            "state": state_name,
+            "state": state_name, "state_note": state_name.note,
             "ambiguous": ambiguous,
             "safe": report.safe,
             "reachable": reachable,

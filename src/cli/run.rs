@@ -1,6 +1,6 @@
 //! `panelshield run`: print the run R = ⟨s0, η1, s1, …⟩ of a plan.
 
-use panelshield_ir::{Panel, Run, Value};
+use panelshield_ir::{Panel, Run};
 use serde_json::json;
 
 use super::{CliError, Format, Loaded, PlanInput, Status, print_json};
@@ -36,7 +36,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 pub fn run_json(
     panel: &Panel,
     run: &Run,
-    state_name: &str,
+    state_name: &super::StateChoice,
     ambiguous: &[panelshield_ir::Ambiguity],
 ) -> serde_json::Value {
     let states: Vec<serde_json::Value> = (0..run.num_states())
@@ -46,13 +46,7 @@ pub fn run_json(
                 .vars()
                 .iter()
                 .zip(run.state(i))
-                .map(|(v, &x)| {
-                    let j = match x {
-                        Value::Unknown => serde_json::Value::Null,
-                        _ => json!(v.show(x)),
-                    };
-                    (v.name.clone(), j)
-                })
+                .map(|(v, &x)| (v.name.clone(), v.value_json(x)))
                 .collect();
             json!({
                 "index": i,
@@ -61,10 +55,22 @@ pub fn run_json(
             })
         })
         .collect();
+    // Units of the numeric variables, once (the values are bare numbers).
+    let units: serde_json::Map<String, serde_json::Value> = panel
+        .model
+        .vars()
+        .iter()
+        .filter_map(|v| match &v.ty {
+            panelshield_ir::VarType::Number { unit, .. } => Some((v.name.clone(), json!(unit))),
+            _ => None,
+        })
+        .collect();
     json!({
         "panel": panel.name(),
         "state": state_name,
+        "state_note": state_name.note,
         "ambiguous": ambiguous,
+        "units": units,
         "states": states,
     })
 }
@@ -74,7 +80,7 @@ pub fn run_json(
 pub fn run_text(
     panel: &Panel,
     run: &Run,
-    state_name: &str,
+    state_name: &super::StateChoice,
     ambiguous: &[panelshield_ir::Ambiguity],
 ) -> String {
     use std::fmt::Write;

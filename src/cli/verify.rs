@@ -59,7 +59,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             "safe": report.safe,
             "panel": shield.panel().name(),
             "spec_hash": shield.panel().source_hash(),
-            "state": state_name,
+            "state": state_name, "state_note": state_name.note,
             "steps": plan.len(),
             "checked": {
                 "ltl_rules": checks.ltl_rules,
@@ -144,7 +144,7 @@ impl Checks {
 pub fn render(
     panel: &Panel,
     plan: &Plan,
-    state: &str,
+    state: &super::StateChoice,
     report: &Report,
     omega: Option<&Counterexample>,
     checks: &Checks,
@@ -155,7 +155,7 @@ pub fn render(
         "plan of {} steps on panel {} from {}",
         plan.len(),
         panel.name(),
-        escape(state)
+        state
     );
     let first = report.earliest().map(|v| v.idx);
     if first == Some(0) {
