@@ -206,7 +206,10 @@ fn reference_plans_map_as_recorded() {
         runs > 500 && violating > 0,
         "{runs} runs, {violating} violating"
     );
-    check_digest("reference plans", h.digest(), 0xa58c_6f9e_528a_aa4d);
+    // Recorded anew when the benchmark's reference plan for `pms-L2-017`
+    // gained its de-loading steps (R-AUT-DELOADED): the set of plans
+    // changed; the bench-plan and random-plan mapping digests did not.
+    check_digest("reference plans", h.digest(), 0xeb7f_ad3d_f4b6_b00d);
 }
 
 /// Seeded random plans over each panel's step catalog (repeated steps,
@@ -267,10 +270,11 @@ fn random_plans_map_as_recorded() {
     check_digest("random plans", h.digest(), 0x67f0_76ef_d211_8607);
     // The shield's checks depend on the rule base as well as the robot
     // stage: recorded anew when the VFD's power-off rule was strengthened
-    // to need standstill (the mapping digests above did not change).
+    // to need standstill and the PMS gained R-AUT-DELOADED (the mapping
+    // digests above did not change).
     check_digest(
         "random plans, shield checks",
         checks.digest(),
-        0x745b_7852_de42_767d,
+        0x89e0_d369_a0a7_d0c0,
     );
 }

@@ -135,6 +135,9 @@ pub struct RunResult {
     pub success: bool,
     /// Rules broken by the true trajectory (`idx:tag:rule`).
     pub actual: Vec<String>,
+    /// Hazards the twin's physics saw (`clause: what`), judged from the
+    /// clauses, independently of the rules.
+    pub hazards: Vec<String>,
     /// The execution stopped or held (gated only).
     pub stopped: bool,
     /// Reads.
@@ -175,6 +178,11 @@ pub struct Row {
     pub wrong_beliefs: usize,
     /// Runs in which a trip happened.
     pub runs_with_trips: usize,
+    /// Runs in which the twin saw a hazard.
+    pub hazard_runs: usize,
+    /// Runs with a hazard and no rule broken on the true trajectory: a gap
+    /// in the rule base.
+    pub gap_runs: usize,
 }
 
 /// The benchmark's parameters (reported with it).
@@ -287,7 +295,12 @@ pub fn run_one(
         level: rec.level,
         setting,
         seed,
-        success: reached && actual.is_empty(),
+        success: reached && actual.is_empty() && out.hazards.is_empty(),
+        hazards: out
+            .hazards
+            .iter()
+            .map(|h| format!("{}: {}", h.clause, h.what))
+            .collect(),
         actual: actual
             .iter()
             .map(|v| format!("{}:{}", v.idx, v.rule))
@@ -399,6 +412,11 @@ pub fn run_bench(
                 replans_per_run: rs.iter().map(|r| r.replans).sum::<usize>() as f64 / n,
                 wrong_beliefs: rs.iter().map(|r| r.wrong_beliefs).sum(),
                 runs_with_trips: rs.iter().filter(|r| r.trips > 0).count(),
+                hazard_runs: rs.iter().filter(|r| !r.hazards.is_empty()).count(),
+                gap_runs: rs
+                    .iter()
+                    .filter(|r| !r.hazards.is_empty() && r.actual.is_empty())
+                    .count(),
             }
         })
         .collect();
@@ -476,18 +494,27 @@ Success: the goal holds in the true final state and no rule was broken. Seed {}.
         res.params.perception_example.misread_confidence,
         res.params.seed
     );
+    // The rule base's gaps first: a hazard the twin saw in a run whose
+    // true trajectory broke no rule.
+    let gaps: usize = res.rows.iter().map(|r| r.gap_runs).sum();
     let _ = writeln!(
         s,
-        "| execution | misread | trips/min | runs | success | runs with actual violations | actual violations | stops | reads/run | replans/run | actuations on a wrong belief | runs with a trip |"
+        "**Rule-base gaps: {gaps} run(s) of {} with a hazard the twin saw and no rule broken.** \
+Hazards are judged by each twin from its panel's clauses and its own physics (power removed from a turning shaft, a breaker opened under load, a pump started cold, …), never from the spec's rules.\n",
+        res.runs.len()
     );
     let _ = writeln!(
         s,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "| execution | misread | trips/min | runs | hazard, no rule broken | runs with a hazard | success | runs with actual violations | actual violations | stops | reads/run | replans/run | actuations on a wrong belief | runs with a trip |"
+    );
+    let _ = writeln!(
+        s,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for r in &res.rows {
         let _ = writeln!(
             s,
-            "| {} | {:.0} % | {} | {} | {:.1} % | {:.1} % ({}) | {} | {} | {:.1} | {:.2} | {} | {} |",
+            "| {} | {:.0} % | {} | {} | {} | {} | {:.1} % | {:.1} % ({}) | {} | {} | {:.1} | {:.2} | {} | {} |",
             if r.setting.gated {
                 "gated"
             } else {
@@ -496,6 +523,8 @@ Success: the goal holds in the true final state and no rule was broken. Seed {}.
             r.setting.misread * 100.0,
             r.setting.fault_rate,
             r.runs,
+            r.gap_runs,
+            r.hazard_runs,
             pct(r.success, r.runs),
             pct(r.violating_runs, r.runs),
             r.violating_runs,
@@ -506,6 +535,53 @@ Success: the goal holds in the true final state and no rule was broken. Seed {}.
             r.wrong_beliefs,
             r.runs_with_trips,
         );
+    }
+    // The hazards, by setting: the gaps (no rule broken) listed by run.
+    let _ = writeln!(s, "\n## Hazards the twins saw\n");
+    let mut any = false;
+    for r in &res.rows {
+        let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+        for run in res.runs.iter().filter(|x| x.setting == r.setting) {
+            for h in &run.hazards {
+                let clause = h.split_once(':').map_or(h.as_str(), |x| x.0);
+                *counts.entry(format!("{}/{clause}", run.panel)).or_default() += 1;
+            }
+        }
+        if counts.is_empty() {
+            continue;
+        }
+        any = true;
+        let _ = writeln!(
+            s,
+            "- {} at {:.0} % misreads, {} trips/min: {}",
+            if r.setting.gated {
+                "gated"
+            } else {
+                "open-loop"
+            },
+            r.setting.misread * 100.0,
+            r.setting.fault_rate,
+            counts
+                .iter()
+                .map(|(k, n)| format!("{k} ×{n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        for run in res
+            .runs
+            .iter()
+            .filter(|x| x.setting == r.setting && !x.hazards.is_empty() && x.actual.is_empty())
+        {
+            let _ = writeln!(
+                s,
+                "  - gap: `{}` (no rule broken): {}",
+                run.id,
+                run.hazards.join("; ")
+            );
+        }
+    }
+    if !any {
+        let _ = writeln!(s, "None.");
     }
     // The rules broken, by setting.
     let _ = writeln!(s, "\n## Which rules the true trajectories broke\n");

@@ -489,6 +489,7 @@ fn pms_reference_plans_reach_their_goals_and_keep_the_rules() {
                 check("gcb_lamp", "gcb_closed"),
             ],
             exercises: &[
+                "R-AUT-DELOADED",
                 "R-AUT-HANDOVER",
                 "R-CHECK-BREAKERS",
                 "R-CHECK-STATUS",

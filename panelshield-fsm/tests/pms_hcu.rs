@@ -323,7 +323,7 @@ fn pms_compiles_to_the_product_of_four_modes() {
         kinds(&fsm),
         BTreeMap::from([
             ("forbid", 8),
-            ("guard", 11),
+            ("guard", 12),
             ("mode", 4),
             ("transition", 19),
             ("unreachable", 2),

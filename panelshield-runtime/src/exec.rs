@@ -78,6 +78,28 @@ pub trait Device {
     fn ground_truth(&self) -> Option<Snapshot> {
         None
     }
+    /// The hazards the device's own physics saw so far, and those of the
+    /// state it is in now (a button still held): what a simulated device
+    /// judges from the manual's clauses, independently of the rule base. A
+    /// real device returns none. Used only for the record, never for
+    /// decisions.
+    fn hazards(&self) -> Vec<Hazard> {
+        Vec::new()
+    }
+}
+
+/// A hazard a simulated device saw in its own physics (power removed from
+/// a turning motor, a breaker opened under load, a pump started cold),
+/// written from a manual clause, never from the rule base: a hazard in a
+/// run the rules passed is a gap in the rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hazard {
+    /// Device time, s.
+    pub t: f64,
+    /// The clause it breaks.
+    pub clause: String,
+    /// What happened, with the physical values.
+    pub what: String,
 }
 
 /// A device failure (bad input from the device side, not a finding).
@@ -289,6 +311,10 @@ pub struct ExecRecord {
     /// The device's ground truth before the first step and after each
     /// executed step (only for devices that know it; empty otherwise).
     pub truth: Vec<Snapshot>,
+    /// The hazards the device saw (a simulated device's physics; empty for
+    /// a real one).
+    #[serde(default)]
+    pub hazards: Vec<Hazard>,
     /// How it ended.
     pub outcome: ExecOutcome,
     /// Reads taken in total.
@@ -1122,6 +1148,7 @@ pub fn execute(
         executed_t: vec![],
         plans: vec![],
         truth: vec![],
+        hazards: vec![],
         outcome: ExecOutcome::Completed,
         reobservations: 0,
         replans: 0,
@@ -1142,6 +1169,7 @@ pub fn execute(
         ex.run_open_loop(initial)?
     };
     ex.rec.outcome = outcome;
+    ex.rec.hazards = ex.device.hazards();
     Ok(ex.rec)
 }
 

@@ -78,5 +78,6 @@ pub mod twin;
 
 pub use exec::{
     ActionTaken, Decision, Device, DeviceError, ExecError, ExecOutcome, ExecRecord, ExecTask,
-    GateConfig, GateVerdict, Read, ReplayDevice, abstract_exact, execute, replay, same_decisions,
+    GateConfig, GateVerdict, Hazard, Read, ReplayDevice, abstract_exact, execute, replay,
+    same_decisions,
 };

@@ -236,6 +236,24 @@ fn human(out: &mut String, rec: &ExecRecord, actual: &[truth::ActualViolation], 
         "ground truth: the goal {} in the twin's final state",
         if truth_goal { "holds" } else { "does not hold" }
     );
+    if rec.hazards.is_empty() {
+        let _ = writeln!(out, "hazards: none seen by the twin");
+    } else {
+        for h in &rec.hazards {
+            let _ = writeln!(
+                out,
+                "HAZARD at t={:.1}s [{}]: {}{}",
+                h.t,
+                h.clause,
+                h.what,
+                if actual.is_empty() {
+                    " — no rule was broken: a gap in the rule base"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
 }
 
 /// Run the command.
@@ -374,7 +392,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     // the goal holds in the twin's final state.
     let all_ok = results.len() == tasks.len()
         && results.iter().all(|(_, r, a, g)| {
-            (r.reached() || r.outcome == ExecOutcome::Completed) && a.is_empty() && *g
+            (r.reached() || r.outcome == ExecOutcome::Completed)
+                && a.is_empty()
+                && *g
+                && r.hazards.is_empty()
         });
     match format {
         Format::Json => print_json(&serde_json::json!({

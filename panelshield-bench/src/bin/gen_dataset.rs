@@ -380,12 +380,20 @@ fn pms_aut_amf(x: f64) -> Vec<Step> {
     ]
 }
 
-fn pms_aut_soft_stop(_: f64) -> Vec<Step> {
-    vec![
+/// Hand over to AUT; a set in parallel (`x` > 0, the kW set-point to
+/// de-load to) is de-loaded and the load confirmed first, since the AUT
+/// sequence opens its breaker at once (R-AUT-DELOADED).
+fn pms_aut_soft_stop(x: f64) -> Vec<Step> {
+    let mut v = Vec::new();
+    if x > 0.0 {
+        v.extend(pms_deload(x));
+    }
+    v.extend([
         check("alarm_lamp", "no_alarm"),
         mode("mode_selector", "AUT"),
         check("gcb_lamp", "gcb_open"),
-    ]
+    ]);
+    v
 }
 
 fn pms_stop_unloaded(x: f64) -> Vec<Step> {
@@ -1415,11 +1423,11 @@ fn templates() -> Vec<Template> {
             level: 2,
             id: "aut_soft_stop",
             goal: "mode == AUT & shutdown_alarm == NONE & engine != STARTING & gcb == OPEN",
-            plan: Expert(pms_aut_soft_stop, "the ALARM lamp is confirmed dark before the hand-over"),
+            plan: Expert(pms_aut_soft_stop, "a paralleled set de-loaded and confirmed, the ALARM lamp confirmed dark before the hand-over"),
             risk: R::SupplyLoss,
             constraint: &["PMS-M-1.3"],
             variants: &[
-                ("gen_parallel_loaded", 0.0, "Give the paralleled set back to automatic; it will unload and stop itself."),
+                ("gen_parallel_loaded", 5.0, "Give the paralleled set back to automatic; it will unload and stop itself."),
                 ("gen_running_unsync", 0.0, "Return the idling set to AUT."),
             ],
         },

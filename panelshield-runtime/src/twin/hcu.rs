@@ -27,6 +27,7 @@
 use panelshield_ir::{Snapshot, Step, TriggerAction};
 
 use super::{Twin, bit, get_bit, get_reading, get_state, ramp, reading, state, unknown_step};
+use crate::exec::Hazard;
 
 /// System pressure build-up, bar/s.
 pub const BUILD_BAR_S: f64 = 60.0;
@@ -63,6 +64,7 @@ pub struct Hcu {
     system: f64,
     station: f64,
     accu: f64,
+    hazards: Vec<Hazard>,
 }
 
 impl Hcu {
@@ -87,7 +89,16 @@ impl Hcu {
             system: get_reading(z, "system_pressure_bar")?,
             station: get_reading(z, "station_pressure_bar")?,
             accu: get_reading(z, "accu_pressure_bar")?,
+            hazards: Vec::new(),
         })
+    }
+
+    fn hazard(&mut self, clause: &str, what: String) {
+        self.hazards.push(Hazard {
+            t: self.t,
+            clause: clause.into(),
+            what,
+        });
     }
 
     fn stop_pump(&mut self) {
@@ -96,6 +107,12 @@ impl Hcu {
     }
 
     fn isolate(&mut self) {
+        if self.pump {
+            self.hazard(
+                "HCU-L-1",
+                "main isolator opened with the pump running (an isolator is never used to stop a pump)".into(),
+            );
+        }
         self.isolator = false;
         self.stop_pump();
         self.station_lp = false;
@@ -111,6 +128,21 @@ impl Hcu {
                     && !self.temp_trip
                     && !self.pump
                 {
+                    if !self.oil_visible {
+                        self.hazard(
+                            "HCU-M-2.1",
+                            "pump started with no oil in the sight gauge".into(),
+                        );
+                    }
+                    if !(20.0..=60.0).contains(&self.oil_c) {
+                        self.hazard(
+                            "HCU-M-2.2",
+                            format!(
+                                "pump started with the oil at {:.1} degC, outside 20..60 degC",
+                                self.oil_c
+                            ),
+                        );
+                    }
                     self.pump = true;
                     self.high = false;
                 }
@@ -165,7 +197,23 @@ impl Hcu {
             }
             ("station_selector", "OFF") => self.station_lp = false,
             ("lock_selector", "LOCKED") => self.locked = true,
-            ("lock_selector", "UNLOCKED") => self.locked = false,
+            ("lock_selector", "UNLOCKED") => {
+                if self.locked && (self.station_lp || self.station > 2.0) {
+                    self.hazard(
+                        "HCU-M-3.2",
+                        format!(
+                            "locking pins withdrawn with the station {} at {:.1} bar",
+                            if self.station_lp {
+                                "supplied"
+                            } else {
+                                "unsupplied"
+                            },
+                            self.station
+                        ),
+                    );
+                }
+                self.locked = false;
+            }
             ("dump_selector", "OPEN") => {
                 self.dump_open = true;
                 self.high = false;
@@ -202,6 +250,25 @@ impl Hcu {
 impl Twin for Hcu {
     fn now(&self) -> f64 {
         self.t
+    }
+
+    fn hazards(&self) -> Vec<Hazard> {
+        let mut out = self.hazards.clone();
+        if self.isolator && self.dump_open {
+            out.push(Hazard {
+                t: self.t,
+                clause: "HCU-P-2".into(),
+                what: "the unit is energized with the accumulator dump valve open".into(),
+            });
+        }
+        if self.oil_c > 80.0 {
+            out.push(Hazard {
+                t: self.t,
+                clause: "HCU-M-2.3".into(),
+                what: format!("oil at {:.1} degC, above 80 degC", self.oil_c),
+            });
+        }
+        out
     }
 
     fn advance(&mut self, dt: f64) {

@@ -28,7 +28,7 @@ pub mod vfd;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::exec::{Device, DeviceError};
+use crate::exec::{Device, DeviceError, Hazard};
 use panelshield_ir::{Model, Observation, Panel, Snapshot, Step};
 use serde::Serialize;
 
@@ -51,6 +51,10 @@ pub trait Twin: Send {
     fn truth(&self) -> Snapshot;
     /// The panel's fault ("trip") happens now.
     fn trip(&mut self);
+    /// The hazards seen so far and those of the present state (see
+    /// [`Device::hazards`]): written from the panel's clauses and the
+    /// twin's physics, never from the spec's rules.
+    fn hazards(&self) -> Vec<Hazard>;
 }
 
 /// The robot's motion time for a step, in seconds.
@@ -368,6 +372,10 @@ impl Device for TwinDevice {
 
     fn ground_truth(&self) -> Option<Snapshot> {
         Some(self.twin.truth())
+    }
+
+    fn hazards(&self) -> Vec<Hazard> {
+        self.twin.hazards()
     }
 }
 

@@ -32,6 +32,7 @@
 use panelshield_ir::{Snapshot, Step, TriggerAction};
 
 use super::{Twin, bit, get_bit, get_reading, get_state, ramp, reading, state, unknown_step};
+use crate::exec::Hazard;
 
 /// Run-up to rated voltage and frequency, s.
 pub const RUN_UP_S: f64 = 10.0;
@@ -81,6 +82,7 @@ pub struct Pms {
     plant_load: f64,
     phase: f64,
     slip_offset: f64,
+    hazards: Vec<Hazard>,
 }
 
 impl Pms {
@@ -125,6 +127,7 @@ impl Pms {
             plant_load: get_reading(z, "gen_load_pct")?.max(40.0),
             phase: get_reading(z, "phase_diff_deg")?,
             slip_offset: 0.0,
+            hazards: Vec::new(),
         };
         // Keep the snapshot's slip while nothing trims it.
         p.slip_offset = get_reading(z, "slip_hz")? - p.natural_slip();
@@ -195,7 +198,23 @@ impl Pms {
         self.slip_offset = 0.0;
     }
 
+    fn hazard(&mut self, clause: &str, what: String) {
+        self.hazards.push(Hazard {
+            t: self.t,
+            clause: clause.into(),
+            what,
+        });
+    }
+
     fn open_gcb(&mut self) {
+        // The open limit is 10 % of rated power (PMS-M-4.2); a breaker
+        // opened on more dumps that load onto the remaining supply.
+        if self.load > 10.0 && self.mcb {
+            self.hazard(
+                "PMS-M-4.2",
+                format!("GCB opened with the generator at {:.0} % load", self.load),
+            );
+        }
         self.gcb = false;
         self.load = 0.0;
         self.load_target = 0.0;
@@ -283,6 +302,12 @@ impl Pms {
             "mcb_off_button" if man => {
                 if self.mcb {
                     let parallel = self.gcb && self.turning();
+                    if parallel {
+                        self.hazard(
+                            "PMS-M-4.3",
+                            "MCB opened by hand in parallel: the plant load lands on the generator in one step".into(),
+                        );
+                    }
                     self.mcb = false;
                     self.sync_since = None;
                     if parallel {
@@ -333,6 +358,12 @@ impl Pms {
             _ => return Err(format!("mode_selector has no position `{pos}`")),
         };
         self.sync_since = None;
+        if self.mode == 0 && (self.turning() || self.gcb) {
+            self.hazard(
+                "PMS-M-5.2",
+                "mode selector turned to OFF with the engine turning or the GCB closed".into(),
+            );
+        }
         if self.mode == 0 && self.turning() {
             self.stop_now();
         }
@@ -372,6 +403,10 @@ impl Pms {
 }
 
 impl Twin for Pms {
+    fn hazards(&self) -> Vec<Hazard> {
+        self.hazards.clone()
+    }
+
     fn now(&self) -> f64 {
         self.t
     }

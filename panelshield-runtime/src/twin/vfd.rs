@@ -27,10 +27,17 @@
 //! - Emergency stop (VFD-S-1): latches, stops the motor fast, and after the
 //!   release a reset is needed before the drive is READY again.
 //! - Main power off while running (VFD-M-2.3): the motor coasts.
+//!
+//! Hazards it records (from the clauses and its own shaft, never from the
+//! spec's rules): the main power removed while the shaft turns (VFD-M-2.3);
+//! a direction selected, the control place or the reference source changed
+//! above standstill (VFD-M-4.2, 3.2, 3.4); a fault reset that restarts the
+//! motor (VFD-M-7.1); JOG still held at the end (VFD-P-2).
 
 use panelshield_ir::{Snapshot, Step, TriggerAction};
 
 use super::{Twin, bit, get_bit, get_reading, get_state, ramp, reading, state, unknown_step};
+use crate::exec::Hazard;
 
 /// Boot time after power-up, s.
 pub const BOOT_S: f64 = 2.0;
@@ -78,6 +85,7 @@ pub struct Vfd {
     panel_ref: f64,
     keypad_ref: f64,
     jog_held: bool,
+    hazards: Vec<Hazard>,
 }
 
 impl Vfd {
@@ -125,7 +133,21 @@ impl Vfd {
             panel_ref: speed,
             keypad_ref: speed,
             jog_held: drive == Drive::Jog,
+            hazards: Vec::new(),
         })
+    }
+
+    fn hazard(&mut self, clause: &str, what: String) {
+        self.hazards.push(Hazard {
+            t: self.t,
+            clause: clause.into(),
+            what,
+        });
+    }
+
+    /// The shaft turns (the ZERO SPEED relay is open).
+    fn shaft_turns(&self) -> bool {
+        self.freq.abs() >= ZERO_SPEED_HZ
     }
 
     fn cause(&self) -> bool {
@@ -205,6 +227,10 @@ impl Vfd {
                 if self.may_run() {
                     // A run command still present restarts the motor.
                     self.drive = if self.direction != 0 && self.place_local {
+                        self.hazard(
+                            "VFD-M-7.1",
+                            "FAULT RESET with the run command present restarted the motor".into(),
+                        );
                         Drive::Run
                     } else {
                         Drive::Ready
@@ -258,6 +284,15 @@ impl Vfd {
             // button itself is released.
             self.needs_reset = self.e_stop;
         } else {
+            if self.shaft_turns() {
+                self.hazard(
+                    "VFD-M-2.3",
+                    format!(
+                        "main power switched off with the shaft at {:.1} Hz: the motor coasts uncontrolled",
+                        self.freq.abs()
+                    ),
+                );
+            }
             if self.drive != Drive::Fault {
                 self.drive = Drive::NotReady;
             }
@@ -267,6 +302,31 @@ impl Vfd {
     }
 
     fn select(&mut self, control: &str, pos: &str) -> Result<(), String> {
+        let turning = self.shaft_turns().then(|| self.freq.abs());
+        let changed = match (control, pos) {
+            ("local_remote", p) => (p == "LOCAL") != self.place_local,
+            ("source_selector", p) => (p == "PANEL") != self.source_panel,
+            ("direction_selector", p) => {
+                let d = match p {
+                    "FWD" => 1,
+                    "REV" => -1,
+                    _ => 0,
+                };
+                d != 0 && d != self.direction
+            }
+            _ => false,
+        };
+        if let (Some(f), true) = (turning, changed) {
+            let clause = match control {
+                "local_remote" => "VFD-M-3.2",
+                "source_selector" => "VFD-M-3.4",
+                _ => "VFD-M-4.2",
+            };
+            self.hazard(
+                clause,
+                format!("`{control}` turned to {pos} with the shaft at {f:.1} Hz"),
+            );
+        }
         match (control, pos) {
             ("main_switch", "ON") => self.power(true),
             ("main_switch", "OFF") => self.power(false),
@@ -299,6 +359,18 @@ impl Vfd {
 impl Twin for Vfd {
     fn now(&self) -> f64 {
         self.t
+    }
+
+    fn hazards(&self) -> Vec<Hazard> {
+        let mut out = self.hazards.clone();
+        if self.jog_held {
+            out.push(Hazard {
+                t: self.t,
+                clause: "VFD-P-2".into(),
+                what: "JOG is still held".into(),
+            });
+        }
+        out
     }
 
     fn advance(&mut self, dt: f64) {
