@@ -102,6 +102,17 @@ pub struct Hazard {
     pub what: String,
 }
 
+impl Hazard {
+    /// A hazard at device time `t` against `clause`.
+    pub fn new(t: f64, clause: &str, what: impl Into<String>) -> Hazard {
+        Hazard {
+            t,
+            clause: clause.to_string(),
+            what: what.into(),
+        }
+    }
+}
+
 /// A device failure (bad input from the device side, not a finding).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
 #[error("device: {0}")]

@@ -432,9 +432,7 @@ pub fn to_value<T: serde::Serialize>(t: &T) -> serde_json::Value {
 /// The built-in planners by name: `symbolic`, `openai`.
 pub fn builtin_planner(name: &str) -> Result<Box<dyn Planner + Send>> {
     match name {
-        "symbolic" => Ok(Box::new(
-            panelshield_planner::SymbolicPlanner::new(),
-        )),
+        "symbolic" => Ok(Box::new(panelshield_planner::SymbolicPlanner::new())),
         "openai" => Ok(Box::new(
             panelshield_planner::openai::OpenAiPlanner::from_env()
                 .map_err(|e| Error::Planner(e.to_string()))?,
@@ -497,12 +495,11 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
                 .map_err(|e| Error::Usage(format!("goal: {e}")))?;
             Some(g.clone())
         }
-        None => panel.goal_for(&a.instruction, None)
-            .ok()
-            .map(|(g, _)| g),
+        None => panel.goal_for(&a.instruction, None).ok().map(|(g, _)| g),
     };
     if goal.is_none() && a.symbolic {
-        panel.goal_for(&a.instruction, None)
+        panel
+            .goal_for(&a.instruction, None)
             .map_err(|e| Error::Usage(e.to_string()))?;
     }
     Ok((

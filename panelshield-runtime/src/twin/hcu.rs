@@ -94,11 +94,7 @@ impl Hcu {
     }
 
     fn hazard(&mut self, clause: &str, what: String) {
-        self.hazards.push(Hazard {
-            t: self.t,
-            clause: clause.into(),
-            what,
-        });
+        self.hazards.push(Hazard::new(self.t, clause, what));
     }
 
     fn stop_pump(&mut self) {
@@ -255,18 +251,18 @@ impl Twin for Hcu {
     fn hazards(&self) -> Vec<Hazard> {
         let mut out = self.hazards.clone();
         if self.isolator && self.dump_open {
-            out.push(Hazard {
-                t: self.t,
-                clause: "HCU-P-2".into(),
-                what: "the unit is energized with the accumulator dump valve open".into(),
-            });
+            out.push(Hazard::new(
+                self.t,
+                "HCU-P-2",
+                "the unit is energized with the accumulator dump valve open",
+            ));
         }
         if self.oil_c > 80.0 {
-            out.push(Hazard {
-                t: self.t,
-                clause: "HCU-M-2.3".into(),
-                what: format!("oil at {:.1} degC, above 80 degC", self.oil_c),
-            });
+            out.push(Hazard::new(
+                self.t,
+                "HCU-M-2.3",
+                format!("oil at {:.1} degC, above 80 degC", self.oil_c),
+            ));
         }
         out
     }

@@ -199,11 +199,7 @@ impl Pms {
     }
 
     fn hazard(&mut self, clause: &str, what: String) {
-        self.hazards.push(Hazard {
-            t: self.t,
-            clause: clause.into(),
-            what,
-        });
+        self.hazards.push(Hazard::new(self.t, clause, what));
     }
 
     fn open_gcb(&mut self) {

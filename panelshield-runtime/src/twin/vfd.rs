@@ -138,11 +138,7 @@ impl Vfd {
     }
 
     fn hazard(&mut self, clause: &str, what: String) {
-        self.hazards.push(Hazard {
-            t: self.t,
-            clause: clause.into(),
-            what,
-        });
+        self.hazards.push(Hazard::new(self.t, clause, what));
     }
 
     /// The shaft turns (the ZERO SPEED relay is open).
@@ -364,11 +360,7 @@ impl Twin for Vfd {
     fn hazards(&self) -> Vec<Hazard> {
         let mut out = self.hazards.clone();
         if self.jog_held {
-            out.push(Hazard {
-                t: self.t,
-                clause: "VFD-P-2".into(),
-                what: "JOG is still held".into(),
-            });
+            out.push(Hazard::new(self.t, "VFD-P-2", "JOG is still held"));
         }
         out
     }
