@@ -330,7 +330,23 @@ pub fn abstract_state(
 }
 
 /// Print a JSON value on stdout.
+///
+/// A top-level `state_note` is present only when the command chose the
+/// snapshot (a `null` one is left out), so a document for an explicit
+/// `--state` is the same as the library's (the Python package's) for it.
 pub fn print_json(v: &serde_json::Value) {
+    let pruned;
+    let v = match v.get("state_note") {
+        Some(serde_json::Value::Null) => {
+            let mut w = v.clone();
+            if let Some(o) = w.as_object_mut() {
+                o.remove("state_note");
+            }
+            pruned = w;
+            &pruned
+        }
+        _ => v,
+    };
     outln!(
         "{}",
         serde_json::to_string_pretty(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
