@@ -540,33 +540,17 @@ Hazards are judged by each twin from its panel's clauses and its own physics (po
     let _ = writeln!(s, "\n## Hazards the twins saw\n");
     let mut any = false;
     for r in &res.rows {
-        let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-        for run in res.runs.iter().filter(|x| x.setting == r.setting) {
-            for h in &run.hazards {
-                let clause = h.split_once(':').map_or(h.as_str(), |x| x.0);
-                *counts.entry(format!("{}/{clause}", run.panel)).or_default() += 1;
-            }
-        }
-        if counts.is_empty() {
+        // `clause: what` -> the clause.
+        let listed = count_line(&mut s, res, r, |run| {
+            run.hazards
+                .iter()
+                .map(|h| h.split_once(':').map_or(h.as_str(), |x| x.0))
+                .collect()
+        });
+        if !listed {
             continue;
         }
         any = true;
-        let _ = writeln!(
-            s,
-            "- {} at {:.0} % misreads, {} trips/min: {}",
-            if r.setting.gated {
-                "gated"
-            } else {
-                "open-loop"
-            },
-            r.setting.misread * 100.0,
-            r.setting.fault_rate,
-            counts
-                .iter()
-                .map(|(k, n)| format!("{k} ×{n}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
         for run in res
             .runs
             .iter()
@@ -583,37 +567,54 @@ Hazards are judged by each twin from its panel's clauses and its own physics (po
     if !any {
         let _ = writeln!(s, "None.");
     }
-    // The rules broken, by setting.
+    // The rules broken, by setting (`idx:tag:rule` -> `tag:rule`).
     let _ = writeln!(s, "\n## Which rules the true trajectories broke\n");
     for r in &res.rows {
-        let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-        for run in res.runs.iter().filter(|x| x.setting == r.setting) {
-            for v in &run.actual {
-                let rule = v.split_once(':').map_or(v.as_str(), |x| x.1);
-                *counts.entry(format!("{}/{rule}", run.panel)).or_default() += 1;
-            }
-        }
-        if counts.is_empty() {
-            continue;
-        }
-        let _ = writeln!(
-            s,
-            "- {} at {:.0} % misreads, {} trips/min: {}",
-            if r.setting.gated {
-                "gated"
-            } else {
-                "open-loop"
-            },
-            r.setting.misread * 100.0,
-            r.setting.fault_rate,
-            counts
+        count_line(&mut s, res, r, |run| {
+            run.actual
                 .iter()
-                .map(|(k, n)| format!("{k} ×{n}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+                .map(|v| v.split_once(':').map_or(v.as_str(), |x| x.1))
+                .collect()
+        });
     }
     s
+}
+
+/// One line of a per-setting listing: `- SETTING: panel/key ×n, …` over
+/// the keys `keys` gives for each run of `row`'s setting; `false` (and
+/// nothing written) when there are none.
+fn count_line<'a>(
+    s: &mut String,
+    res: &'a BenchResult,
+    row: &Row,
+    keys: impl Fn(&'a RunResult) -> Vec<&'a str>,
+) -> bool {
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for run in res.runs.iter().filter(|x| x.setting == row.setting) {
+        for k in keys(run) {
+            *counts.entry(format!("{}/{k}", run.panel)).or_default() += 1;
+        }
+    }
+    if counts.is_empty() {
+        return false;
+    }
+    let _ = writeln!(
+        s,
+        "- {} at {:.0} % misreads, {} trips/min: {}",
+        if row.setting.gated {
+            "gated"
+        } else {
+            "open-loop"
+        },
+        row.setting.misread * 100.0,
+        row.setting.fault_rate,
+        counts
+            .iter()
+            .map(|(k, n)| format!("{k} ×{n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    true
 }
 
 /// The chart: actual-violation rate and success, open-loop vs gated, per
