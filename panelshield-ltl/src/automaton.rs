@@ -382,8 +382,12 @@ impl Automaton {
         }
     }
 
-    /// A shortest two-valued continuation from `s` after which the formula
-    /// is true (empty if `s` itself accepts), or `None` if there is none.
+    /// A two-valued continuation from `s` after which the formula is true
+    /// (empty if `s` itself accepts), or `None` if there is none. It is a
+    /// shortest one when a breadth-first search finds one within a budget
+    /// of 16 384 discovered states; past that, one found depth-first along
+    /// live states, so that the time stays near that of [`Self::is_live`]
+    /// where the states within a few steps number in the millions.
     pub fn witness(&self, cache: &mut Cache, s: StateId) -> Option<Vec<Vec<Tri>>> {
         self.prepare(cache);
         if !self.contains(cache, s.0) {

@@ -967,8 +967,9 @@ impl CoreCache {
         self.info[q as usize].live == 1
     }
 
-    /// A shortest two-valued continuation from `q` that makes the formula
-    /// true, as letter codes ([`search::witness`]).
+    /// A two-valued continuation from `q` that makes the formula true, as
+    /// letter codes ([`search::witness`]: the shortest when found within
+    /// its budget).
     pub(crate) fn witness(&mut self, aut: &Core, q: u32) -> Option<Vec<Code>> {
         search::witness(&mut CoreGraph { aut, c: self }, q)
     }

@@ -398,8 +398,9 @@ impl Prod<'_> {
         self.joint.live[j as usize] == 1
     }
 
-    /// A shortest two-valued continuation from `j` that makes the formula
-    /// true, as global letter codes.
+    /// A two-valued continuation from `j` that makes the formula true, as
+    /// global letter codes ([`search::witness`]: the shortest when found
+    /// within its budget).
     pub(crate) fn witness(&mut self, j: u32) -> Option<Vec<Code>> {
         if !self.joint.contains(j) {
             return None;

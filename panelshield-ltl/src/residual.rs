@@ -362,6 +362,29 @@ fn term_implies(ar: &Arena, t: &[P], k: &[P]) -> bool {
     k.iter().all(|&o| t.iter().any(|&s| implies(ar, s, o)))
 }
 
+/// The family of node `p` for [`implies`]: a node implies another node
+/// only within its family (a bounded node and its unbounded form over the
+/// same operands are one; any other node is a family of its own, implied
+/// only by itself).
+fn family(ar: &Arena, p: P) -> u64 {
+    use PK::*;
+    match ar.kind(p) {
+        FB(x, ..) | F(x) => fx_hash(&(1u8, x)),
+        GB(x, ..) | G(x) => fx_hash(&(2u8, x)),
+        UB(x, u, ..) | U(x, u) => fx_hash(&(3u8, x, u)),
+        RB(x, u, ..) | R(x, u) => fx_hash(&(4u8, x, u)),
+        _ => fx_hash(&(0u8, p)),
+    }
+}
+
+/// A 64-bit summary of the families of a term's nodes: if `t` implies `k`
+/// ([`term_implies`]), every bit of `signature(k)` is set in
+/// `signature(t)`.
+fn signature(ar: &Arena, t: &[P]) -> u64 {
+    t.iter()
+        .fold(0, |acc, &p| acc | 1u64 << (family(ar, p) >> 58))
+}
+
 /// Drop every node of a sorted term that another node of it implies.
 fn reduce_term(ar: &Arena, t: &mut Vec<P>) {
     if t.len() < 2 {
@@ -412,11 +435,17 @@ fn minimize(ar: &Arena, mut terms: Vec<Vec<P>>) -> Vec<Vec<P>> {
     terms.sort_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
     terms.dedup();
     let n = terms.len();
+    // `term_implies(t, k)` needs every family of `k` among those of `t`:
+    // a bit test rejects most pairs before the node-by-node check, which
+    // made this quadratic loop the whole cost of building the states of
+    // formulas with bounded operators under `<->`.
+    let sigs: Vec<u64> = terms.iter().map(|t| signature(ar, t)).collect();
     let mut dropped = vec![false; n];
     for i in 0..n {
         for j in 0..n {
             if i != j
                 && !dropped[j]
+                && sigs[j] & !sigs[i] == 0
                 && term_implies(ar, &terms[i], &terms[j])
                 && (!term_implies(ar, &terms[j], &terms[i]) || j < i)
             {

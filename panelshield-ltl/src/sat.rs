@@ -20,8 +20,9 @@ pub fn is_satisfiable(f: &Formula) -> Result<bool, CompileError> {
     Ok(aut.is_live(&mut cache, s))
 }
 
-/// A shortest two-valued trace satisfying `f` (one `bool` per atom per
-/// step, in `f.atoms()` order), or `None` if `f` is unsatisfiable.
+/// A two-valued trace satisfying `f` (one `bool` per atom per step, in
+/// `f.atoms()` order), or `None` if `f` is unsatisfiable: a shortest one
+/// unless the search for it passes its budget ([`Automaton::witness`]).
 ///
 /// # Errors
 /// [`CompileError`] if `f` cannot be compiled.

@@ -135,11 +135,26 @@ pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
     }
 }
 
-/// A shortest two-valued continuation from `q` (as letter codes) after
-/// which the formula is true (empty if `q` accepts), or `None` if there is
-/// none: a breadth-first search over the two-valued letters of each
-/// state's support.
+/// States the breadth-first witness search may discover before it gives
+/// up on a shortest witness and falls back to a depth-first one. Bounded
+/// operators nested under untimed ones can make the states within a few
+/// steps of `q` number in the millions (a depth-5 formula of the fuzz
+/// decoder built 3.6·10⁶ of them, 177 s optimised, for a witness of 8
+/// letters), while the depth-first search finds a witness after a few
+/// transitions.
+pub(crate) const WITNESS_BFS_BUDGET: usize = 1 << 14;
+
+/// A two-valued continuation from `q` (as letter codes) after which the
+/// formula is true (empty if `q` accepts), or `None` if there is none. The
+/// shortest one when a breadth-first search over the two-valued letters of
+/// each state's support finds it within [`WITNESS_BFS_BUDGET`] discovered
+/// states; otherwise one found depth-first along live states (each
+/// candidate successor's liveness decided by [`ensure_live`], the goal
+/// letter tried first), which is found without building the closure.
 pub(crate) fn witness<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
+    if g.quick_live(q) == Some(false) {
+        return None;
+    }
     let mut parent: HashMap<u32, (u32, Code)> = HashMap::new();
     let mut queue = VecDeque::from([q]);
     parent.insert(q, (u32::MAX, 0));
@@ -148,6 +163,9 @@ pub(crate) fn witness<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
         if g.accepts(s) {
             found = Some(s);
             break;
+        }
+        if parent.len() > WITNESS_BFS_BUDGET {
+            return live_path(g, q);
         }
         let bits = bits_of(g.support(s), g.atoms());
         for mask in 0..1u128 << bits.len() {
@@ -168,4 +186,101 @@ pub(crate) fn witness<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
     }
     path.reverse();
     Some(path)
+}
+
+/// Whether `q` is live, deciding it with [`ensure_live`] if not known.
+fn live<G: Graph>(g: &mut G, q: u32) -> bool {
+    if let Some(b) = g.quick_live(q) {
+        return b;
+    }
+    ensure_live(g, q);
+    g.quick_live(q) == Some(true)
+}
+
+/// A witness found depth-first: from `q`, over live successors only (the
+/// goal letter first, then the letters of the state's support in order),
+/// never revisiting a state, until a `t`-accepting state. Every state on
+/// the stack is live, so some successor of the top leads on; a visited
+/// state is never entered again, so the search ends within the live part
+/// of `q`'s closure, and in practice after a few transitions.
+fn live_path<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
+    if !live(g, q) {
+        return None;
+    }
+    struct Frame {
+        state: u32,
+        /// The letter that led here (unused for the root).
+        via: Code,
+        bits: Vec<usize>,
+        next: u128,
+        goal_tried: bool,
+    }
+    let frame = |g: &mut G, state: u32, via: Code| {
+        let supp = g.support(state);
+        Frame {
+            state,
+            via,
+            bits: bits_of(supp, g.atoms()),
+            next: 0,
+            goal_tried: false,
+        }
+    };
+    let mut visited: HashSet<u32> = HashSet::from([q]);
+    let mut stack = vec![frame(g, q, 0)];
+    while let Some(top) = stack.last_mut() {
+        let s = top.state;
+        if g.accepts(s) {
+            let states: Vec<u32> = stack.iter().map(|f| f.state).collect();
+            let letters: Vec<Code> = stack.iter().skip(1).map(|f| f.via).collect();
+            return Some(shortcut(g, states, letters));
+        }
+        let top = stack.last_mut()?;
+        let code = if !top.goal_tried {
+            top.goal_tried = true;
+            match g.goal_letter(s) {
+                Some(c) => c,
+                None => continue,
+            }
+        } else if top.next < 1u128 << top.bits.len() {
+            let c = mask_code(&top.bits, top.next);
+            top.next += 1;
+            c
+        } else {
+            stack.pop();
+            continue;
+        };
+        let t = g.next(s, code);
+        if visited.insert(t) && live(g, t) {
+            let f = frame(g, t, code);
+            stack.push(f);
+        }
+    }
+    None
+}
+
+/// `letters` (leading through `states`, one more state than letters) with
+/// every detour cut: wherever a letter of the support of `states[i]` leads
+/// straight to a later state `states[j]`, the states between go. One pass
+/// from the front, jumping as far as one letter reaches: the result leads
+/// from the same start to the same end state.
+fn shortcut<G: Graph>(g: &mut G, states: Vec<u32>, letters: Vec<Code>) -> Vec<Code> {
+    let at: HashMap<u32, usize> = states.iter().enumerate().map(|(i, &s)| (s, i)).collect();
+    let last = states.len() - 1;
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < last {
+        let bits = bits_of(g.support(states[i]), g.atoms());
+        let (mut far, mut via) = (i + 1, letters[i]);
+        for mask in 0..1u128 << bits.len() {
+            let code = mask_code(&bits, mask);
+            if let Some(&j) = at.get(&g.next(states[i], code))
+                && j > far
+            {
+                (far, via) = (j, code);
+            }
+        }
+        out.push(via);
+        i = far;
+    }
+    out
 }

@@ -7,9 +7,14 @@
 //!
 //! `PROPTEST_CASES` sets the number of cases (CI: 256 in the debug run);
 //! with `PANELSHIELD_LTL_FULL=1` (CI runs it in release mode) there are
-//! 8 times as many, with deeper formulas (run through
-//! `panelshield_test_support::scaled`: proptest's macro would reset the
-//! count to `PROPTEST_CASES`).
+//! 8 times as many (run through `panelshield_test_support::scaled`:
+//! proptest's macro would reset the count to `PROPTEST_CASES`). Formulas
+//! are at most 4 operators deep in both runs: at depth 5 about one case in
+//! 10⁴ nests bounded windows so that the monitor's residuals grow to
+//! thousands of terms, and such a case took from 10 s to over 6 minutes
+//! (optimised) to build its states, which made the run's time a lottery.
+//! Those cases are a cost, not a soundness, question; the hot-path
+//! benchmarks are where they belong.
 //! Failures are persisted under
 //! `proptest-regressions/`; any found is also kept below as a regression
 //! test with its root cause.
@@ -25,17 +30,17 @@ use panelshield_test_support::scaled;
 
 #[test]
 fn monitor_claims_hold_by_the_reference() {
-    let (cases, depth) = if full() {
-        (scaled::scaled(8, 1, 1), 5)
+    let cases = if full() {
+        scaled::scaled(8, 1, 1)
     } else {
-        (scaled::base(), 4)
+        scaled::base()
     };
     scaled::run(
         "proptest-regressions/soundness.txt",
         cases,
         prop::collection::vec(any::<u8>(), 8..96),
         |data| {
-            if let Some((f, trace)) = selfcheck::decode(&data, depth) {
+            if let Some((f, trace)) = selfcheck::decode(&data, 4) {
                 selfcheck::check_monitor(&f, &trace, 3).map_err(TestCaseError::fail)?;
             }
             Ok(())
@@ -69,4 +74,39 @@ fn known_shapes() {
             .collect();
         selfcheck::check_monitor(&f, &trace, 4).unwrap_or_else(|e| panic!("{e}"));
     }
+}
+
+/// A witness search that built the states within 8 steps of a live state
+/// breadth-first: on this decoded case (a depth-5 formula whose bounded
+/// operators nest under `R` and `U`) it built 3.6·10⁶ states, 177 s
+/// optimised, and the randomized test above took minutes on the seeds that
+/// drew shapes like it. The search now gives up on a shortest witness
+/// after a budget and walks live states depth-first: the count below is
+/// what is built, not a time.
+#[test]
+fn witness_search_builds_few_states() {
+    let data: &[u8] = &[
+        23, 19, 19, 181, 62, 12, 210, 151, 230, 113, 111, 69, 5, 151, 78, 150, 201, 28, 112, 182,
+        91, 113, 229, 106, 230, 11, 137, 140, 131, 48, 132, 11, 5, 17, 147, 228, 7, 187, 64, 6, 22,
+        188, 145, 144, 243, 170, 197, 228, 17, 79, 141, 42, 34, 74, 34, 88, 154, 85, 37, 1, 177,
+        176, 147, 240, 119, 53, 25, 69, 125, 61, 243, 156, 43, 201, 184, 177, 54, 148, 177,
+    ];
+    let (f, trace) = selfcheck::decode(data, 5).unwrap();
+    let aut = panelshield_ltl::Automaton::new(&f).unwrap();
+    let mut cache = aut.create_cache();
+    let mut m = aut.monitor(&mut cache);
+    m.step(&trace[0]);
+    let s = m.state();
+    let w = aut
+        .witness(&mut cache, s)
+        .expect("the first prefix is live");
+    let built = aut.state_count(&cache);
+    assert!(
+        built < 100_000,
+        "{built} states built for a witness of {}",
+        w.len()
+    );
+    let mut ext = trace[..1].to_vec();
+    ext.extend(w);
+    assert_eq!(panelshield_ltl::holds(&f, &ext, 0).unwrap(), Tri::True);
 }
