@@ -39,7 +39,7 @@ impl Device for TrippingDrive {
     }
 
     fn actuate(&mut self, step: &Step) -> Result<(), DeviceError> {
-        let rs = self.model.resolve_step(step).map_err(DeviceError)?;
+        let rs = self.model.resolve_step(step)?;
         self.state = self.model.trans(&self.state, &rs);
         self.actuations += 1;
         self.t += 1.0;

@@ -87,8 +87,7 @@ pub fn run_session(
     config: &GateConfig,
 ) -> Result<Vec<(String, ExecRecord)>, ExecError> {
     let mut out = Vec::new();
-    let mut shield = Shield::new(panel.clone())
-        .map_err(|d| ExecError::Plan(format!("the panel's rule base does not compile: {d}")))?;
+    let mut shield = Shield::new(panel.clone()).map_err(ExecError::Rules)?;
     for t in tasks {
         let rec = exec::execute(
             &mut shield,

@@ -102,7 +102,7 @@ pub use ids::{ActionId, ControlId, DerivedId, Fnv, FnvMap, SymbolId, VarId};
 pub use json::JsonError;
 pub use model::{
     Action, AtomError, Band, Case, Clause, Control, ControlKind, Effect, Model, Observe, PlanError,
-    PlanErrors, ResolvedStep, Role, SnapshotErrors, VarType, Variable,
+    PlanErrors, ResolvedStep, Role, SnapshotErrors, StepError, VarType, Variable,
 };
 /// Kleene three-valued truth (the `panelshield-tri` crate; the IR and the
 /// LTL crate share this one type).

@@ -13,6 +13,136 @@ use crate::run::Run;
 use crate::state::{Ambiguity, AmbiguityReason, Snapshot, Value};
 use crate::text::escape;
 
+/// `none` for an empty list, else the items joined with `, `.
+fn listing<S: AsRef<str>>(items: &[S]) -> String {
+    if items.is_empty() {
+        "none".into()
+    } else {
+        items
+            .iter()
+            .map(AsRef::as_ref)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Why a step does not resolve against a panel model
+/// ([`Model::resolve_step`]). Names from the step are printed escaped
+/// ([`escape`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// A value the step carries is not one it may carry (a set-point that
+    /// is not finite, a wait out of its range: [`Step::check_values`]).
+    #[error("{0}")]
+    Value(&'static str),
+    /// The step names a control the panel does not have.
+    #[error(
+        "unknown control `{}`; controls that take `{primitive}`: {}",
+        escape(control),
+        listing(fitting)
+    )]
+    UnknownControl {
+        /// The name in the step.
+        control: String,
+        /// The step's primitive.
+        primitive: PrimitiveKind,
+        /// The panel's controls that take that primitive.
+        fitting: Vec<String>,
+    },
+    /// The control does not take the step's primitive.
+    #[error(
+        "`{primitive}` cannot act on {kind} `{}` (it takes {})",
+        escape(control),
+        takes.join(", ")
+    )]
+    WrongControl {
+        /// The step's primitive.
+        primitive: PrimitiveKind,
+        /// The control.
+        control: String,
+        /// The control's kind.
+        kind: &'static str,
+        /// The primitives the control takes.
+        takes: Vec<&'static str>,
+    },
+    /// The argument is not one of the control's positions, modes, actions
+    /// or conditions.
+    #[error(
+        "`{}` is not a {what} of this control; expected one of {}",
+        escape(arg),
+        listing(options)
+    )]
+    BadArgument {
+        /// The argument in the step.
+        arg: String,
+        /// What it should be: `position`, `mode`, `action`, `condition`.
+        what: &'static str,
+        /// The values it may take.
+        options: Vec<String>,
+    },
+    /// A set-point's unit is not the control's.
+    #[error("unit `{}` does not match the control's unit `{want}`", escape(unit))]
+    Unit {
+        /// The unit in the step.
+        unit: String,
+        /// The control's unit.
+        want: String,
+    },
+    /// The model has no action for the step, so it cannot be verified.
+    #[error("the panel model defines no effect for `{step}`; this step cannot be verified")]
+    NoEffect {
+        /// The step, printed.
+        step: String,
+    },
+    /// A number the step puts into a variable is outside its range.
+    #[error(
+        "`{step}`: {value} {unit} is outside the declared range [{min}, {max}] {unit} of `{variable}`"
+    )]
+    OutOfRange {
+        /// The step, printed.
+        step: String,
+        /// The number.
+        value: f64,
+        /// The variable's unit.
+        unit: String,
+        /// The variable's declared minimum.
+        min: f64,
+        /// The variable's declared maximum.
+        max: f64,
+        /// The variable receiving it.
+        variable: String,
+    },
+    /// A name the step puts into an enumeration is not one of its values.
+    #[error(
+        "`{step}`: `{}` is not a value of `{variable}` (its values: {})",
+        escape(value),
+        values.join(", ")
+    )]
+    NotAValue {
+        /// The step, printed.
+        step: String,
+        /// The name.
+        value: String,
+        /// The variable receiving it.
+        variable: String,
+        /// The variable's values.
+        values: Vec<String>,
+    },
+    /// The step gives a variable an argument of the wrong type.
+    #[error("`{step}` gives {given} to `{variable}`, which takes {wants}")]
+    ArgType {
+        /// The step, printed.
+        step: String,
+        /// What it gives: `a number`, `a name`, `no argument`.
+        given: &'static str,
+        /// The variable receiving it.
+        variable: String,
+        /// What the variable takes.
+        wants: &'static str,
+    },
+}
+
 /// The role a variable plays; checkers and linters use it (the FSM takes
 /// its modes from variables with role `mode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -321,19 +451,26 @@ pub struct ResolvedStep {
 
 /// A step the model cannot give semantics to, or that does not fit its
 /// control.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
-#[error("step {index} `{step}`: {message}")]
+/// In JSON the error is its message, under `message`.
+#[derive(Clone, Debug, PartialEq, Serialize, thiserror::Error)]
+#[error("step {index} `{step}`: {error}")]
 pub struct PlanError {
     /// 1-based step index.
     pub index: usize,
     /// The step, printed.
     pub step: String,
     /// What is wrong and what was expected.
-    pub message: String,
+    #[serde(rename = "message", serialize_with = "as_message")]
+    pub error: StepError,
+}
+
+/// A value serialized as its message ([`fmt::Display`]).
+fn as_message<T: fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
 }
 
 /// Every error of one plan.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, Serialize, thiserror::Error)]
 #[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
 pub struct PlanErrors(pub Vec<PlanError>);
 
@@ -866,10 +1003,10 @@ impl Model {
         for (i, step) in plan.steps.iter().enumerate() {
             match self.resolve_step(step) {
                 Ok(r) => out.push(r),
-                Err(message) => errs.push(PlanError {
+                Err(error) => errs.push(PlanError {
                     index: i + 1,
                     step: step.to_string(),
-                    message,
+                    error,
                 }),
             }
         }
@@ -890,44 +1027,39 @@ impl Model {
     /// A value the step's argument would put into a state must lie in the
     /// receiving variable's domain (its declared range, its enumeration
     /// values): a set-point outside it is an error here, never a state.
-    pub fn resolve_step(&self, step: &Step) -> Result<ResolvedStep, String> {
+    pub fn resolve_step(&self, step: &Step) -> Result<ResolvedStep, StepError> {
         let rs = self.resolve_shape(step)?;
         self.check_arg_domain(rs.action, rs.facts.arg, step)?;
         Ok(rs)
     }
 
     /// [`Model::resolve_step`] without the argument's domain check.
-    fn resolve_shape(&self, step: &Step) -> Result<ResolvedStep, String> {
-        step.check_values()?;
+    fn resolve_shape(&self, step: &Step) -> Result<ResolvedStep, StepError> {
+        step.check_values().map_err(StepError::Value)?;
         let kind = step.primitive();
         let control = match step.control() {
             None => None,
             Some(c) => {
-                let id = self.control_id(c).ok_or_else(|| {
-                    let fitting: Vec<&str> = self
-                        .controls
-                        .iter()
-                        .filter(|k| k.kind.primitives().contains(&kind))
-                        .map(|k| k.id.as_str())
-                        .collect();
-                    format!(
-                        "unknown control `{}`; controls that take `{kind}`: {}",
-                        escape(c),
-                        self.list(fitting.into_iter())
-                    )
-                })?;
+                let id = self
+                    .control_id(c)
+                    .ok_or_else(|| StepError::UnknownControl {
+                        control: c.to_string(),
+                        primitive: kind,
+                        fitting: self
+                            .controls
+                            .iter()
+                            .filter(|k| k.kind.primitives().contains(&kind))
+                            .map(|k| k.id.clone())
+                            .collect(),
+                    })?;
                 let ctl = self.control(id);
                 if !ctl.kind.primitives().contains(&kind) {
-                    return Err(format!(
-                        "`{kind}` cannot act on {} `{c}` (it takes {})",
-                        ctl.kind.name(),
-                        ctl.kind
-                            .primitives()
-                            .iter()
-                            .map(|p| p.name())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ));
+                    return Err(StepError::WrongControl {
+                        primitive: kind,
+                        control: c.to_string(),
+                        kind: ctl.kind.name(),
+                        takes: ctl.kind.primitives().iter().map(|p| p.name()).collect(),
+                    });
                 }
                 Some(id)
             }
@@ -944,10 +1076,10 @@ impl Model {
             && let Some(want) = &self.control(c).unit
             && unit != want
         {
-            return Err(format!(
-                "unit `{}` does not match the control's unit `{want}`",
-                escape(unit)
-            ));
+            return Err(StepError::Unit {
+                unit: unit.clone(),
+                want: want.clone(),
+            });
         }
         if let (Step::Selector { position: p, .. } | Step::ModeSwitch { mode: p, .. }, Some(c)) =
             (step, control)
@@ -963,10 +1095,8 @@ impl Model {
             .and_then(|s| self.action_index.get(&(kind, control, Some(s))))
             .or_else(|| self.action_index.get(&(kind, control, None)))
             .copied()
-            .ok_or_else(|| {
-                format!(
-                    "the panel model defines no effect for `{step}`; this step cannot be verified"
-                )
+            .ok_or_else(|| StepError::NoEffect {
+                step: step.to_string(),
             })?;
         Ok(ResolvedStep {
             step: step.clone(),
@@ -999,7 +1129,12 @@ impl Model {
     /// case of the action that assigns the argument (whichever applies in a
     /// given state), so a value outside a domain is an error here, never a
     /// state.
-    fn check_arg_domain(&self, action: ActionId, arg: StepArg, step: &Step) -> Result<(), String> {
+    fn check_arg_domain(
+        &self,
+        action: ActionId,
+        arg: StepArg,
+        step: &Step,
+    ) -> Result<(), StepError> {
         for case in &self.actions[action.index()].cases {
             for (var, eff) in &case.set {
                 if *eff != Effect::Arg {
@@ -1009,21 +1144,25 @@ impl Model {
                 match (&v.ty, arg) {
                     (VarType::Number { unit, min, max, .. }, StepArg::Num(x)) => {
                         if !(*min..=*max).contains(&x) {
-                            return Err(format!(
-                                "`{step}`: {x} {unit} is outside the declared range [{min}, {max}] {unit} of `{}`",
-                                v.name
-                            ));
+                            return Err(StepError::OutOfRange {
+                                step: step.to_string(),
+                                value: x,
+                                unit: unit.clone(),
+                                min: *min,
+                                max: *max,
+                                variable: v.name.clone(),
+                            });
                         }
                     }
                     (VarType::Enum { values }, StepArg::Sym(sym)) => {
                         let name = self.symbol(sym);
                         if !values.iter().any(|x| x == name) {
-                            return Err(format!(
-                                "`{step}`: `{}` is not a value of `{}` (its values: {})",
-                                escape(name),
-                                v.name,
-                                values.join(", ")
-                            ));
+                            return Err(StepError::NotAValue {
+                                step: step.to_string(),
+                                value: name.to_string(),
+                                variable: v.name.clone(),
+                                values: values.clone(),
+                            });
                         }
                     }
                     (ty, a) => {
@@ -1037,10 +1176,12 @@ impl Model {
                             VarType::Enum { .. } => "one of its values",
                             VarType::Number { .. } => "a number",
                         };
-                        return Err(format!(
-                            "`{step}` gives {what} to `{}`, which takes {want}",
-                            v.name
-                        ));
+                        return Err(StepError::ArgType {
+                            step: step.to_string(),
+                            given: what,
+                            variable: v.name.clone(),
+                            wants: want,
+                        });
                     }
                 }
             }
@@ -1048,7 +1189,7 @@ impl Model {
         Ok(())
     }
 
-    fn bad_arg(&self, step: &Step, control: Option<ControlId>, s: &str) -> String {
+    fn bad_arg(&self, step: &Step, control: Option<ControlId>, s: &str) -> StepError {
         let kind = step.primitive();
         let options: Vec<String> = match (kind, control) {
             (PrimitiveKind::Selector | PrimitiveKind::ModeSwitch, Some(c)) => {
@@ -1072,11 +1213,11 @@ impl Model {
             PrimitiveKind::ControlTrigger => "action",
             _ => "position",
         };
-        format!(
-            "`{}` is not a {what} of this control; expected one of {}",
-            escape(s),
-            self.list(options.iter().map(String::as_str))
-        )
+        StepError::BadArgument {
+            arg: s.to_string(),
+            what,
+            options,
+        }
     }
 
     /// Trans: the symbolic state after applying `step` in `state`.

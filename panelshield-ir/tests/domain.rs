@@ -40,7 +40,10 @@ proptest! {
             Ok(_) => prop_assert!(inside, "{step} resolves outside [{lo}, {hi}]"),
             Err(e) => {
                 prop_assert!(!inside, "{step}: {e}");
-                prop_assert!(e.contains("outside the declared range"), "{e}");
+                prop_assert!(
+                    matches!(e, panelshield_ir::StepError::OutOfRange { .. }),
+                    "{e}"
+                );
             }
         }
         // Whatever resolves, every numeric value of every state of its run
@@ -115,7 +118,8 @@ fn a_custom_spec_refuses_a_setpoint_outside_its_range_with_a_clear_cause() {
         let e = p
             .model
             .resolve_step(&Step::set_point("knob", bad, "V"))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("outside the declared range [0, 10] V of `level`"),
             "{bad}: {e}"

@@ -325,6 +325,7 @@ proptest! {
         let p = vfd();
         let step = Step::Selector { control, position: pos };
         if let Err(e) = p.model.resolve_step(&step) {
+            let e = e.to_string();
             prop_assert!(!e.contains('\n') && !e.contains('\u{202e}') && !e.contains('\u{1b}'), "{e:?}");
         }
         prop_assert!(!step.to_string().contains('\n'));

@@ -331,7 +331,19 @@ fn an_unknown_position_is_ambiguous_never_guessed() {
         .model
         .resolve_step(&panelshield_ir::Step::set_point("speed_knob", 75.0, "Hz"))
         .unwrap_err();
-    assert!(e.contains("outside the declared range [0, 60] Hz"), "{e}");
+    assert!(
+        matches!(
+            &e,
+            panelshield_ir::StepError::OutOfRange { value, min, max, .. }
+                if *value == 75.0 && *min == 0.0 && *max == 60.0
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("outside the declared range [0, 60] Hz"),
+        "{e}"
+    );
 }
 
 #[test]

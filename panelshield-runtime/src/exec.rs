@@ -52,7 +52,8 @@
 use std::time::Instant;
 
 use panelshield_ir::{
-    Model, Observe, Plan, Prop, ResolvedStep, Snapshot, Step, Tri, Value, VarType,
+    Ambiguity, Diagnostics, Model, Observe, Plan, PlanErrors, Prop, ResolvedStep, Snapshot,
+    SnapshotErrors, Step, StepError, Tri, Value, VarType,
 };
 use serde::{Deserialize, Serialize};
 
@@ -114,9 +115,48 @@ impl Hazard {
 }
 
 /// A device failure (bad input from the device side, not a finding).
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
-#[error("device: {0}")]
-pub struct DeviceError(pub String);
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DeviceError {
+    /// A snapshot from the device does not fit the panel model (an unknown
+    /// name, a wrong type, a value no variable can take).
+    #[error("device: malformed snapshot from the device: {0}")]
+    MalformedSnapshot(SnapshotErrors),
+    /// An exact snapshot (a twin's ground truth) that is malformed or
+    /// ambiguous.
+    #[error("device: ground truth: {0}")]
+    GroundTruth(#[from] TruthError),
+    /// The device cannot carry out the step as the model reads it.
+    #[error("device: {0}")]
+    Step(#[from] StepError),
+    /// The device refused or failed a step it was sent.
+    #[error("device: {reason}")]
+    Refused {
+        /// The step, printed.
+        step: String,
+        /// The device's account.
+        reason: String,
+    },
+    /// A recorded run asked of a replay does not match the record.
+    #[error("device: {0}")]
+    Replay(String),
+    /// Any other failure of the device, its driver or its link.
+    #[error("device: {0}")]
+    Other(String),
+}
+
+/// Why an exact snapshot has no exact abstract state
+/// ([`abstract_exact`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TruthError {
+    /// The snapshot does not fit the model.
+    #[error("{0}")]
+    Malformed(SnapshotErrors),
+    /// A variable is ambiguous, which an exact snapshot never is.
+    #[error("ground truth is ambiguous: {0}")]
+    Ambiguous(Ambiguity),
+}
 
 /// Gate settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -351,9 +391,18 @@ pub enum ExecError {
     /// The device failed or returned a malformed snapshot.
     #[error("{0}")]
     Device(#[from] DeviceError),
-    /// A step of the plan has no semantics in the model.
+    /// A step of the given plan has no semantics in the model.
     #[error("{0}")]
-    Plan(String),
+    Plan(#[from] PlanErrors),
+    /// A recorded step has no semantics in the model.
+    #[error("{0}")]
+    Step(#[from] StepError),
+    /// The repair loop could not run (a malformed snapshot or goal).
+    #[error("{0}")]
+    Loop(#[from] panelshield_repair::VerifyError),
+    /// The panel's rule base does not compile.
+    #[error("the panel's rule base does not compile: {0}")]
+    Rules(Diagnostics),
     /// A record does not replay (its reads or actuations do not match).
     #[error("replay: {0}")]
     Replay(String),
@@ -432,10 +481,10 @@ fn refine(observed: &mut [Value], predicted: &[Value]) {
 
 /// Abs of an exact snapshot (a twin's ground truth): numeric readings are
 /// the exact values, not intervals of the reading tolerance.
-pub fn abstract_exact(model: &Model, z: &Snapshot) -> Result<Vec<Value>, String> {
-    let (mut s, amb) = model.abstract_snapshot(z).map_err(|e| e.to_string())?;
-    if let Some(a) = amb.first() {
-        return Err(format!("ground truth is ambiguous: {a}"));
+pub fn abstract_exact(model: &Model, z: &Snapshot) -> Result<Vec<Value>, TruthError> {
+    let (mut s, amb) = model.abstract_snapshot(z).map_err(TruthError::Malformed)?;
+    if let Some(a) = amb.into_iter().next() {
+        return Err(TruthError::Ambiguous(a));
     }
     for (i, v) in model.vars().iter().enumerate() {
         if matches!(v.observe, Observe::Reading)
@@ -515,7 +564,7 @@ impl Exec<'_> {
             .panel()
             .model
             .abstract_snapshot(&z)
-            .map_err(|e| DeviceError(format!("malformed snapshot from the device: {e}")))?;
+            .map_err(DeviceError::MalformedSnapshot)?;
         let unknown: Vec<String> = amb.iter().map(|a| a.variable.clone()).collect();
         self.rec.reads.push(Read {
             t,
@@ -577,7 +626,7 @@ impl Exec<'_> {
             let t = self.device.now();
             let (s, amb) = model
                 .abstract_snapshot(&z)
-                .map_err(|e| DeviceError(format!("malformed snapshot from the device: {e}")))?;
+                .map_err(DeviceError::MalformedSnapshot)?;
             let unknown: Vec<String> = amb.iter().map(|a| a.variable.clone()).collect();
             self.rec.reads.push(Read {
                 t,
@@ -710,8 +759,7 @@ impl Exec<'_> {
             max_iters: self.config.max_iters,
             ..LoopConfig::default()
         };
-        let out = repair_loop::run(self.shield, &mut *self.planner, &task, &cfg)
-            .map_err(|e| ExecError::Plan(e.to_string()))?;
+        let out = repair_loop::run(self.shield, &mut *self.planner, &task, &cfg)?;
         Ok(match (out.verdict, out.verified) {
             (LoopVerdict::Safe, Some(v)) => Ok(v),
             (LoopVerdict::Rejected { reason }, _) => Err(reason),
@@ -724,7 +772,7 @@ impl Exec<'_> {
             .panel()
             .model
             .resolve_plan(plan)
-            .map_err(|e| ExecError::Plan(e.to_string()))
+            .map_err(ExecError::Plan)
     }
 
     fn actuate(&mut self, step: &Step) -> Result<(), ExecError> {
@@ -898,7 +946,7 @@ impl Exec<'_> {
                 .panel()
                 .model
                 .abstract_snapshot(&z)
-                .map_err(|e| DeviceError(e.to_string()))?;
+                .map_err(DeviceError::MalformedSnapshot)?;
             let mut s0 = s0;
             for (i, v) in s0.iter_mut().enumerate() {
                 if !self.view.observable[i] {
@@ -1140,11 +1188,7 @@ pub fn execute(
         .goal_for(&task.instruction, goal_hint)
         .map_err(ExecError::Goal)?;
     if let Some(p) = &task.plan {
-        shield
-            .panel()
-            .model
-            .resolve_plan(p)
-            .map_err(|e| ExecError::Plan(e.to_string()))?;
+        shield.panel().model.resolve_plan(p)?;
     }
     let view = View::new(shield, &goal);
     let rec = ExecRecord {
@@ -1220,7 +1264,7 @@ impl ReplayDevice {
 impl Device for ReplayDevice {
     fn observe(&mut self) -> Result<Snapshot, DeviceError> {
         let r = self.reads.get(self.next_read).ok_or_else(|| {
-            DeviceError(format!(
+            DeviceError::Replay(format!(
                 "the replay asks for read {} but the record has {}",
                 self.next_read + 1,
                 self.reads.len()
@@ -1245,7 +1289,7 @@ impl Device for ReplayDevice {
                     other.map_or("nothing".to_string(), |(s, _)| format!("`{s}`"))
                 );
                 self.error = Some(msg.clone());
-                Err(DeviceError(msg))
+                Err(DeviceError::Replay(msg))
             }
         }
     }

@@ -45,7 +45,7 @@
 //!         Ok(self.model.shown_snapshot(&self.state))
 //!     }
 //!     fn actuate(&mut self, step: &Step) -> Result<(), DeviceError> {
-//!         let rs = self.model.resolve_step(step).map_err(DeviceError)?;
+//!         let rs = self.model.resolve_step(step)?;
 //!         self.state = self.model.trans(&self.state, &rs);
 //!         self.t += 1.0;
 //!         Ok(())

@@ -34,7 +34,7 @@ pub fn actual_violations(
     }
     let model = shield.panel().model.clone();
     let abs = |z: &Snapshot| -> Result<Vec<Value>, ExecError> {
-        abstract_exact(&model, z).map_err(|e| DeviceError(format!("ground truth: {e}")).into())
+        abstract_exact(&model, z).map_err(|e| DeviceError::from(e).into())
     };
     let observable: Vec<bool> = model
         .vars()
@@ -51,9 +51,7 @@ pub fn actual_violations(
     let mut p = o.prefix;
     let n = record.executed.len().min(record.truth.len() - 1);
     for k in 0..n {
-        let rs = model
-            .resolve_step(&record.executed[k])
-            .map_err(ExecError::Plan)?;
+        let rs = model.resolve_step(&record.executed[k])?;
         let mut next = abs(&record.truth[k + 1])?;
         let tracked = model.trans(&p.state, &rs);
         for (i, v) in next.iter_mut().enumerate() {

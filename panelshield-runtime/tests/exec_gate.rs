@@ -81,7 +81,7 @@ impl Device for ModelDevice {
     }
 
     fn actuate(&mut self, step: &Step) -> Result<(), DeviceError> {
-        let rs = self.model.resolve_step(step).map_err(DeviceError)?;
+        let rs = self.model.resolve_step(step)?;
         self.state = self.model.trans(&self.state, &rs);
         self.actuated.push(step.clone());
         self.reads_since = 0;

@@ -51,7 +51,10 @@ fn the_longest_wait_ends_and_longer_ones_are_refused_by_the_model() {
         -1.0,
     ] {
         let e = model.resolve_step(&Step::wait(s)).unwrap_err();
-        assert!(e.contains("wait duration"), "{s}: {e}");
+        assert!(
+            matches!(e, panelshield_ir::StepError::Value(m) if m.contains("wait duration")),
+            "{s}: {e}"
+        );
     }
     // A device asked directly for more (or for nonsense) still ends.
     for s in [1e15, f64::MAX, f64::INFINITY, f64::NAN] {

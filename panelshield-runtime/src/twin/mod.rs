@@ -356,7 +356,12 @@ impl Device for TwinDevice {
         if unlatched {
             self.stats.unlatched += 1;
         } else {
-            self.twin.apply(step).map_err(DeviceError)?;
+            self.twin
+                .apply(step)
+                .map_err(|reason| DeviceError::Refused {
+                    step: step.to_string(),
+                    reason,
+                })?;
         }
         self.pass(motion_time(step));
         Ok(())
