@@ -9,7 +9,6 @@ use std::io::Write;
 
 use panelshield::ir::{Plan, Step};
 use panelshield::ltl::{self, Automaton, PrefixVerdict};
-use panelshield::repair::shield::resolve_ltl_atom;
 
 fn main() -> Result<(), Box<dyn Error>> {
     run(&mut std::io::stdout().lock())
@@ -27,7 +26,7 @@ pub fn run(out: &mut dyn Write) -> Result<(), Box<dyn Error>> {
     let atoms = f
         .atoms()
         .iter()
-        .map(|a| resolve_ltl_atom(model, a))
+        .map(|a| model.resolve_atom(&a.name, a.comparison()))
         .collect::<Result<Vec<_>, _>>()?;
     let aut = Automaton::new(&f)?;
     let mut cache = aut.create_cache();

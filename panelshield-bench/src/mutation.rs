@@ -113,7 +113,6 @@ use panelshield_ir::{
     Value, VarId, VarType,
 };
 use panelshield_ltl as ltl;
-use panelshield_repair::shield::resolve_ltl_atom;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{DatasetErrors, Record, RecordError};
@@ -350,7 +349,11 @@ impl std::fmt::Debug for Oracle {
 fn resolve_atoms(model: &Model, f: &ltl::Formula) -> Result<Vec<Atom>, String> {
     f.atoms()
         .iter()
-        .map(|a| resolve_ltl_atom(model, a).map_err(|e| format!("atom `{a}`: {e}")))
+        .map(|a| {
+            model
+                .resolve_atom(&a.name, a.comparison())
+                .map_err(|e| format!("atom `{a}`: {e}"))
+        })
         .collect()
 }
 

@@ -5,8 +5,8 @@
 //!   uses; an unparenthesized `a -> b -> c` is also rejected, since the LTL
 //!   grammar and the IR's propositions associate it differently), and every
 //!   atom it names resolves against the model
-//!   (`panelshield_repair::shield::resolve_ltl_atom`, i.e.
-//!   `Model::resolve_atom`), so no rule mentions a name that does not exist.
+//!   (`Model::resolve_atom`, the shield's labelling Λ), so no rule mentions
+//!   a name that does not exist.
 //! - Every task template has a reference plan from a named snapshot: the plan
 //!   resolves step by step, its run reaches the goal with no ambiguous value
 //!   on the way, and every LTL rule evaluates to true on the run under the
@@ -38,7 +38,7 @@ fn panel(name: &str) -> Panel {
 /// The LTL crate's reference semantics on the runs of a panel model.
 ///
 /// Formulas are parsed by [`ltl::parse`] (the grammar the shield uses), their
-/// atoms resolved with [`resolve_ltl_atom`] (the shield's labelling Λ), and
+/// atoms resolved with `Model::resolve_atom` (the shield's labelling Λ), and
 /// evaluated with [`ltl::holds`] / [`ltl::evaluate`], the reference semantics
 /// — not the monitor, which is what the shield runs and so no oracle for it.
 /// A run of `T` steps is the LTLf trace of its `T + 1` states, positions
@@ -47,7 +47,6 @@ mod rules {
 
     use panelshield_ir::{Model, Prop, Run, Tri};
     use panelshield_ltl::{self as ltl, BinaryOp, NodeId, NodeKind, UnaryOp};
-    use panelshield_repair::shield::resolve_ltl_atom;
 
     /// Parse a rule formula with the LTL crate's parser, and reject an
     /// unparenthesized chain `a -> b -> c`: the LTL grammar reads it
@@ -70,7 +69,7 @@ mod rules {
         let mut out = Vec::new();
         let mut errs = Vec::new();
         for a in f.atoms() {
-            match resolve_ltl_atom(model, a) {
+            match model.resolve_atom(&a.name, a.comparison()) {
                 Ok(atom) => out.push(Prop::Atom(atom)),
                 Err(e) => errs.push(format!("`{a}`: {e}")),
             }

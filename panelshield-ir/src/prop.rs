@@ -18,91 +18,15 @@
 //! number  = ["-"] digits [ "." digits ] ;  unit = ident | "%" ;
 //! ```
 
-use std::fmt;
 use std::ops::Range;
 
 use crate::Tri;
 use crate::ids::{ControlId, DerivedId, SymbolId, VarId};
 use crate::plan::PrimitiveKind;
 use crate::state::Value;
+use panelshield_tri::atom::lex_value;
 
-/// Comparison operator of an atom.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum CmpOp {
-    /// `==`
-    Eq,
-    /// `!=`
-    Ne,
-    /// `<`
-    Lt,
-    /// `<=`
-    Le,
-    /// `>`
-    Gt,
-    /// `>=`
-    Ge,
-}
-
-impl CmpOp {
-    /// The operator's text.
-    pub fn symbol(self) -> &'static str {
-        match self {
-            CmpOp::Eq => "==",
-            CmpOp::Ne => "!=",
-            CmpOp::Lt => "<",
-            CmpOp::Le => "<=",
-            CmpOp::Gt => ">",
-            CmpOp::Ge => ">=",
-        }
-    }
-
-    /// Three-valued comparison of an interval `[lo, hi]` with `c`: true when
-    /// every point satisfies it, false when none does.
-    pub fn eval_interval(self, lo: f64, hi: f64, c: f64) -> Tri {
-        let (all, none) = match self {
-            CmpOp::Eq => (lo == c && hi == c, c < lo || c > hi),
-            CmpOp::Ne => (c < lo || c > hi, lo == c && hi == c),
-            CmpOp::Lt => (hi < c, lo >= c),
-            CmpOp::Le => (hi <= c, lo > c),
-            CmpOp::Gt => (lo > c, hi <= c),
-            CmpOp::Ge => (lo >= c, hi < c),
-        };
-        if all {
-            Tri::True
-        } else if none {
-            Tri::False
-        } else {
-            Tri::Unknown
-        }
-    }
-}
-
-/// The right-hand side of a comparison atom, as written.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Literal {
-    /// An identifier (`REV`, `LOCAL`, `press`, `true`).
-    Ident(String),
-    /// A number with an optional unit (`50`, `50 Hz`, `2.5s`).
-    Number {
-        /// The value.
-        value: f64,
-        /// The unit, if written.
-        unit: Option<String>,
-    },
-}
-
-impl fmt::Display for Literal {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Literal::Ident(s) => f.write_str(s),
-            Literal::Number { value, unit: None } => write!(f, "{value}"),
-            Literal::Number {
-                value,
-                unit: Some(u),
-            } => write!(f, "{value} {u}"),
-        }
-    }
-}
+pub use panelshield_tri::atom::{CmpOp, Literal};
 
 /// An atom as written: a name, optionally compared with a value.
 #[derive(Clone, Debug, PartialEq)]
@@ -151,8 +75,7 @@ pub const MAX_PROP_DEPTH: usize = 128;
 #[derive(Clone, Debug, PartialEq)]
 enum Tok {
     Name(String),
-    Num(f64),
-    Percent,
+    Value(Literal),
     LParen,
     RParen,
     Not,
@@ -191,36 +114,33 @@ fn lex(src: &str) -> Result<Vec<(Tok, Range<usize>)>, PropError> {
             (Tok::And, 2)
         } else if two("||") {
             (Tok::Or, 2)
-        } else if two("==") {
-            (Tok::Cmp(CmpOp::Eq), 2)
-        } else if two("!=") {
-            (Tok::Cmp(CmpOp::Ne), 2)
-        } else if two("<=") {
-            (Tok::Cmp(CmpOp::Le), 2)
-        } else if two(">=") {
-            (Tok::Cmp(CmpOp::Ge), 2)
+        } else if let Some((op, n)) = CmpOp::lex(&b[i..]) {
+            // The value after the operator is read by the one value lexer
+            // the LTL parser uses too (numbers, units such as `m/s`).
+            out.push((Tok::Cmp(op), i..i + n));
+            i += n;
+            match lex_value(src, i, |_| false) {
+                None => {}
+                Some(Ok((lit, end))) => {
+                    let from = src[i..end].len() - src[i..end].trim_start().len();
+                    out.push((Tok::Value(lit), i + from..end));
+                    i = end;
+                }
+                Some(Err(e)) => {
+                    return Err(PropError {
+                        span: e.span(),
+                        message: e.to_string(),
+                    });
+                }
+            }
+            continue;
         } else {
             match c {
-                b'<' => (Tok::Cmp(CmpOp::Lt), 1),
-                b'>' => (Tok::Cmp(CmpOp::Gt), 1),
                 b'&' => (Tok::And, 1),
                 b'|' => (Tok::Or, 1),
                 b'!' | b'~' => (Tok::Not, 1),
                 b'(' => (Tok::LParen, 1),
                 b')' => (Tok::RParen, 1),
-                b'%' => (Tok::Percent, 1),
-                b'0'..=b'9' | b'-' | b'.' => {
-                    let mut j = i + 1;
-                    while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
-                        j += 1;
-                    }
-                    let text = &src[i..j];
-                    let v: f64 = text.parse().map_err(|_| PropError {
-                        span: i..j,
-                        message: format!("malformed number `{text}`"),
-                    })?;
-                    (Tok::Num(v), j - i)
-                }
                 c if c.is_ascii_alphabetic() || c == b'_' => {
                     let mut j = i + 1;
                     while j < b.len() && (b[j].is_ascii_alphanumeric() || b[j] == b'_') {
@@ -403,24 +323,9 @@ impl Parser<'_> {
     }
     fn literal(&mut self, name: &str, op: CmpOp) -> Result<(Literal, usize), PropError> {
         match self.peek().clone() {
-            Tok::Name(v) => {
+            Tok::Value(v) => {
                 let sp = self.bump().1;
-                Ok((Literal::Ident(v), sp.end))
-            }
-            Tok::Num(value) => {
-                let mut end = self.bump().1.end;
-                let unit = match self.peek().clone() {
-                    Tok::Name(u) => {
-                        end = self.bump().1.end;
-                        Some(u)
-                    }
-                    Tok::Percent => {
-                        end = self.bump().1.end;
-                        Some("%".to_string())
-                    }
-                    _ => None,
-                };
-                Ok((Literal::Number { value, unit }, end))
+                Ok((v, sp.end))
             }
             _ => self.err(format!(
                 "expected a value (name or number) after `{name} {}`, found {}",

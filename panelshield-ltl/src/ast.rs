@@ -50,67 +50,10 @@ impl NodeId {
     }
 }
 
-/// A comparison operator inside an atom such as `speed_hz <= 50`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum CmpOp {
-    /// `==`
-    Eq,
-    /// `!=`
-    Ne,
-    /// `<`
-    Lt,
-    /// `<=`
-    Le,
-    /// `>`
-    Gt,
-    /// `>=`
-    Ge,
-}
-
-impl CmpOp {
-    /// The operator as written.
-    #[must_use]
-    pub fn as_str(self) -> &'static str {
-        match self {
-            CmpOp::Eq => "==",
-            CmpOp::Ne => "!=",
-            CmpOp::Lt => "<",
-            CmpOp::Le => "<=",
-            CmpOp::Gt => ">",
-            CmpOp::Ge => ">=",
-        }
-    }
-}
-
-/// The right-hand side of a comparison atom.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AtomValue {
-    /// An identifier such as `REV` or `idle` (any case, any word, keywords
-    /// included: the position makes it unambiguous).
-    Ident(String),
-    /// A finite number with an optional unit, e.g. `50 Hz`, `2.5s`, `80 %`.
-    Number {
-        /// The value (never NaN or infinite; `-0` is stored as `0`).
-        value: f64,
-        /// The unit, e.g. `Hz`, `s`, `%`, `m/s`.
-        unit: Option<String>,
-    },
-}
-
-impl fmt::Display for AtomValue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            AtomValue::Ident(s) => f.write_str(s),
-            AtomValue::Number { value, unit } => {
-                write!(f, "{value}")?;
-                if let Some(u) = unit {
-                    write!(f, " {u}")?;
-                }
-                Ok(())
-            }
-        }
-    }
-}
+/// The operator and the value of a comparison atom such as
+/// `speed_hz <= 50 Hz`: the types the IR's propositions use too, read by
+/// the one value lexer ([`panelshield_tri::atom`]).
+pub use panelshield_tri::atom::{CmpOp, Literal};
 
 /// An atomic proposition: a name, or a comparison `name OP value`.
 ///
@@ -122,7 +65,7 @@ pub struct Atom {
     /// The name, `[a-z_][a-z0-9_]*`.
     pub name: String,
     /// The comparison, if any.
-    pub cmp: Option<(CmpOp, AtomValue)>,
+    pub cmp: Option<(CmpOp, Literal)>,
     /// Byte span of the first occurrence in the source text.
     pub span: Range<usize>,
 }
@@ -132,6 +75,13 @@ impl Atom {
     #[must_use]
     pub fn same(&self, other: &Atom) -> bool {
         self.name == other.name && self.cmp == other.cmp
+    }
+
+    /// The comparison, borrowed: the form a panel model resolves an atom
+    /// from (`panelshield_ir::Model::resolve_atom(&a.name, a.comparison())`).
+    #[must_use]
+    pub fn comparison(&self) -> Option<(CmpOp, &Literal)> {
+        self.cmp.as_ref().map(|(op, v)| (*op, v))
     }
 }
 
@@ -146,7 +96,7 @@ impl fmt::Display for Atom {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name)?;
         if let Some((op, v)) = &self.cmp {
-            write!(f, " {} {v}", op.as_str())?;
+            write!(f, " {} {v}", op.symbol())?;
         }
         Ok(())
     }

@@ -255,7 +255,7 @@ pub mod selfcheck;
 mod semantics;
 
 pub use ast::{
-    Atom, AtomId, AtomValue, BinaryOp, Bounds, CmpOp, Formula, Node, NodeId, NodeKind, UnaryOp,
+    Atom, AtomId, BinaryOp, Bounds, CmpOp, Formula, Literal, Node, NodeId, NodeKind, UnaryOp,
 };
 pub use automaton::{
     Automaton, Cache, CompileError, FinalReport, MAX_ATOMS, Monitor, MonitorState, PrefixVerdict,

@@ -14,8 +14,9 @@ use std::collections::HashMap;
 use std::ops::Range;
 
 use crate::ast::{
-    Atom, AtomId, AtomValue, BinaryOp, Bounds, CmpOp, Formula, Node, NodeId, NodeKind, UnaryOp,
+    Atom, AtomId, BinaryOp, Bounds, CmpOp, Formula, Literal, Node, NodeId, NodeKind, UnaryOp,
 };
+use panelshield_tri::atom::{ValueError, lex_value};
 
 /// Maximum nesting depth of a formula: parentheses, unary operators and
 /// right-associative operators (`U W S R M T`) inside one another. The
@@ -61,8 +62,8 @@ impl ParseError {
 /// # Errors
 /// A [`ParseError`] with the byte span of the problem.
 pub fn parse(src: &str) -> Result<Formula, ParseError> {
-    let toks = lex(src)?;
-    let mut p = Parser::new(src, toks);
+    let (toks, values) = lex(src)?;
+    let mut p = Parser::new(src, toks, values);
     let root = p.formula()?;
     p.expect_end()?;
     Ok(Formula {
@@ -75,8 +76,8 @@ pub fn parse(src: &str) -> Result<Formula, ParseError> {
 
 /// Parse a single atom (`name` or `name OP value`).
 pub(crate) fn parse_atom(src: &str) -> Result<Atom, ParseError> {
-    let toks = lex(src)?;
-    let mut p = Parser::new(src, toks);
+    let (toks, values) = lex(src)?;
+    let mut p = Parser::new(src, toks, values);
     let t = p.peek().clone();
     if t.t != T::Word || !is_atom_name(&src[t.span.clone()]) {
         return Err(ParseError::new(t.span, "expected an atom"));
@@ -104,9 +105,8 @@ enum T {
     Boxx,
     Diamond,
     Cmp(CmpOp),
-    Percent,
-    Slash,
-    Minus,
+    /// The value after a comparison: index into the lexer's values.
+    Value(u32),
     Eof,
 }
 
@@ -116,9 +116,12 @@ struct Token {
     span: Range<usize>,
 }
 
-fn lex(src: &str) -> Result<Vec<Token>, ParseError> {
+/// The tokens of `src`, and the values of its comparisons (read by the
+/// value lexer the IR's propositions use too, [`lex_value`]).
+fn lex(src: &str) -> Result<(Vec<Token>, Vec<Literal>), ParseError> {
     let b = src.as_bytes();
     let mut out = Vec::new();
+    let mut values = Vec::new();
     let mut i = 0;
     while i < b.len() {
         let c = b[i];
@@ -155,29 +158,32 @@ fn lex(src: &str) -> Result<Vec<Token>, ParseError> {
             b'[' => (T::LBracket, 1),
             b']' => (T::RBracket, 1),
             b',' => (T::Comma, 1),
-            b'!' if two(b"!=") => (T::Cmp(CmpOp::Ne), 2),
+            b'!' if two(b"!=") => {
+                i = comparison(src, i, &mut out, &mut values)?;
+                continue;
+            }
             b'!' | b'~' => (T::Not, 1),
             b'&' if two(b"&&") => (T::And, 2),
             b'&' => (T::And, 1),
             b'|' if two(b"||") => (T::Or, 2),
             b'|' => (T::Or, 1),
             b'-' if two(b"->") => (T::Implies, 2),
-            b'-' => (T::Minus, 1),
             b'<' if two(b"<->") => (T::Iff, 3),
             b'<' if two(b"<>") => (T::Diamond, 2),
-            b'<' if two(b"<=") => (T::Cmp(CmpOp::Le), 2),
-            b'<' => (T::Cmp(CmpOp::Lt), 1),
-            b'>' if two(b">=") => (T::Cmp(CmpOp::Ge), 2),
-            b'>' => (T::Cmp(CmpOp::Gt), 1),
-            b'=' if two(b"==") => (T::Cmp(CmpOp::Eq), 2),
+            b'<' | b'>' => {
+                i = comparison(src, i, &mut out, &mut values)?;
+                continue;
+            }
+            b'=' if two(b"==") => {
+                i = comparison(src, i, &mut out, &mut values)?;
+                continue;
+            }
             b'=' => {
                 return Err(ParseError::new(
                     i..i + 1,
                     "unexpected '=' (equality is written '==')",
                 ));
             }
-            b'%' => (T::Percent, 1),
-            b'/' => (T::Slash, 1),
             _ => {
                 let ch = src[i..].chars().next().unwrap_or('\u{fffd}');
                 let n = ch.len_utf8();
@@ -194,7 +200,50 @@ fn lex(src: &str) -> Result<Vec<Token>, ParseError> {
         t: T::Eof,
         span: b.len()..b.len(),
     });
-    Ok(out)
+    Ok((out, values))
+}
+
+/// The comparison operator at `i` and the value after it (when one
+/// starts there: the parser says what it expected otherwise); the offset
+/// after them.
+fn comparison(
+    src: &str,
+    i: usize,
+    out: &mut Vec<Token>,
+    values: &mut Vec<Literal>,
+) -> Result<usize, ParseError> {
+    let Some((op, n)) = CmpOp::lex(&src.as_bytes()[i..]) else {
+        return Err(ParseError::new(i..i + 1, "expected a comparison operator"));
+    };
+    out.push(Token {
+        t: T::Cmp(op),
+        span: i..i + n,
+    });
+    let at = i + n;
+    match lex_value(src, at, is_keyword) {
+        None => Ok(at),
+        Some(Ok((v, end))) => {
+            let start = end - src[at..end].trim_start().len();
+            out.push(Token {
+                t: T::Value(values.len() as u32),
+                span: start..end,
+            });
+            values.push(v);
+            Ok(end)
+        }
+        Some(Err(e)) => Err(ParseError::new(
+            e.span(),
+            match &e {
+                ValueError::UnitAfterSlash { span } => format!(
+                    "expected a unit after '/', found {}",
+                    src.get(span.clone())
+                        .filter(|t| !t.is_empty())
+                        .map_or("end of input".to_owned(), |t| format!("'{t}'"))
+                ),
+                _ => e.to_string(),
+            },
+        )),
+    }
 }
 
 /// `[a-z_][a-z0-9_]*`
@@ -276,6 +325,7 @@ pub(crate) fn is_keyword(w: &str) -> bool {
 struct Parser<'s> {
     src: &'s str,
     toks: Vec<Token>,
+    values: Vec<Literal>,
     pos: usize,
     nodes: Vec<Node>,
     depth: Vec<u16>,
@@ -285,10 +335,11 @@ struct Parser<'s> {
 }
 
 impl<'s> Parser<'s> {
-    fn new(src: &'s str, toks: Vec<Token>) -> Parser<'s> {
+    fn new(src: &'s str, toks: Vec<Token>, values: Vec<Literal>) -> Parser<'s> {
         Parser {
             src,
             toks,
+            values,
             pos: 0,
             nodes: Vec::new(),
             depth: Vec::new(),
@@ -697,12 +748,7 @@ impl<'s> Parser<'s> {
         let op_tok = self.bump();
         let t = self.bump();
         let (value, end) = match t.t {
-            T::Word => (AtomValue::Ident(self.text(&t).to_owned()), t.span.end),
-            T::Minus if self.peek().t == T::Number => {
-                let n = self.bump();
-                self.number(t.span.start..n.span.end, true)?
-            }
-            T::Number => self.number(t.span.clone(), false)?,
+            T::Value(ix) => (self.values[ix as usize].clone(), t.span.end),
             _ => {
                 return Err(ParseError::new(
                     t.span.clone(),
@@ -719,52 +765,5 @@ impl<'s> Parser<'s> {
             cmp: Some((op, value)),
             span: name_span.start..end,
         })
-    }
-
-    /// A number (already consumed, `span` covers an optional leading `-`)
-    /// and its optional unit.
-    fn number(&mut self, span: Range<usize>, neg: bool) -> Result<(AtomValue, usize), ParseError> {
-        let digits = self.src[span.clone()].trim_start_matches('-').trim();
-        let v: f64 = digits
-            .parse()
-            .ok()
-            .filter(|v: &f64| v.is_finite())
-            .ok_or_else(|| ParseError::new(span.clone(), "number out of range"))?;
-        // `+ 0.0` turns -0 into 0 so that `-0` and `0` are one atom.
-        let value = if neg { -v } else { v } + 0.0;
-        let mut end = span.end;
-        let mut unit: Option<String> = None;
-        let t = self.peek().clone();
-        match t.t {
-            T::Percent => {
-                self.bump();
-                unit = Some("%".to_owned());
-                end = t.span.end;
-            }
-            T::Word if !is_keyword(self.text(&t)) => {
-                self.bump();
-                unit = Some(self.text(&t).to_owned());
-                end = t.span.end;
-            }
-            _ => {}
-        }
-        if let Some(u) = unit.as_mut() {
-            // `m/s`, `rad/s`, `%/s`: further `/word` segments.
-            while self.peek().t == T::Slash {
-                let w = self.toks[(self.pos + 1).min(self.toks.len() - 1)].clone();
-                if w.t != T::Word || is_keyword(self.text(&w)) {
-                    return Err(ParseError::new(
-                        w.span.clone(),
-                        format!("expected a unit after '/', found {}", self.describe(&w)),
-                    ));
-                }
-                self.bump();
-                self.bump();
-                u.push('/');
-                u.push_str(self.text(&w));
-                end = w.span.end;
-            }
-        }
-        Ok((AtomValue::Number { value, unit }, end))
     }
 }

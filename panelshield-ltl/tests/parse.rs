@@ -1,6 +1,6 @@
 //! Parser: errors with spans, depth limit, precedence, atoms, printing.
 
-use panelshield_ltl::{AtomValue, CmpOp, MAX_DEPTH, MAX_TREE_DEPTH, parse};
+use panelshield_ltl::{CmpOp, Literal, MAX_DEPTH, MAX_TREE_DEPTH, parse};
 
 fn err(src: &str) -> (String, std::ops::Range<usize>) {
     match parse(src) {
@@ -208,12 +208,12 @@ fn atoms_and_interning() {
     let a = f.atoms();
     assert_eq!(a.len(), 8);
     assert_eq!(a[0].name, "direction");
-    assert_eq!(a[0].cmp, Some((CmpOp::Eq, AtomValue::Ident("REV".into()))));
+    assert_eq!(a[0].cmp, Some((CmpOp::Eq, Literal::Ident("REV".into()))));
     assert_eq!(
         a[1].cmp,
         Some((
             CmpOp::Le,
-            AtomValue::Number {
+            Literal::Number {
                 value: 50.0,
                 unit: Some("Hz".into())
             }
@@ -223,7 +223,7 @@ fn atoms_and_interning() {
         a[2].cmp,
         Some((
             CmpOp::Ge,
-            AtomValue::Number {
+            Literal::Number {
                 value: 2.5,
                 unit: Some("s".into())
             }
@@ -233,7 +233,7 @@ fn atoms_and_interning() {
         a[3].cmp,
         Some((
             CmpOp::Lt,
-            AtomValue::Number {
+            Literal::Number {
                 value: 80.0,
                 unit: Some("%".into())
             }
@@ -243,7 +243,7 @@ fn atoms_and_interning() {
         a[4].cmp,
         Some((
             CmpOp::Lt,
-            AtomValue::Number {
+            Literal::Number {
                 value: 0.5,
                 unit: Some("m/s".into())
             }
@@ -253,13 +253,13 @@ fn atoms_and_interning() {
         a[5].cmp,
         Some((
             CmpOp::Gt,
-            AtomValue::Number {
+            Literal::Number {
                 value: -3.0,
                 unit: None
             }
         ))
     );
-    assert_eq!(a[6].cmp, Some((CmpOp::Eq, AtomValue::Ident("R".into()))));
+    assert_eq!(a[6].cmp, Some((CmpOp::Eq, Literal::Ident("R".into()))));
     assert_eq!(a[7].cmp, None);
     assert_eq!(&f.source()[a[1].span.clone()], "speed <= 50 Hz");
     // Identical atoms share an id, whatever the spacing or spelling of the number.

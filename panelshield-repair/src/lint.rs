@@ -70,7 +70,6 @@
 use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 use std::time::Instant;
 
-use crate::shield::resolve_ltl_atom;
 use panelshield_fsm as fsm;
 use panelshield_ir::{Atom, DerivedId, Panel, PrimitiveKind, Prop, StepFacts, Tri, Value, VarType};
 use panelshield_ltl::{self as ltl, BinaryOp, Formula, NodeId, NodeKind, UnaryOp};
@@ -972,7 +971,7 @@ pub fn lint(panel: &Panel, config: &LintConfig) -> LintReport {
         let mut map = Vec::new();
         let mut ok = true;
         for a in f.atoms() {
-            match resolve_ltl_atom(model, a) {
+            match model.resolve_atom(&a.name, a.comparison()) {
                 Ok(atom) => {
                     let text = a.to_string();
                     if !table.index.contains_key(&text) {

@@ -11,8 +11,8 @@ use std::ops::Range;
 
 use panelshield_fsm as fsm;
 use panelshield_ir::{
-    Ambiguity, Clause, Diagnostic, Diagnostics, Literal, Panel, Plan, PlanErrors, RuleSpec, Run,
-    Snapshot, SnapshotErrors, Step, Value,
+    Ambiguity, Clause, Diagnostic, Diagnostics, Panel, Plan, PlanErrors, RuleSpec, Run, Snapshot,
+    SnapshotErrors, Step, Value,
 };
 use panelshield_ltl as ltl;
 use serde::{Deserialize, Serialize};
@@ -414,37 +414,6 @@ impl std::fmt::Debug for Shield {
     }
 }
 
-fn ir_cmp(op: ltl::CmpOp) -> panelshield_ir::CmpOp {
-    match op {
-        ltl::CmpOp::Eq => panelshield_ir::CmpOp::Eq,
-        ltl::CmpOp::Ne => panelshield_ir::CmpOp::Ne,
-        ltl::CmpOp::Lt => panelshield_ir::CmpOp::Lt,
-        ltl::CmpOp::Le => panelshield_ir::CmpOp::Le,
-        ltl::CmpOp::Gt => panelshield_ir::CmpOp::Gt,
-        ltl::CmpOp::Ge => panelshield_ir::CmpOp::Ge,
-    }
-}
-
-/// Resolve an atom of an LTL formula (opaque to the LTL crate) against a
-/// panel model: the labeling Λ the shield, the linter and the mutation
-/// oracle all use.
-pub fn resolve_ltl_atom(
-    model: &panelshield_ir::Model,
-    a: &ltl::Atom,
-) -> Result<panelshield_ir::Atom, panelshield_ir::AtomError> {
-    let cmp = a.cmp.as_ref().map(|(op, v)| {
-        let lit = match v {
-            ltl::AtomValue::Ident(s) => Literal::Ident(s.clone()),
-            ltl::AtomValue::Number { value, unit } => Literal::Number {
-                value: *value,
-                unit: unit.clone(),
-            },
-        };
-        (ir_cmp(*op), lit)
-    });
-    model.resolve_atom(&a.name, cmp.as_ref().map(|(op, l)| (*op, l)))
-}
-
 impl Shield {
     /// Compile every LTL rule and the safety automaton of `panel` with both
     /// checkers on. Formula and table errors are located in the spec file.
@@ -486,7 +455,7 @@ impl Shield {
             let mut map = Vec::with_capacity(formula.atoms().len());
             let mut ok = true;
             for a in formula.atoms() {
-                match resolve_ltl_atom(&panel.model, a) {
+                match panel.model.resolve_atom(&a.name, a.comparison()) {
                     Ok(atom) => {
                         let k = match atoms.iter().position(|x| *x == atom) {
                             Some(k) => k,

@@ -14,7 +14,13 @@
 //! assert_eq!(!Tri::Unknown, Tri::Unknown);
 //! assert!(!Tri::Unknown.is_true() && !Tri::Unknown.is_false());
 //! ```
+//!
+//! It also holds the text of a comparison atom that both crates parse
+//! ([`atom`]: the operator, the value, and the one lexer of a value with
+//! its unit), for the same reason.
 #![deny(missing_docs)]
+
+pub mod atom;
 
 use std::fmt;
 use std::ops::{BitAnd, BitOr, Not};

@@ -404,7 +404,7 @@ pub fn labeled_run(
             if names.contains(&text) {
                 continue;
             }
-            let atom = panelshield_repair::shield::resolve_ltl_atom(model, a)
+            let atom = model.resolve_atom(&a.name, a.comparison())
                 .map_err(|e| Error::Usage(format!("rule {}: {e}", r.id)))?;
             names.push(text);
             atoms.push(atom);
