@@ -148,7 +148,7 @@ pub use planner::{
 pub use repair_loop::{
     FeedbackMode, Iteration, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
 };
-pub use shield::{Report, Shield, Tag, VerifyError, Violation};
+pub use shield::{Report, Shield, Tag, VerifyError, Violation, check_spec};
 pub use verified::{Checked, VerifiedPlan};
 
 /// Everything a verifier user or a custom planner needs, in one import:

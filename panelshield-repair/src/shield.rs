@@ -414,6 +414,35 @@ impl std::fmt::Debug for Shield {
     }
 }
 
+/// The full validation of a panel spec beyond its model (which
+/// [`Panel::load`](panelshield_ir::Panel::load) has checked): every LTL
+/// rule and the safety automaton compile ([`Shield::new`]), and, with the
+/// `reach` feature, the `[layout]` loads when the spec has one (present
+/// unless absent: a malformed `layout` entry is reported). Every
+/// diagnostic together, in file order, duplicates removed.
+///
+/// This is what `panelshield spec check` reports and what the Python
+/// package requires before it returns a panel: one function, so the two
+/// accept the same specs.
+pub fn check_spec(panel: &Panel) -> Result<(), Diagnostics> {
+    let mut all = Vec::new();
+    if let Err(d) = Shield::new(panel.clone()) {
+        all.extend(d.0);
+    }
+    #[cfg(feature = "reach")]
+    if !matches!(panel.reserved_section("layout"), Ok(None))
+        && let Err(d) = panelshield_robot::Layout::from_panel(panel)
+    {
+        all.extend(d.0);
+    }
+    if all.is_empty() {
+        return Ok(());
+    }
+    all.sort_by_key(|d| (d.line, d.column));
+    all.dedup();
+    Err(Diagnostics(all))
+}
+
 impl Shield {
     /// Compile every LTL rule and the safety automaton of `panel` with both
     /// checkers on. Formula and table errors are located in the spec file.
@@ -1051,5 +1080,59 @@ impl Shield {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod check_spec_tests {
+    use super::*;
+
+    fn vfd_text() -> &'static str {
+        panelshield_ir::builtin::source("vfd").expect("built-in vfd")
+    }
+
+    fn panel(text: &str) -> Panel {
+        Panel::from_toml("vfd.toml", text).expect("the model loads")
+    }
+
+    #[test]
+    fn a_builtin_spec_passes() {
+        for name in panelshield_ir::builtin::NAMES {
+            let p = Panel::builtin(name).expect("built-in");
+            assert_eq!(check_spec(&p), Ok(()), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_rule_that_does_not_compile_is_reported_at_its_line() {
+        let text = vfd_text().replacen(
+            "formula = \"G(Y(direction == FWD)",
+            "formula = \"G(nosuch_atom) & G(Y(direction == FWD)",
+            1,
+        );
+        assert_ne!(text, vfd_text(), "the rule text changed; update this test");
+        let d = check_spec(&panel(&text)).expect_err("a rule does not compile");
+        assert_eq!(d.0.len(), 1, "{d}");
+        assert!(d.to_string().contains("nosuch_atom"), "{d}");
+    }
+
+    #[cfg(feature = "reach")]
+    #[test]
+    fn the_layout_is_checked_too_and_all_findings_come_in_file_order() {
+        let bad_layout = "power_lamp = { at = [0.03, 0.18, 0.010], nosuch_key = 1 }";
+        let text = vfd_text()
+            .replacen("power_lamp = { at = [0.03, 0.18, 0.010] }", bad_layout, 1)
+            .replacen(
+                "formula = \"G(Y(direction == FWD)",
+                "formula = \"G(nosuch_atom) & G(Y(direction == FWD)",
+                1,
+            );
+        let p = panel(&text);
+        assert!(Shield::new(p.clone()).is_err());
+        let d = check_spec(&p).expect_err("two findings");
+        assert_eq!(d.0.len(), 2, "{d}");
+        // The layout comes before the rules in the file.
+        assert!(d.0[0].line < d.0[1].line, "{d}");
+        assert!(d.0[1].to_string().contains("nosuch_atom"), "{d}");
     }
 }

@@ -34,8 +34,11 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         }
         Cmd::Check { panel } => match panelshield_ir::Panel::load(panel)
             .map_err(LoadOr::Load)
-            .and_then(|p| check_sections(&p).map(|()| p).map_err(LoadOr::Sections))
-        {
+            .and_then(|p| {
+                panelshield_repair::check_spec(&p)
+                    .map(|()| p)
+                    .map_err(LoadOr::Sections)
+            }) {
             Ok(p) => {
                 match format {
                     Format::Json => print_json(&json!({
@@ -85,29 +88,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 }
 
 /// Why `spec check` found the spec invalid: the IR's loader, or the
-/// sections the higher crates compile.
+/// sections the higher crates compile (`panelshield_repair::check_spec`,
+/// the same validation as the Python package's).
 enum LoadOr {
     Load(panelshield_ir::LoadError),
     Sections(panelshield_ir::Diagnostics),
-}
-
-/// What `verify` and `robot plan` would compile beyond the model: every rule
-/// (with the automaton, when there is an `[fsm]`), and the `[layout]` when
-/// there is one. All their diagnostics together, in file order.
-fn check_sections(p: &panelshield_ir::Panel) -> Result<(), panelshield_ir::Diagnostics> {
-    let mut all = Vec::new();
-    if let Err(d) = panelshield_repair::shield::Shield::new(p.clone()) {
-        all.extend(d.0);
-    }
-    if !matches!(p.reserved_section("layout"), Ok(None))
-        && let Err(d) = panelshield_robot::Layout::from_panel(p)
-    {
-        all.extend(d.0);
-    }
-    if all.is_empty() {
-        return Ok(());
-    }
-    all.sort_by_key(|d| (d.line, d.column));
-    all.dedup();
-    Err(panelshield_ir::Diagnostics(all))
 }

@@ -77,25 +77,13 @@ pub fn panel_from_file(path: &str) -> Result<Panel> {
 }
 
 /// A panel from TOML text; `file` names it in diagnostics. Validated as
-/// `panelshield spec check` does: the model, then every rule, the
-/// automaton and the layout, all diagnostics together in file order.
+/// `panelshield spec check` does: the model, then
+/// [`panelshield_repair::check_spec`] (every rule, the automaton and the
+/// layout, all diagnostics together in file order).
 pub fn panel_from_toml(file: &str, text: &str) -> Result<Panel> {
     let panel = Panel::from_toml(file, text).map_err(Error::Spec)?;
-    let mut all = Vec::new();
-    if let Err(d) = Shield::new(panel.clone()) {
-        all.extend(d.0);
-    }
-    if !matches!(panel.reserved_section("layout"), Ok(None))
-        && let Err(d) = robot::Layout::from_panel(&panel)
-    {
-        all.extend(d.0);
-    }
-    if all.is_empty() {
-        return Ok(panel);
-    }
-    all.sort_by_key(|d| (d.line, d.column));
-    all.dedup();
-    Err(Error::Spec(Diagnostics(all)))
+    panelshield_repair::check_spec(&panel).map_err(Error::Spec)?;
+    Ok(panel)
 }
 
 /// A snapshot of the panel by name; an unknown name lists the known ones.

@@ -100,6 +100,29 @@ def test_same_diagnostics_as_spec_check(cli, tmp_path):
         assert got == out["diagnostics"]
 
 
+def test_layout_and_rule_findings_same_as_spec_check(cli, tmp_path):
+    """The full validation (rules, automaton, layout) is one function for
+    both: a bad layout entry and a bad rule give the same two diagnostics,
+    in file order, from `spec check` and from loading the panel."""
+    text = (REPO / "panelshield-ir" / "panels" / "vfd.toml").read_text()
+    lamp = "power_lamp = { at = [0.03, 0.18, 0.010] }"
+    rule = 'formula = "G(Y(direction == FWD)'
+    assert lamp in text and rule in text
+    text = text.replace(lamp, lamp[:-2] + ", nosuch_key = 1 }", 1)
+    text = text.replace(rule, 'formula = "G(nosuch_atom) & G(Y(direction == FWD)', 1)
+    f = tmp_path / "vfd_bad.toml"
+    f.write_text(text)
+    code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
+    assert code == 1, err
+    with pytest.raises(ps.SpecError) as ei:
+        ps.Panel.from_file(f)
+    got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
+           for d in ei.value.diagnostics]
+    assert got == out["diagnostics"]
+    assert len(got) == 2 and got[0]["line"] < got[1]["line"]
+    assert "nosuch_key" in got[0]["message"] and "nosuch_atom" in got[1]["message"]
+
+
 def test_loading_errors():
     with pytest.raises(FileNotFoundError):
         ps.Panel.from_file("/no/such/panel.toml")
