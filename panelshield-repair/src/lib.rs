@@ -128,6 +128,7 @@
 //! one holds the `Planner` trait they implement and the search they use.
 #![deny(missing_docs)]
 
+pub mod document;
 pub mod edit;
 pub mod evidence;
 pub mod goal;
@@ -139,6 +140,7 @@ pub mod search;
 pub mod shield;
 pub mod verified;
 
+pub use document::{Checks, VerifyDocument};
 pub use edit::Edit;
 pub use goal::GoalCounterexample;
 pub use omega::{Counterexample, EditEffect};
@@ -161,7 +163,7 @@ pub mod prelude {
         CallStats, Checked, Counterexample, Edit, EditEffect, Evidence, Feedback, FeedbackData,
         FeedbackKind, FeedbackMode, GoalCounterexample, Iteration, LoopConfig, LoopVerdict,
         Outcome, PlanRequest, PlanSource, Planner, PlannerError, RepairMode, RepairTask, Report,
-        Shield, Tag, VerifiedPlan, VerifyError, Violation,
+        Shield, Tag, VerifiedPlan, VerifyDocument, VerifyError, Violation,
     };
     pub use panelshield_ir::{Panel, Plan, Snapshot, Step, Tri, Value};
 }

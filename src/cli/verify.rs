@@ -4,9 +4,8 @@ use std::fmt::Write;
 
 use panelshield_ir::text::escape;
 use panelshield_ir::{Panel, Plan};
-use panelshield_repair::omega::Counterexample;
-use panelshield_repair::shield::{Report, Shield};
-use serde_json::json;
+use panelshield_repair::shield::Shield;
+use panelshield_repair::{Checks, VerifyDocument};
 
 use super::{CliError, Format, Loaded, PlanInput, Status, print_json};
 
@@ -40,6 +39,10 @@ pub fn shield_of(panel: Panel, model: panelshield_robot::ArmModel) -> Result<Shi
 }
 
 /// Run `verify`.
+///
+/// The JSON output and the human rendering are both made from one
+/// [`VerifyDocument`], the type the Python package's `Report.to_dict()`
+/// is made from too.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let Loaded {
         panel,
@@ -52,89 +55,44 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let checked = shield
         .check_from(&s0, &amb, &plan)
         .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
-    let (report, omega) = checked.into_parts();
-    let checks = Checks::of(&shield);
+    let doc = VerifyDocument::new(&shield, checked)
+        .with_state(Some(state_name.name.clone()), state_name.note.clone());
     match format {
-        Format::Json => print_json(&json!({
-            "safe": report.safe,
-            "panel": shield.panel().name(),
-            "spec_hash": shield.panel().source_hash(),
-            "state": state_name, "state_note": state_name.note,
-            "steps": plan.len(),
-            "checked": {
-                "ltl_rules": checks.ltl_rules,
-                "fsm": checks.fsm,
-                "reach": checks.reach,
-            },
-            "violations": report.violations,
-            "ambiguous": report.ambiguous,
-            "counterexample": omega,
-        })),
-        Format::Human => out!(
-            "{}",
-            render(
-                shield.panel(),
-                &plan,
-                &state_name,
-                &report,
-                omega.as_ref(),
-                &checks
-            )
+        Format::Json => print_json(
+            &serde_json::to_value(&doc)
+                .map_err(|e| CliError(format!("cannot write the report as JSON: {e}")))?,
         ),
+        Format::Human => out!("{}", render(shield.panel(), &plan, &state_name, &doc)),
     }
-    Ok(if report.safe {
+    Ok(if doc.safe {
         Status::Ok
     } else {
         Status::Findings
     })
 }
 
-/// What a verification actually checked, for the verdict line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Checks {
-    /// The number of LTL rules checked (`None`: TempCheck off).
-    pub ltl_rules: Option<usize>,
-    /// The safety automaton ran (the spec has an `[fsm]` and it is on).
-    pub fsm: bool,
-    /// The robot reach stage ran (the spec has a `[layout]`).
-    pub reach: bool,
-}
-
-impl Checks {
-    /// The checks `shield` runs.
-    pub fn of(shield: &Shield) -> Checks {
-        Checks {
-            ltl_rules: shield.config().ltl.then(|| shield.num_rules()),
-            fsm: shield.config().fsm && shield.checks_fsm(),
-            reach: shield.checks_reach(),
-        }
+/// The verdict sentence for a safe plan: what held, and what was not
+/// checked and why.
+pub fn safe_sentence(checks: &Checks, panel: &Panel) -> String {
+    let mut parts = Vec::new();
+    match checks.ltl_rules {
+        Some(n) => parts.push(format!(
+            "every LTL rule holds ({n} rule{})",
+            if n == 1 { "" } else { "s" }
+        )),
+        None => parts.push("the LTL rules were not checked (TempCheck is off)".to_string()),
     }
-
-    /// The verdict sentence for a safe plan: what held, and what was not
-    /// checked and why.
-    pub fn safe_sentence(&self, panel: &Panel) -> String {
-        let mut parts = Vec::new();
-        match self.ltl_rules {
-            Some(n) => parts.push(format!(
-                "every LTL rule holds ({n} rule{})",
-                if n == 1 { "" } else { "s" }
-            )),
-            None => parts.push("the LTL rules were not checked (TempCheck is off)".to_string()),
-        }
-        if self.fsm {
-            parts.push("every step is legal for the safety automaton".to_string());
-        } else if matches!(panel.reserved_section("fsm"), Ok(None)) {
-            parts.push(
-                "no safety automaton was checked (the spec has no `[fsm]` section)".to_string(),
-            );
-        } else {
-            parts.push("the safety automaton was not checked (AutoCheck is off)".to_string());
-        }
-        if self.reach {
-            parts.push("every step is reachable for the arm".to_string());
-        }
-        format!("safe: {}.", parts.join("; "))
+    if checks.fsm {
+        parts.push("every step is legal for the safety automaton".to_string());
+    } else if matches!(panel.reserved_section("fsm"), Ok(None)) {
+        parts.push("no safety automaton was checked (the spec has no `[fsm]` section)".to_string());
+    } else {
+        parts.push("the safety automaton was not checked (AutoCheck is off)".to_string());
     }
+    if checks.reach {
+        parts.push("every step is reachable for the arm".to_string());
+    }
+    format!("safe: {}.", parts.join("; "))
 }
 
 /// Compiler-style rendering: the plan with the violating step marked, then
@@ -145,9 +103,7 @@ pub fn render(
     panel: &Panel,
     plan: &Plan,
     state: &super::StateChoice,
-    report: &Report,
-    omega: Option<&Counterexample>,
-    checks: &Checks,
+    doc: &VerifyDocument,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -157,13 +113,13 @@ pub fn render(
         panel.name(),
         state
     );
-    let first = report.earliest().map(|v| v.idx);
+    let first = doc.earliest().map(|v| v.idx);
     if first == Some(0) {
         let _ = writeln!(s, "  --> 0  (initial state)");
     }
     for (i, step) in plan.steps.iter().enumerate() {
         let idx = i + 1;
-        let bad: Vec<std::borrow::Cow<'_, str>> = report
+        let bad: Vec<std::borrow::Cow<'_, str>> = doc
             .violations
             .iter()
             .filter(|v| v.idx == idx)
@@ -183,11 +139,11 @@ pub fn render(
         let _ = writeln!(s);
     }
     let _ = writeln!(s);
-    if report.safe {
-        let _ = writeln!(s, "{}", checks.safe_sentence(panel));
+    if doc.safe {
+        let _ = writeln!(s, "{}", safe_sentence(&doc.checked, panel));
         return s;
     }
-    for v in &report.violations {
+    for v in &doc.violations {
         let at = if v.idx == 0 {
             "initial state".to_string()
         } else {
@@ -220,7 +176,7 @@ pub fn render(
             );
         }
     }
-    if let Some(o) = omega {
+    if let Some(o) = &doc.counterexample {
         let _ = writeln!(s);
         let _ = writeln!(
             s,
@@ -231,7 +187,7 @@ pub fn render(
         );
         let _ = writeln!(s, "  suggested edit: {}", escape(&o.edit.text));
     }
-    let n = report.violations.len();
+    let n = doc.violations.len();
     let _ = writeln!(
         s,
         "\n{n} violation{}; the plan is rejected.",

@@ -8,13 +8,13 @@ use std::sync::Mutex;
 
 use panelshield_ir::{Diagnostics, Panel, Plan, PlanErrors, Snapshot};
 use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
+use panelshield_repair::VerifyDocument;
 use panelshield_repair::edit::Edit;
-use panelshield_repair::omega::Counterexample;
 use panelshield_repair::planner::{Planner, PlannerError};
 use panelshield_repair::repair_loop::{
     self, FeedbackMode, LoopConfig, Outcome, RepairMode, RepairTask,
 };
-use panelshield_repair::shield::{Report, Shield, VerifyError};
+use panelshield_repair::shield::{Shield, VerifyError};
 use panelshield_robot as robot;
 
 /// Why a call failed: each variant becomes one Python exception type.
@@ -238,7 +238,6 @@ fn compile(panel: Panel, reach: Option<robot::ArmModel>) -> Result<Shield> {
 /// verifications on one Python object run in parallel.
 pub struct ShieldPool {
     panel: Panel,
-    source_hash: String,
     reach: Option<robot::ArmModel>,
     checks_reach: bool,
     checks_fsm: bool,
@@ -246,22 +245,11 @@ pub struct ShieldPool {
     pool: Mutex<Vec<Shield>>,
 }
 
-/// One verification: the report and Ω of its earliest violation.
-pub struct Verified {
-    /// The report.
-    pub report: Report,
-    /// Ω, `None` when safe.
-    pub omega: Option<Counterexample>,
-    /// Which checks ran, as the CLI's `verify` JSON `checked`.
-    pub checked: serde_json::Value,
-}
-
 impl ShieldPool {
     /// Compile the shield (spec errors are `Error::Spec`).
     pub fn new(panel: Panel, reach: Option<robot::ArmModel>) -> Result<ShieldPool> {
         let shield = compile(panel.clone(), reach)?;
         Ok(ShieldPool {
-            source_hash: panel.source_hash(),
             checks_reach: shield.checks_reach(),
             checks_fsm: shield.checks_fsm(),
             num_rules: shield.num_rules(),
@@ -274,11 +262,6 @@ impl ShieldPool {
     /// The panel.
     pub fn panel(&self) -> &Panel {
         &self.panel
-    }
-
-    /// The panel's spec hash (computed once).
-    pub fn source_hash(&self) -> &str {
-        &self.source_hash
     }
 
     /// Whether the reach stage runs.
@@ -315,30 +298,19 @@ impl ShieldPool {
         }
     }
 
-    /// Abs, both checks (and reach), and Ω for the earliest violation.
-    pub fn verify(&self, plan: &Plan, snapshot: &Snapshot) -> Result<Verified> {
+    /// Abs, both checks (and reach), and Ω for the earliest violation: the
+    /// document of `panelshield verify --format json`, with `state` unset
+    /// (the caller names the snapshot).
+    pub fn verify(&self, plan: &Plan, snapshot: &Snapshot) -> Result<VerifyDocument> {
         let mut shield = self.take()?;
-        let out = verify_with(&mut shield, plan, snapshot);
+        // One call: the report and Ω from the same inputs.
+        let out = shield
+            .check(plan, snapshot)
+            .map(|checked| VerifyDocument::new(&shield, checked))
+            .map_err(verify_error);
         self.give_back(shield);
         out
     }
-}
-
-fn verify_with(shield: &mut Shield, plan: &Plan, snapshot: &Snapshot) -> Result<Verified> {
-    // One call: the report and Ω from the same inputs.
-    let (report, omega) = shield
-        .check(plan, snapshot)
-        .map_err(verify_error)?
-        .into_parts();
-    Ok(Verified {
-        report,
-        omega,
-        checked: serde_json::json!({
-            "ltl_rules": shield.config().ltl.then(|| shield.num_rules()),
-            "fsm": shield.config().fsm && shield.checks_fsm(),
-            "reach": shield.checks_reach(),
-        }),
-    })
 }
 
 fn verify_error(e: VerifyError) -> Error {
@@ -347,27 +319,6 @@ fn verify_error(e: VerifyError) -> Error {
         VerifyError::Plan(p) => Error::PlanSteps(p),
         other => Error::Usage(other.to_string()),
     }
-}
-
-/// The JSON document of a verification, with the keys of the CLI's
-/// `verify --format json`.
-pub fn verified_json(
-    pool: &ShieldPool,
-    state: Option<&str>,
-    plan_len: usize,
-    v: &Verified,
-) -> serde_json::Value {
-    serde_json::json!({
-        "safe": v.report.safe,
-        "panel": pool.panel().name(),
-        "spec_hash": pool.source_hash(),
-        "state": state,
-        "steps": plan_len,
-        "checked": v.checked,
-        "violations": v.report.violations,
-        "ambiguous": v.report.ambiguous,
-        "counterexample": v.omega,
-    })
 }
 
 /// The labeled run of a plan: the text of every atom of the rule base

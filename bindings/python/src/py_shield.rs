@@ -44,14 +44,11 @@ impl Shield {
         let plan = plan_arg(plan)?;
         let (state, snap) = snapshot_arg(self.pool.panel(), snapshot)?;
         let pool = Arc::clone(&self.pool);
-        let (v, plan) = py.detach(move || {
-            let v = pool.verify(&plan, &snap);
-            (v, plan)
-        });
-        let v = v.py(py)?;
+        let v = py.detach(move || pool.verify(&plan, &snap));
+        let doc = v.py(py)?.with_state(state, None);
         Ok(Report {
-            json: core::verified_json(&self.pool, state.as_deref(), plan.len(), &v),
-            verified: v,
+            json: core::to_value(&doc),
+            doc,
         })
     }
 
@@ -205,10 +202,12 @@ impl Violation {
     }
 }
 
-/// The result of verifying one plan, with Ω for its earliest violation.
+/// The result of verifying one plan, with Ω for its earliest violation:
+/// the document `panelshield verify --format json` prints (one type,
+/// `VerifyDocument`, for both), and its JSON value.
 #[pyclass(frozen, module = "panelshield")]
 pub struct Report {
-    verified: core::Verified,
+    doc: panelshield_repair::VerifyDocument,
     json: serde_json::Value,
 }
 
@@ -217,20 +216,19 @@ impl Report {
     /// True only when every check passes with nothing ambiguous.
     #[getter]
     fn safe(&self) -> bool {
-        self.verified.report.safe
+        self.doc.safe
     }
 
     /// Steps in the plan.
     #[getter]
     fn steps(&self) -> usize {
-        self.verified.report.steps
+        self.doc.steps
     }
 
     /// Every violation, ordered by index.
     #[getter]
     fn violations(&self) -> Vec<Violation> {
-        self.verified
-            .report
+        self.doc
             .violations
             .iter()
             .map(|v| Violation { v: v.clone() })
@@ -240,10 +238,7 @@ impl Report {
     /// The earliest violation (what repair starts from), or None.
     #[getter]
     fn earliest(&self) -> Option<Violation> {
-        self.verified
-            .report
-            .earliest()
-            .map(|v| Violation { v: v.clone() })
+        self.doc.earliest().map(|v| Violation { v: v.clone() })
     }
 
     /// Ω = {tag, idx, rule, cause, support, edit, step, also} as a dict
@@ -271,7 +266,7 @@ impl Report {
     }
 
     fn __repr__(&self) -> String {
-        let r = &self.verified.report;
+        let r = &self.doc;
         match r.earliest() {
             None => format!("Report(safe=True, steps={})", r.steps),
             Some(v) => format!(
