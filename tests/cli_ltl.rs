@@ -224,31 +224,71 @@ fn bad_input_exits_2_with_position() {
     }
 }
 
+/// `panelshield ltl check ARGS --trace -` on `trace`, through the shared
+/// helper: (exit code, stdout, stderr).
+fn check_with(args: &[&str], trace: &str) -> (i32, String, String) {
+    use panelshield_test_support::cli;
+    let mut all = vec!["ltl", "check"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--trace", "-"]);
+    let out = cli::run(
+        env!("CARGO_BIN_EXE_panelshield"),
+        None,
+        &all,
+        cli::Stdin::Offered(trace),
+    );
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 #[test]
-fn extra_atoms_are_accepted_and_unseen_formula_atoms_warned() {
-    // Atoms the formula does not use are ignored by default.
-    let (code, _, err) = run(
-        &["ltl", "check", "--formula", "F a", "--trace", "-"],
+fn a_trace_name_the_formula_does_not_use_exits_2_unless_allowed() {
+    // Listed and object steps alike: the error names the step, the name
+    // and the formula's atoms, and says how to opt in.
+    for trace in [
         r#"[["typo"], ["a"]]"#,
+        r#"[{"a": false}, {"a": true, "typo": null}]"#,
+    ] {
+        let (code, out, err) = check_with(&["--formula", "F a"], trace);
+        assert_eq!(code, 2, "{trace}: {out}{err}");
+        assert!(
+            err.contains("the formula has no atom `typo` (its atoms: `a`)"),
+            "{trace}: {err}"
+        );
+        assert!(err.contains("pass --allow-extra-atoms"), "{err}");
+        let step = if trace.starts_with("[[") { 0 } else { 1 };
+        assert!(err.contains(&format!("trace step {step}:")), "{err}");
+        // Opted in: ignored, and the verdict is the formula's own.
+        let (code, out, err) = check_with(&["--formula", "F a", "--allow-extra-atoms"], trace);
+        assert_eq!(code, 0, "{trace}: {out}{err}");
+        assert!(out.contains("satisfied (2 steps)"), "{out}");
+        assert!(!err.contains("warning"), "{err}");
+    }
+    // The JSON error document says the same (exit 2).
+    let (code, out, _) = check_with(
+        &["--formula", "F a", "--format", "json"],
+        r#"[["a", "typo"]]"#,
     );
-    assert_eq!(code, 0, "{err}");
-    assert!(!err.contains("warning"), "{err}");
-    let (code, v) = json_check(
-        "F a",
-        r#"[{"a": false, "other": true}, {"a": true, "x": null}]"#,
-    );
-    assert_eq!((code, v["verdict"].as_str()), (0, Some("satisfied")));
+    assert_eq!(code, 2);
+    let v: serde_json::Value = serde_json::from_str(&out).expect("one JSON document");
+    let msg = v["error"]["message"].as_str().expect("a message");
+    assert!(msg.contains("no atom `typo`"), "{msg}");
+    // The flag is documented.
+    let (code, out, _) = check_with(&["--help"], "");
+    assert_eq!(code, 0);
+    assert!(out.contains("--allow-extra-atoms"), "{out}");
+}
+
+#[test]
+fn unseen_formula_atoms_are_warned() {
     // A formula atom that no step mentions is warned about (the likelier
-    // typo), with its span in the formula.
-    let args = [
-        "ltl",
-        "check",
-        "--formula",
-        "G (start -> O ready)",
-        "--trace",
-        "-",
-    ];
-    let (code, _, err) = run(&args, r#"[["start", "redy"]]"#);
+    // typo), with its span in the formula; here the trace's misspelling is
+    // an extra name, allowed.
+    let args = ["--formula", "G (start -> O ready)", "--allow-extra-atoms"];
+    let (code, _, err) = check_with(&args, r#"[["start", "redy"]]"#);
     assert_eq!(code, 1);
     assert!(
         err.contains(
@@ -256,16 +296,20 @@ fn extra_atoms_are_accepted_and_unseen_formula_atoms_warned() {
         ),
         "{err}"
     );
-    // --deny-warnings turns it into an error.
+    // Without the flag the misspelt name itself is the error.
+    let (code, _, err) = check_with(&args[..2], r#"[["start", "redy"]]"#);
+    assert_eq!(code, 2);
+    assert!(err.contains("no atom `redy`"), "{err}");
+    // --deny-warnings turns the warning into an error.
     let mut strict = args.to_vec();
     strict.push("--deny-warnings");
-    let (code, out, err) = run(&strict, r#"[["start", "redy"]]"#);
+    let (code, out, err) = check_with(&strict, r#"[["start", "redy"]]"#);
     assert_eq!(code, 2, "{out}{err}");
     assert!(
         err.contains("1 warning(s) and --deny-warnings was given"),
         "{err}"
     );
     // No warning, no error.
-    let (code, _, err) = run(&strict, r#"[["ready"], ["start"]]"#);
+    let (code, _, err) = check_with(&strict, r#"[["ready"], ["start"]]"#);
     assert_eq!(code, 0, "{err}");
 }

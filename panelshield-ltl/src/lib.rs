@@ -242,6 +242,7 @@
 
 mod ast;
 mod automaton;
+mod columns;
 mod dfa;
 mod explain;
 mod parse;
@@ -261,6 +262,7 @@ pub use automaton::{
     Automaton, Cache, CompileError, FinalReport, MAX_ATOMS, Monitor, MonitorState, PrefixVerdict,
     StateId, StreamMonitor, Verdict, ViolationKind,
 };
+pub use columns::{ColumnError, ExtraNames, TraceColumns};
 pub use explain::{CheckError, Explanation, Report, check, explain};
 /// Kleene three-valued truth (the `panelshield-tri` crate; the IR and the
 /// LTL crate share this one type).

@@ -9,16 +9,19 @@
 //!   from an object step is an error: values are never silently false.
 //!
 //! Atom names are written as in the formula (`door_open`,
-//! `speed <= 50 Hz`; spacing does not matter). Names the formula does not
-//! use are ignored, as flloat and Spot do (the labelling of a real run
-//! carries many atoms); instead a formula atom that no step mentions gets
-//! a warning on stderr (the likelier typo), and `--deny-warnings` makes
-//! warnings errors (exit 2). A key given twice in a step object
-//! (`{"p": false, "p": true}`), or one atom under two spellings, is an
-//! error with its step and position, never "last wins"; so is a step that
-//! is neither an array of names nor an object.
+//! `speed <= 50 Hz`; spacing does not matter). Names map to the formula's
+//! atoms by the one rule of `panelshield_ltl::TraceColumns`, which the
+//! Python package's `ltl.check` and `ltl.Monitor` follow too: a name the
+//! formula does not use is an error naming it (exit 2) unless
+//! `--allow-extra-atoms` is given (the labelling of a real run carries
+//! many atoms); a formula atom that no step mentions gets a warning on
+//! stderr (it is false throughout — a misspelt name?), and
+//! `--deny-warnings` makes warnings errors (exit 2). A key given twice in
+//! a step object (`{"p": false, "p": true}`), or one atom under two
+//! spellings, is an error with its step (and position), never "last
+//! wins"; so is a step that is neither an array of names nor an object.
 
-use panelshield_ltl::{self as ltl, Formula, Tri};
+use panelshield_ltl::{self as ltl, ColumnError, ExtraNames, Formula, TraceColumns, Tri};
 use serde_json::{Value, json};
 
 use super::{CliError, Format, Status, print_json, read_input};
@@ -49,6 +52,11 @@ struct CheckArgs {
     /// (exit 2).
     #[arg(long)]
     deny_warnings: bool,
+    /// Ignore names in the trace that the formula does not use (by default
+    /// each is an error naming it, exit 2: the likelier typo), e.g. when
+    /// the trace is the labelling of a whole rule base.
+    #[arg(long)]
+    allow_extra_atoms: bool,
 }
 
 /// Run `ltl`.
@@ -72,7 +80,12 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
     let f = ltl::parse(&a.formula)
         .map_err(|e| CliError(format!("formula: {e}\n{}", underline(&a.formula, &e.span))))?;
     let text = read_input(&a.trace)?;
-    let (trace, warnings) = parse_trace(&f, &text)?;
+    let extra = if a.allow_extra_atoms {
+        ExtraNames::Ignore
+    } else {
+        ExtraNames::Reject
+    };
+    let (trace, warnings) = parse_trace(&f, &text, extra)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
@@ -246,10 +259,15 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
 /// Parse the JSON trace into one valuation per step, and the warnings:
 /// formula atoms that no step mentions.
 ///
-/// Trace atoms the formula does not use are ignored (a labelling of a real
-/// run has many). Within a step every atom is given at most once, whatever
-/// the spelling (`speed<=50` and `speed <= 50` are one atom).
-fn parse_trace(f: &Formula, text: &str) -> Result<(Vec<Vec<Tri>>, Vec<String>), CliError> {
+/// Names map to atoms by [`TraceColumns`]: a name the formula does not use
+/// is an error unless `extra` ignores it; within a step every atom is given
+/// at most once, whatever the spelling (`speed<=50` and `speed <= 50` are
+/// one atom).
+fn parse_trace(
+    f: &Formula,
+    text: &str,
+    extra: ExtraNames,
+) -> Result<(Vec<Vec<Tri>>, Vec<String>), CliError> {
     use serde::de::DeserializeSeed;
     let mut de = serde_json::Deserializer::from_str(text);
     let steps = TraceSeed
@@ -265,45 +283,20 @@ fn parse_trace(f: &Formula, text: &str) -> Result<(Vec<Vec<Tri>>, Vec<String>), 
                 CliError(format!("trace: {msg}"))
             }
         })?;
-    let m = f.atoms().len();
-    let mut mentioned = vec![false; m];
+    let mut columns = TraceColumns::new(f, extra);
     let mut out = Vec::with_capacity(steps.len());
     for (i, step) in steps.iter().enumerate() {
-        let mut vals: Vec<Option<(Tri, &str)>> = vec![None; m];
-        for (name, t) in &step.atoms {
-            let Some(id) = f.lookup_atom(name) else {
-                continue;
-            };
-            if let Some((_, first)) = vals[id.index()] {
-                return Err(CliError(format!(
-                    "trace step {i}: atom `{}` is given twice (as `{first}` and `{name}`)",
-                    f.atoms()[id.index()]
-                )));
-            }
-            vals[id.index()] = Some((*t, name));
-            mentioned[id.index()] = true;
-        }
-        let mut row = Vec::with_capacity(m);
-        for (k, v) in vals.into_iter().enumerate() {
-            match v {
-                Some((t, _)) => row.push(t),
-                None if step.listed => row.push(Tri::False),
-                None => {
-                    return Err(CliError(format!(
-                        "trace step {i}: no value for atom `{}` (use null for unknown)",
-                        f.atoms()[k]
-                    )));
-                }
-            }
-        }
-        out.push(row);
+        let named = step.atoms.iter().map(|(n, t)| (n.as_str(), *t));
+        let row = if step.listed {
+            columns.listed(i, named.map(|(n, _)| n))
+        } else {
+            columns.valued(i, named)
+        };
+        out.push(row.map_err(column_error)?);
     }
-    let warnings = f
-        .atoms()
-        .iter()
-        .zip(&mentioned)
-        .filter(|&(_, &seen)| !seen)
-        .map(|(a, _)| {
+    let warnings = columns
+        .unnamed()
+        .map(|a| {
             format!(
                 "the formula's atom `{a}` (at {}..{}) appears in no step of the trace, so it is false throughout; a misspelt name?",
                 a.span.start, a.span.end
@@ -311,4 +304,15 @@ fn parse_trace(f: &Formula, text: &str) -> Result<(Vec<Vec<Tri>>, Vec<String>), 
         })
         .collect();
     Ok((out, warnings))
+}
+
+/// A trace name that does not map, with what to do about it.
+fn column_error(e: ColumnError) -> CliError {
+    match e {
+        ColumnError::UnknownName { .. } => CliError(format!(
+            "{e}; pass --allow-extra-atoms to ignore names the formula does not use"
+        )),
+        ColumnError::MissingAtom { .. } => CliError(format!("{e} (use null for unknown)")),
+        e => CliError(e.to_string()),
+    }
 }
