@@ -5,6 +5,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value;
 
+use panelshield_ltl::ColumnError;
+
 use crate::core::Error;
 use crate::{
     LtlError, PanelShieldError, PlanError, PlannerError, RobotError, SnapshotError, SpecError,
@@ -320,6 +322,13 @@ pub fn py_err(py: Python<'_>, e: Error) -> PyErr {
             )
         }
         Error::Trace(m) => TraceError::new_err(m),
+        Error::Column(e) => TraceError::new_err(match e {
+            ColumnError::UnknownName { .. } => {
+                format!("{e}; pass allow_extra_atoms=True to ignore names the formula does not use")
+            }
+            ColumnError::MissingAtom { .. } => format!("{e} (use None for unknown)"),
+            e => e.to_string(),
+        }),
         Error::Robot(m) => RobotError::new_err(m),
         Error::Planner(m) => PlannerError::new_err(m),
         Error::Usage(m) => PanelShieldError::new_err(m),

@@ -7,7 +7,7 @@
 use std::sync::Mutex;
 
 use panelshield_ir::{Diagnostics, Panel, Plan, PlanErrors, Snapshot};
-use panelshield_ltl::{self as ltl, AtomId, Formula, Tri};
+use panelshield_ltl::{self as ltl, Formula, Tri};
 use panelshield_repair::VerifyDocument;
 use panelshield_repair::edit::Edit;
 use panelshield_repair::planner::{Planner, PlannerError};
@@ -41,6 +41,9 @@ pub enum Error {
     },
     /// A malformed trace or valuation (`TraceError`).
     Trace(String),
+    /// A trace step whose names do not map to the formula's atoms
+    /// (`TraceError`).
+    Column(ltl::ColumnError),
     /// Bad kinematics input (`RobotError`).
     Robot(String),
     /// A planner that cannot be built (`PlannerError`).
@@ -511,67 +514,28 @@ pub fn atom_names(f: &Formula) -> Vec<String> {
     f.atoms().iter().map(|a| a.to_string()).collect()
 }
 
-/// One valuation row in atom order, with the rules of the CLI's
-/// `ltl check`: atoms named in a list are true and the others false; an
-/// object must give every atom a value; a name the formula does not have
-/// is an error unless `allow_extra`.
+/// One valuation row in atom order, by the one rule the CLI's `ltl check`
+/// follows too ([`ltl::TraceColumns`]): atoms named in a list are true
+/// and the others false; a dict must give every atom a value; an atom
+/// given twice is an error; a name the formula does not have is an error
+/// unless `allow_extra`.
 pub fn valuation(f: &Formula, i: usize, step: &TraceStep, allow_extra: bool) -> Result<Vec<Tri>> {
-    let m = f.atoms().len();
-    let lookup = |name: &str| -> Result<Option<AtomId>> {
-        match f.lookup_atom(name) {
-            Some(id) => Ok(Some(id)),
-            None if allow_extra => Ok(None),
-            None => Err(Error::Trace(format!(
-                "trace step {i}: the formula has no atom `{name}` (atoms: {}; pass allow_extra_atoms=True to ignore it)",
-                atom_names(f)
-                    .iter()
-                    .map(|a| format!("`{a}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ))),
-        }
+    let extra = if allow_extra {
+        ltl::ExtraNames::Ignore
+    } else {
+        ltl::ExtraNames::Reject
     };
-    let mut vals: Vec<Option<Tri>> = vec![None; m];
-    let mut set = |name: &str, id: AtomId, t: Tri| -> Result<()> {
-        match vals[id.index()] {
-            Some(old) if old != t => Err(Error::Trace(format!(
-                "trace step {i}: atom `{name}` is given two different values"
-            ))),
-            _ => {
-                vals[id.index()] = Some(t);
-                Ok(())
-            }
-        }
+    let mut columns = ltl::TraceColumns::new(f, extra);
+    let row = match step {
+        TraceStep::True(names) => columns.listed(i, names.iter().map(String::as_str)),
+        TraceStep::Values(pairs) => columns.valued(
+            i,
+            pairs
+                .iter()
+                .map(|(n, v)| (n.as_str(), v.map_or(Tri::Unknown, Tri::from))),
+        ),
     };
-    match step {
-        TraceStep::True(names) => {
-            for name in names {
-                if let Some(id) = lookup(name)? {
-                    set(name, id, Tri::True)?;
-                }
-            }
-            Ok(vals.into_iter().map(|v| v.unwrap_or(Tri::False)).collect())
-        }
-        TraceStep::Values(pairs) => {
-            for (name, v) in pairs {
-                let t = v.map_or(Tri::Unknown, Tri::from);
-                if let Some(id) = lookup(name)? {
-                    set(name, id, t)?;
-                }
-            }
-            vals.into_iter()
-                .enumerate()
-                .map(|(k, v)| {
-                    v.ok_or_else(|| {
-                        Error::Trace(format!(
-                            "trace step {i}: no value for atom `{}` (use None for unknown)",
-                            f.atoms()[k]
-                        ))
-                    })
-                })
-                .collect()
-        }
-    }
+    row.map_err(Error::Column)
 }
 
 /// The outcome of checking a formula on a trace.

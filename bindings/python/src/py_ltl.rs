@@ -143,8 +143,11 @@ fn trace_step(i: usize, obj: &Bound<'_, PyAny>) -> PyResult<TraceStep> {
 
 /// Check an LTLf formula on a finite trace. Each step is a list of the
 /// atoms true there (the others are false) or a dict giving every atom of
-/// the formula True, False or None (unknown). A name the formula does not
-/// have is an error unless `allow_extra_atoms`.
+/// the formula True, False or None (unknown). Names map to atoms by the
+/// rule of the CLI's `ltl check` (one function for both): a name the
+/// formula does not have is a `TraceError` naming it unless
+/// `allow_extra_atoms` (the CLI's `--allow-extra-atoms`); an atom given
+/// twice in a step is one too.
 #[pyfunction]
 #[pyo3(signature = (formula, trace, allow_extra_atoms = false))]
 pub fn check(
@@ -184,7 +187,8 @@ pub struct Monitor {
 
 #[pymethods]
 impl Monitor {
-    /// Compile a monitor for `formula`.
+    /// Compile a monitor for `formula`; `allow_extra_atoms` as for
+    /// `check`.
     #[new]
     #[pyo3(signature = (formula, allow_extra_atoms = false))]
     fn py_new(py: Python<'_>, formula: &str, allow_extra_atoms: bool) -> PyResult<Monitor> {

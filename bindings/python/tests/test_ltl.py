@@ -143,3 +143,35 @@ def test_trace_errors():
         ps.ltl.check("F a", [3])
     with pytest.raises(ps.TraceError):
         ps.ltl.Monitor("F a").step([1])
+
+
+def test_names_map_by_the_cli_rule(cli, tmp_path):
+    """One rule for names in a trace, the CLI's and the package's: a name
+    the formula does not use is an error naming it unless the caller opts
+    in (`allow_extra_atoms` / `--allow-extra-atoms`), in list and dict
+    steps and for the monitor; an atom given twice is an error."""
+    for trace in ([["a"], ["typo"]], [{"a": False}, {"a": True, "typo": None}]):
+        with pytest.raises(ps.TraceError, match=r"trace step 1: the formula has no atom `typo` \(its atoms: `a`\)") as ei:
+            ps.ltl.check("F a", trace)
+        assert "allow_extra_atoms=True" in str(ei.value)
+        m = ps.ltl.Monitor("F a")
+        m.step(trace[0])
+        with pytest.raises(ps.TraceError, match="no atom `typo`"):
+            m.step(trace[1])
+        assert ps.ltl.Monitor("F a", allow_extra_atoms=True).step(trace[1]) in (
+            "satisfied_for_good", "presumably_false")
+        f = tmp_path / "trace.json"
+        f.write_text(json.dumps(trace))
+        code, out, err = run_cli(cli, "ltl", "check", "--formula", "F a", "--trace", str(f))
+        assert code == 2 and "no atom `typo`" in out["error"]["message"], (out, err)
+        code, out, err = run_cli(cli, "ltl", "check", "--formula", "F a", "--trace", str(f),
+                                 "--allow-extra-atoms")
+        res = ps.ltl.check("F a", trace, allow_extra_atoms=True)
+        assert code == (0 if res.satisfied else 1), err
+        want = res.to_dict()
+        del want["span"], want["steps"]
+        assert out == want
+    with pytest.raises(ps.TraceError, match=r"atom `speed <= 50` is given twice \(as `speed<=50` and `speed <= 50`\)"):
+        ps.ltl.check("G (speed <= 50)", [{"speed<=50": False, "speed <= 50": True}])
+    with pytest.raises(ps.TraceError, match="given twice"):
+        ps.ltl.check("F p", [["p", "p"]], allow_extra_atoms=True)
