@@ -263,7 +263,7 @@ pub fn py_err(py: Python<'_>, e: Error) -> PyErr {
                 let d = PyDict::new(py);
                 let _ = d.set_item("index", x.index);
                 let _ = d.set_item("step", &x.step);
-                let _ = d.set_item("message", &x.message);
+                let _ = d.set_item("message", x.error.to_string());
                 let _ = list.append(d);
             }
             with_attrs(

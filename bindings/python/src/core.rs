@@ -346,7 +346,8 @@ pub fn labeled_run(
             if names.contains(&text) {
                 continue;
             }
-            let atom = model.resolve_atom(&a.name, a.comparison())
+            let atom = model
+                .resolve_atom(&a.name, a.comparison())
                 .map_err(|e| Error::Usage(format!("rule {}: {e}", r.id)))?;
             names.push(text);
             atoms.push(atom);
