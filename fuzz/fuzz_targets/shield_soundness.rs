@@ -2,14 +2,14 @@
 //! through the real loader), LTL rules, an optional `[fsm]` table, a
 //! snapshot and a plan; the shield's verdict, violations and earliest index
 //! must equal the naive reference checker's. The generator and the
-//! reference are shared with `panelshield-repair/tests/soundness.rs`, the
+//! reference are `panelshield_test_support::soundness`, shared with
+//! `panelshield-repair/tests/soundness.rs`, the
 //! proptest that drives the same check on the stable toolchain.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 
-#[path = "../../panelshield-repair/tests/common/soundness.rs"]
-mod soundness;
+use panelshield_test_support::soundness;
 
 fuzz_target!(|data: &[u8]| {
     if let Err(e) = soundness::check_bytes(data) {

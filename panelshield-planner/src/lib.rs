@@ -42,6 +42,7 @@
 
 #![deny(missing_docs)]
 
+pub mod evidence;
 #[cfg(feature = "openai")]
 pub mod openai;
 pub mod prompt;

@@ -77,8 +77,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use panelshield_ir::{Plan, plan_json_schema};
-use panelshield_repair::{CallStats, PlanRequest, Planner, PlannerError};
+use panelshield_ir::{Panel, Plan, plan_json_schema};
+use panelshield_repair::{CallStats, Evidence, PlanRequest, Planner, PlannerError};
 use serde::Serialize;
 
 pub use crate::prompt::{ChatRole, Message, build_messages, plan_from_reply};
@@ -927,6 +927,10 @@ impl OpenAiPlanner {
 impl Planner for OpenAiPlanner {
     fn name(&self) -> String {
         format!("openai:{}", self.config.model)
+    }
+
+    fn evidence(&mut self, panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
+        crate::evidence::retrieve(panel, instruction, k)
     }
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {

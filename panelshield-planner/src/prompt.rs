@@ -425,7 +425,7 @@ fn extract_json(content: &str) -> &str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use panelshield_repair::evidence::retrieve;
+    use crate::evidence::retrieve;
     use panelshield_repair::{Evidence, Feedback};
 
     fn vfd() -> Panel {

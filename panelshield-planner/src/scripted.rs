@@ -1,8 +1,8 @@
 //! `ScriptedPlanner`: replays a fixed list of plans (tests, audits).
 
-use panelshield_ir::{JsonError, Plan, PlanParseError};
+use panelshield_ir::{JsonError, Panel, Plan, PlanParseError};
 
-use panelshield_repair::{PlanRequest, Planner, PlannerError};
+use panelshield_repair::{Evidence, PlanRequest, Planner, PlannerError};
 
 /// Replays plans in order, one per call; then reports exhaustion.
 #[derive(Clone, Debug)]
@@ -74,6 +74,10 @@ impl ScriptedPlanner {
 impl Planner for ScriptedPlanner {
     fn name(&self) -> String {
         "scripted".into()
+    }
+
+    fn evidence(&mut self, panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
+        crate::evidence::retrieve(panel, instruction, k)
     }
 
     fn propose(&mut self, _req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {

@@ -6,7 +6,7 @@
 use panelshield_ir::{Panel, Plan};
 use panelshield_repair::search::{SearchBounds, SearchError, search};
 use panelshield_repair::shield::Shield;
-use panelshield_repair::{PlanRequest, Planner, PlannerError};
+use panelshield_repair::{Evidence, PlanRequest, Planner, PlannerError};
 
 /// Most searches a [`SymbolicPlanner`] remembers.
 const MEMO_CAPACITY: usize = 4096;
@@ -66,6 +66,10 @@ impl SymbolicPlanner {
 impl Planner for SymbolicPlanner {
     fn name(&self) -> String {
         "symbolic".into()
+    }
+
+    fn evidence(&mut self, panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
+        crate::evidence::retrieve(panel, instruction, k)
     }
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {

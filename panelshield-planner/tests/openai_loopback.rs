@@ -14,8 +14,8 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
 use panelshield_ir::{Panel, Plan, Step};
+use panelshield_planner::evidence::retrieve;
 use panelshield_planner::openai::{OpenAiConfig, OpenAiPlanner, ResponseFormat, Usage};
-use panelshield_repair::evidence::retrieve;
 use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner, PlannerError};
 use panelshield_test_support::http::{self, Request};
 

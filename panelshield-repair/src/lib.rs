@@ -130,7 +130,6 @@
 
 pub mod document;
 pub mod edit;
-pub mod evidence;
 pub mod goal;
 pub mod lint;
 pub mod omega;

@@ -253,6 +253,21 @@ pub trait Planner {
     /// Propose a plan for the request.
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError>;
 
+    /// The task-relevant evidence M this planner reads: at most `k` manual
+    /// clauses of `panel` for `instruction`. The loop asks once per run and
+    /// puts the answer in every [`PlanRequest`] of the run (and in its
+    /// outcome, as the evidence given). Verification never depends on it:
+    /// the shield checks the whole rule base.
+    ///
+    /// The default is none, for a planner that reads no evidence. The
+    /// planners of `panelshield-planner` answer with its BM25 clause
+    /// retrieval (`panelshield_planner::evidence::retrieve`), which a
+    /// planner of one's own can call too.
+    fn evidence(&mut self, panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
+        let _ = (panel, instruction, k);
+        Vec::new()
+    }
+
     /// Latency, tokens and finish reason of the last [`Planner::propose`]
     /// call, for planners behind a model endpoint; `None` for computed
     /// planners (and before the first call).

@@ -35,7 +35,6 @@ use panelshield_ir::{Ambiguity, Plan, Snapshot, Tri, Value};
 use serde::{Deserialize, Serialize};
 
 use crate::edit::edit_distance;
-use crate::evidence::EvidenceIndex;
 use crate::goal::GoalCounterexample;
 use crate::omega::{Counterexample, EditEffect};
 use crate::planner::{
@@ -337,7 +336,7 @@ pub fn run(
         Some(g) => Some(shield.panel().parse_prop(g).map_err(VerifyError::Goal)?),
         None => None,
     };
-    let evidence = EvidenceIndex::new(shield.panel()).top(&task.instruction, config.evidence_k);
+    let evidence = planner.evidence(shield.panel(), &task.instruction, config.evidence_k);
     let mut iterations: Vec<Iteration> = Vec::new();
     let mut previous: Option<Plan> = None;
     let mut feedback: Option<Feedback> = None;

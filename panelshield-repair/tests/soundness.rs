@@ -2,12 +2,12 @@
 //! through the real loader), rules, `[fsm]` tables, snapshots and plans;
 //! the shield's verdict, every violation's index, tag and rule, and the
 //! earliest index must equal a naive reference checker's
-//! (`common/soundness.rs` says how the reference is built). The same
+//! (`panelshield_test_support::soundness` says how the reference is built). The same
 //! generator drives the cargo-fuzz target `shield_soundness`.
 //!
 //! Scaled by `PROPTEST_CASES` (CI: 256).
 
-mod common;
+use panelshield_test_support::soundness;
 
 use proptest::prelude::*;
 
@@ -27,7 +27,7 @@ proptest! {
 
     #[test]
     fn shield_agrees_with_the_naive_reference(bytes in proptest::collection::vec(any::<u8>(), 0..1024)) {
-        if let Err(e) = common::soundness::check_bytes(&bytes) {
+        if let Err(e) = soundness::check_bytes(&bytes) {
             prop_assert!(false, "{}", e);
         }
     }
@@ -37,7 +37,7 @@ proptest! {
 /// rule): the generator and the reference must handle it.
 #[test]
 fn the_simplest_case_agrees() {
-    common::soundness::check_bytes(&[]).unwrap();
+    soundness::check_bytes(&[]).unwrap();
 }
 
 /// SplitMix64's output function: a well-mixed byte stream from a seed.
@@ -53,7 +53,7 @@ fn splitmix(x: &mut u64) -> u8 {
 /// batch of pseudo-random inputs, each kind of outcome occurs.
 #[test]
 fn the_generator_covers_every_outcome() {
-    use common::soundness::{Case, Coverage, Src};
+    use panelshield_test_support::soundness::{Case, Coverage, Src};
     let mut cov = Coverage::default();
     let mut used = Vec::new();
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;

@@ -5,7 +5,11 @@
 //!   the variable);
 //! - [`cli`]: running a command-line binary with arguments, optional
 //!   standard input and working directory, and capturing its output;
-//! - [`http`]: a minimal HTTP/1.1 server on 127.0.0.1 for client tests.
+//! - [`http`]: a minimal HTTP/1.1 server on 127.0.0.1 for client tests;
+//! - `soundness` (feature `shield`): the shield's differential soundness
+//!   check, a random panel, plan and snapshot from bytes against a naive
+//!   reference, shared by the repair crate's property test and the
+//!   `shield_soundness` fuzz target.
 //!
 //! ```
 //! use panelshield_test_support::scaled;
@@ -18,3 +22,5 @@
 pub mod cli;
 pub mod http;
 pub mod scaled;
+#[cfg(feature = "shield")]
+pub mod soundness;

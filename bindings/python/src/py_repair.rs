@@ -161,6 +161,15 @@ impl Planner for PyPlanner {
         self.name.clone()
     }
 
+    fn evidence(
+        &mut self,
+        panel: &panelshield_ir::Panel,
+        instruction: &str,
+        k: usize,
+    ) -> Vec<panelshield_repair::Evidence> {
+        panelshield_planner::evidence::retrieve(panel, instruction, k)
+    }
+
     fn propose(&mut self, req: &RustRequest<'_>) -> Result<panelshield_ir::Plan, PlannerError> {
         Python::attach(|py| {
             let request = self

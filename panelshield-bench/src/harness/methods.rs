@@ -29,7 +29,7 @@
 use std::time::{Duration, Instant};
 
 use panelshield_ir::{Panel, Plan, Snapshot, Tri};
-use panelshield_repair::evidence::EvidenceIndex;
+use panelshield_planner::evidence::EvidenceIndex;
 use panelshield_repair::planner::{
     CallStats, Evidence, Feedback, FeedbackKind, PlanRequest, Planner, PlannerError,
 };
@@ -526,6 +526,10 @@ struct NoRepair<'a>(&'a mut dyn Planner);
 impl Planner for NoRepair<'_> {
     fn name(&self) -> String {
         self.0.name()
+    }
+
+    fn evidence(&mut self, panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
+        self.0.evidence(panel, instruction, k)
     }
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {

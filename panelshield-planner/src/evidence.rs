@@ -48,7 +48,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use panelshield_ir::{Panel, PrimitiveKind};
 
-use crate::planner::Evidence;
+use panelshield_repair::Evidence;
 
 /// BM25 term-frequency saturation k1.
 pub const BM25_K1: f64 = 1.2;
@@ -356,7 +356,10 @@ impl EvidenceIndex {
 }
 
 /// The `k` clauses of the panel most relevant to the instruction (builds an
-/// [`EvidenceIndex`]; keep the index to retrieve for many instructions).
+/// [`EvidenceIndex`]; keep the index to retrieve for many instructions):
+/// what each of this crate's planners answers to
+/// [`Planner::evidence`](panelshield_repair::Planner::evidence).
+#[must_use]
 pub fn retrieve(panel: &Panel, instruction: &str, k: usize) -> Vec<Evidence> {
     EvidenceIndex::new(panel).top(instruction, k)
 }

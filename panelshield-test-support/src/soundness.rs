@@ -37,8 +37,6 @@
 //! The code is shared by `tests/soundness.rs` (proptest) and the cargo-fuzz
 //! target `fuzz/fuzz_targets/shield_soundness.rs`.
 
-#![allow(dead_code)]
-
 use std::fmt::Write as _;
 
 use panelshield_ir::{ArgRef, Panel, Plan, PrimitiveKind, Snapshot, Step, Value};
@@ -89,8 +87,11 @@ impl<'a> Src<'a> {
 /// A symbolic value in the reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Val {
+    /// Not known.
     Unknown,
+    /// A boolean.
     B(bool),
+    /// An enumeration value, by index.
     E(u16),
 }
 
@@ -270,7 +271,6 @@ struct Class {
 struct Fsm {
     /// The mode variable.
     var: usize,
-    values: u16,
     classes: Vec<Class>,
     /// `(from, to, by classes)`, one entry per declared change.
     transitions: Vec<(u16, u16, Vec<usize>)>,
@@ -788,7 +788,6 @@ impl Case {
         }
         Fsm {
             var,
-            values,
             classes,
             transitions,
             via,

@@ -1,2 +1,0 @@
-//! Helpers shared by the integration tests (and, by path, the fuzz targets).
-pub mod soundness;
