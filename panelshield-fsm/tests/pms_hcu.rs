@@ -46,11 +46,7 @@ fn check(control: &str, condition: &str) -> Step {
     Step::safety_check(control, condition)
 }
 fn load_pct(value: f64) -> Step {
-    Step::SetPoint {
-        control: "load_knob".into(),
-        value,
-        unit: "%".into(),
-    }
+    Step::set_point("load_knob", value, "%")
 }
 fn wait(s: f64) -> Step {
     Step::Wait { seconds: s }

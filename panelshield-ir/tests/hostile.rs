@@ -323,7 +323,7 @@ proptest! {
     #[test]
     fn any_names_in_steps_resolve_or_err_on_one_line(control in "\\PC{0,8}[\\x00-\\x1f\u{202e}]?\\PC{0,4}", pos in ".{0,6}") {
         let p = vfd();
-        let step = Step::Selector { control, position: pos };
+        let step = Step::selector(control, pos);
         if let Err(e) = p.model.resolve_step(&step) {
             let e = e.to_string();
             prop_assert!(!e.contains('\n') && !e.contains('\u{202e}') && !e.contains('\u{1b}'), "{e:?}");

@@ -93,7 +93,7 @@ proptest! {
         let p = vfd();
         let steps = valid_steps(&p.model);
         let mut plan = Plan::new(picks.iter().map(|&i| steps[i as usize % steps.len()].clone()).collect());
-        plan.steps.push(Step::SetPoint { control: "speed_knob".into(), value, unit: "Hz".into() });
+        plan.steps.push(Step::set_point("speed_knob", value, "Hz"));
         let back = Plan::from_json(&plan.to_json()).unwrap();
         prop_assert_eq!(back, plan);
     }

@@ -98,11 +98,7 @@ fn reference(
             if x != *value {
                 tier1.push(Edit::ChangeParameter {
                     at,
-                    step: Step::SetPoint {
-                        control: control.clone(),
-                        value: x,
-                        unit: unit.clone(),
-                    },
+                    step: Step::set_point(control.clone(), x, unit.clone()),
                 });
             }
         }
@@ -285,10 +281,7 @@ fn steps() -> Vec<Step> {
 /// direction selector at OFF), then safe run cycles.
 fn long_plan(len: usize) -> Plan {
     let cycle = steps();
-    let mut v = vec![Step::ControlTrigger {
-        control: "start_button".into(),
-        action: panelshield_ir::TriggerAction::Press,
-    }];
+    let mut v = vec![Step::press("start_button")];
     v.extend(cycle.iter().cycle().take(len - 1).cloned());
     Plan::new(v)
 }
@@ -320,10 +313,7 @@ fn a_violation_past_the_window_says_the_window_bounded_the_search() {
     let snap = p.snapshot("ready_local").unwrap().clone();
     let (s0, amb) = p.model.abstract_snapshot(&snap).unwrap();
     let mut plan = long_plan(301);
-    plan.steps.push(Step::ControlTrigger {
-        control: "start_button".into(),
-        action: panelshield_ir::TriggerAction::Press,
-    });
+    plan.steps.push(Step::press("start_button"));
     let mut sh = Shield::new(p).unwrap();
     let r = sh.verify_from(&s0, &amb, &plan).unwrap();
     let v = r.earliest().unwrap();

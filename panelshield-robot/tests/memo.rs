@@ -61,10 +61,7 @@ fn run_of(
     if let Some((at, release, to)) = hold
         && layout.control_by_name("jog_button").is_some()
     {
-        let jog = |action| Step::ControlTrigger {
-            control: "jog_button".into(),
-            action,
-        };
+        let jog = |action| Step::trigger("jog_button", action);
         steps.insert(at.min(steps.len()), jog(TriggerAction::Press));
         if release {
             steps.insert(to.min(steps.len()), jog(TriggerAction::Release));
