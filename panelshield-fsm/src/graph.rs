@@ -499,14 +499,7 @@ mod tests {
     /// no case guard on the parameter is decided).
     #[test]
     fn nan_parameters_compare_as_unknown() {
-        for op in [
-            CmpOp::Eq,
-            CmpOp::Ne,
-            CmpOp::Lt,
-            CmpOp::Le,
-            CmpOp::Gt,
-            CmpOp::Ge,
-        ] {
+        for op in CmpOp::ALL {
             for c in [-1.0, 0.0, 5.0, f64::INFINITY] {
                 assert_eq!(
                     op.eval_interval(f64::NAN, f64::NAN, c),

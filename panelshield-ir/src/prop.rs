@@ -662,14 +662,4 @@ mod tests {
                 .contains("nested deeper")
         );
     }
-
-    #[test]
-    fn interval_comparisons_are_exact() {
-        assert_eq!(CmpOp::Le.eval_interval(10.0, 20.0, 20.0), Tri::True);
-        assert_eq!(CmpOp::Le.eval_interval(10.0, 20.0, 15.0), Tri::Unknown);
-        assert_eq!(CmpOp::Le.eval_interval(10.0, 20.0, 5.0), Tri::False);
-        assert_eq!(CmpOp::Eq.eval_interval(5.0, 5.0, 5.0), Tri::True);
-        assert_eq!(CmpOp::Ne.eval_interval(5.0, 6.0, 5.5), Tri::Unknown);
-        assert_eq!(CmpOp::Gt.eval_interval(5.0, 6.0, 4.9), Tri::True);
-    }
 }

@@ -50,6 +50,55 @@ pub(crate) fn bits_of(support: u64, atoms: usize) -> Vec<usize> {
     (0..atoms).filter(|&k| support >> k & 1 == 1).collect()
 }
 
+/// A state on a depth-first search's stack, with the letters still to try
+/// from it: its goal letter first, then the two-valued letters over its
+/// support, in order.
+struct Frame {
+    state: u32,
+    /// The letter that led here (0 for the root).
+    via: Code,
+    bits: Vec<usize>,
+    next: u128,
+    goal_tried: bool,
+}
+
+/// What [`Frame::next_letter`] gives.
+enum Step {
+    /// Try this letter.
+    Letter(Code),
+    /// The state has no goal letter: ask again.
+    Skip,
+    /// Every letter is tried.
+    Done,
+}
+
+impl Frame {
+    fn new<G: Graph>(g: &mut G, state: u32, via: Code) -> Frame {
+        let supp = g.support(state);
+        Frame {
+            state,
+            via,
+            bits: bits_of(supp, g.atoms()),
+            next: 0,
+            goal_tried: false,
+        }
+    }
+
+    fn next_letter<G: Graph>(&mut self, g: &mut G) -> Step {
+        if !self.goal_tried {
+            self.goal_tried = true;
+            return g.goal_letter(self.state).map_or(Step::Skip, Step::Letter);
+        }
+        if self.next < 1u128 << self.bits.len() {
+            let c = mask_code(&self.bits, self.next);
+            self.next += 1;
+            Step::Letter(c)
+        } else {
+            Step::Done
+        }
+    }
+}
+
 /// Decide whether a `t`-accepting state is reachable from `q` over
 /// two-valued letters, lazily: `q` is live at once when it has a goal
 /// letter; otherwise a depth-first search that stops at the first state
@@ -71,42 +120,21 @@ pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
         g.mark_live(q, true);
         return;
     }
-    struct Frame {
-        state: u32,
-        bits: Vec<usize>,
-        next: u128,
-        goal_tried: bool,
-    }
-    let frame = |g: &mut G, s: u32| {
-        let supp = g.support(s);
-        Frame {
-            state: s,
-            bits: bits_of(supp, g.atoms()),
-            next: 0,
-            goal_tried: false,
-        }
-    };
     let mut visited: HashSet<u32> = HashSet::new();
     visited.insert(q);
-    let mut root = frame(g, q);
+    let mut root = Frame::new(g, q, 0);
     root.goal_tried = true;
     let mut stack = vec![root];
     let mut found = false;
     'search: while let Some(top) = stack.last_mut() {
         let s = top.state;
-        let code = if !top.goal_tried {
-            top.goal_tried = true;
-            match g.goal_letter(s) {
-                Some(c) => c,
-                None => continue,
+        let code = match top.next_letter(g) {
+            Step::Letter(c) => c,
+            Step::Skip => continue,
+            Step::Done => {
+                stack.pop();
+                continue;
             }
-        } else if top.next < 1u128 << top.bits.len() {
-            let c = mask_code(&top.bits, top.next);
-            top.next += 1;
-            c
-        } else {
-            stack.pop();
-            continue;
         };
         let t = g.next(s, code);
         match g.quick_live(t) {
@@ -118,7 +146,7 @@ pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
             Some(false) => {}
             None => {
                 if visited.insert(t) {
-                    let f = frame(g, t);
+                    let f = Frame::new(g, t, code);
                     stack.push(f);
                 }
             }
@@ -207,26 +235,8 @@ fn live_path<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
     if !live(g, q) {
         return None;
     }
-    struct Frame {
-        state: u32,
-        /// The letter that led here (unused for the root).
-        via: Code,
-        bits: Vec<usize>,
-        next: u128,
-        goal_tried: bool,
-    }
-    let frame = |g: &mut G, state: u32, via: Code| {
-        let supp = g.support(state);
-        Frame {
-            state,
-            via,
-            bits: bits_of(supp, g.atoms()),
-            next: 0,
-            goal_tried: false,
-        }
-    };
     let mut visited: HashSet<u32> = HashSet::from([q]);
-    let mut stack = vec![frame(g, q, 0)];
+    let mut stack = vec![Frame::new(g, q, 0)];
     while let Some(top) = stack.last_mut() {
         let s = top.state;
         if g.accepts(s) {
@@ -235,23 +245,17 @@ fn live_path<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
             return Some(shortcut(g, states, letters));
         }
         let top = stack.last_mut()?;
-        let code = if !top.goal_tried {
-            top.goal_tried = true;
-            match g.goal_letter(s) {
-                Some(c) => c,
-                None => continue,
+        let code = match top.next_letter(g) {
+            Step::Letter(c) => c,
+            Step::Skip => continue,
+            Step::Done => {
+                stack.pop();
+                continue;
             }
-        } else if top.next < 1u128 << top.bits.len() {
-            let c = mask_code(&top.bits, top.next);
-            top.next += 1;
-            c
-        } else {
-            stack.pop();
-            continue;
         };
         let t = g.next(s, code);
         if visited.insert(t) && live(g, t) {
-            let f = frame(g, t, code);
+            let f = Frame::new(g, t, code);
             stack.push(f);
         }
     }

@@ -36,6 +36,16 @@ pub enum CmpOp {
 }
 
 impl CmpOp {
+    /// Every operator.
+    pub const ALL: [CmpOp; 6] = [
+        CmpOp::Eq,
+        CmpOp::Ne,
+        CmpOp::Lt,
+        CmpOp::Le,
+        CmpOp::Gt,
+        CmpOp::Ge,
+    ];
+
     /// The operator as written.
     #[must_use]
     pub fn symbol(self) -> &'static str {
@@ -282,14 +292,7 @@ mod tests {
 
     #[test]
     fn operators() {
-        for op in [
-            CmpOp::Eq,
-            CmpOp::Ne,
-            CmpOp::Lt,
-            CmpOp::Le,
-            CmpOp::Gt,
-            CmpOp::Ge,
-        ] {
+        for op in CmpOp::ALL {
             let text = format!("{op} 1");
             assert_eq!(CmpOp::lex(text.as_bytes()), Some((op, op.symbol().len())));
         }
