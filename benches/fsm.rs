@@ -1,5 +1,5 @@
 //! Criterion bench `fsm`: AutoCheck on a 50-step VFD plan, one step, and
-//! compiling the automaton. Targets (issue 4): the 50-step check ≤ 2 µs
+//! compiling the automaton. Targets: the 50-step check ≤ 2 µs
 //! median, one step ≤ 20 ns.
 
 use std::hint::black_box;

@@ -1,7 +1,7 @@
 //! panelshield-ltl benchmarks: a 50-rule panel rule base on a 50-state
 //! trace, one rule-step after warm-up, parse + compile of the rule base,
-//! throughput on a 10^6-step trace, and the scaling cases of issue 15
-//! (large bounds, many independent obligations), each *cold*: compile and
+//! throughput on a 10^6-step trace, and the scaling cases (large bounds,
+//! many independent obligations), each *cold*: compile and
 //! a fresh cache per iteration, so building the states is measured.
 //! Numbers go in `panelshield-ltl/README.md`.
 

@@ -62,8 +62,8 @@ fn bench(c: &mut Criterion) {
 
 /// A plan of `len` steps violating at step 1 (START pressed from READY with
 /// the direction selector at OFF), then safe run cycles: verify + Ω must
-/// stay linear in the plan (issue 15 C; the exhaustive search took 8.3 s
-/// at 401 steps, 52 s at 1001).
+/// stay linear in the plan (an exhaustive search took 8.3 s at 401 steps,
+/// 52 s at 1001).
 fn long_plan(len: usize) -> panelshield::ir::Plan {
     use panelshield::bench::steps::press;
     let cycle = panelshield::bench::case_study::fifty_step_plan().steps;

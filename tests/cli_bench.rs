@@ -346,7 +346,7 @@ fn mock_llm(content: &'static str, max: usize) -> (String, std::thread::JoinHand
 
 #[test]
 fn bench_with_an_openai_endpoint_records_calls_tokens_and_failure_classes() {
-    // The planner of the issue: two waits, whatever it is asked.
+    // A planner stuck on one answer: two waits, whatever it is asked.
     let (url, server) = mock_llm(
         r#"{"steps":[{"primitive":"wait","seconds":10},{"primitive":"wait","seconds":25}]}"#,
         200,

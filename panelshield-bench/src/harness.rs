@@ -1,4 +1,4 @@
-//! The evaluation harness of issue 7: the paper's methods and ablations run
+//! The evaluation harness: the paper's methods and ablations run
 //! over the benchmark records, the metrics of its tables, the verifier's
 //! quality on the mutation suite, and reports (terminal, Markdown, JSON,
 //! SVG).

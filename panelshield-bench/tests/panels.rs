@@ -1,6 +1,7 @@
 //! The PMS and HCU panel specs.
 //!
-//! - They load with the counts issue 7 asks for, and every clause is cited.
+//! - They have at least 15 clauses, 15 rules, 6 task templates and 5
+//!   snapshots each, and every clause is cited.
 //! - Every rule formula parses with `panelshield-ltl` (the parser the shield
 //!   uses; an unparenthesized `a -> b -> c` is also rejected, since the LTL
 //!   grammar and the IR's propositions associate it differently), and every
@@ -219,7 +220,7 @@ fn formula_value(p: &Panel, src: &str, run: &Run) -> Tri {
 // ---------------------------------------------------------------- counts and citations
 
 #[test]
-fn panels_meet_the_issue_counts() {
+fn panels_have_the_minimum_counts() {
     for name in ["pms", "hcu"] {
         let p = panel(name);
         let m = &p.model;

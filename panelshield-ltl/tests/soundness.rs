@@ -48,7 +48,7 @@ fn monitor_claims_hold_by_the_reference() {
     );
 }
 
-/// Regressions and the shapes of issue 15: bounded windows past the end of
+/// Regressions and hand-picked shapes: bounded windows past the end of
 /// short traces, triggers under `G`, past windows.
 #[test]
 fn known_shapes() {

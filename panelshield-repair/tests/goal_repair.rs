@@ -175,7 +175,7 @@ fn a_safe_plan_that_misses_the_goal_gets_its_failing_conjuncts_and_a_verified_co
 
 #[test]
 fn llm_repair_feeds_the_goal_counterexample_back_and_the_final_message_says_safe_but_missed() {
-    // The planner of the issue: the same two waits again and again.
+    // A planner stuck on one answer: the same two waits again and again.
     let out = run(vec![waits(), waits()], RepairMode::Llm, 2);
     assert!(!out.is_safe());
     assert_eq!(out.planner_calls(), 2);
