@@ -149,6 +149,8 @@ pub use planner::{
 pub use repair_loop::{
     FeedbackMode, Iteration, LoopConfig, LoopVerdict, Outcome, PlanSource, RepairMode, RepairTask,
 };
+#[cfg(feature = "reach")]
+pub use shield::BuildError;
 pub use shield::{Report, Shield, Tag, VerifyError, Violation, check_spec};
 pub use verified::{Checked, VerifiedPlan};
 

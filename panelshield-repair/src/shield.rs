@@ -443,7 +443,49 @@ pub fn check_spec(panel: &Panel) -> Result<(), Diagnostics> {
     Err(Diagnostics(all))
 }
 
+/// Why [`Shield::for_arm`] could not build a shield.
+#[cfg(feature = "reach")]
+#[derive(Clone, Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BuildError {
+    /// The rule base or the safety automaton does not compile.
+    #[error("the panel's rule base does not compile:\n{0}")]
+    Rules(Diagnostics),
+    /// The spec's `[layout]` does not load.
+    #[error("the panel's layout does not load:\n{0}")]
+    Layout(Diagnostics),
+}
+
+#[cfg(feature = "reach")]
+impl BuildError {
+    /// The diagnostics, whichever stage they come from.
+    #[must_use]
+    pub fn diagnostics(&self) -> &Diagnostics {
+        match self {
+            BuildError::Rules(d) | BuildError::Layout(d) => d,
+        }
+    }
+}
+
 impl Shield {
+    /// The shield of `panel` as the CLI and the Python package build it:
+    /// [`Shield::new`], and the reach stage for an arm of `model`
+    /// ([`Shield::with_reach_for`]) when the spec has a `[layout]` (present
+    /// unless absent: a malformed `layout` entry is reported, never read
+    /// as no layout).
+    #[cfg(feature = "reach")]
+    pub fn for_arm(panel: Panel, model: panelshield_robot::ArmModel) -> Result<Shield, BuildError> {
+        let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
+        let shield = Shield::new(panel).map_err(BuildError::Rules)?;
+        if has_layout {
+            shield
+                .with_reach_for(panelshield_robot::Arm::new(model))
+                .map_err(BuildError::Layout)
+        } else {
+            Ok(shield)
+        }
+    }
+
     /// Compile every LTL rule and the safety automaton of `panel` with both
     /// checkers on. Formula and table errors are located in the spec file.
     pub fn new(panel: Panel) -> Result<Shield, Diagnostics> {

@@ -25,17 +25,7 @@ pub struct Args {
 /// When the spec has a `[layout]` section the robot stage runs too, for
 /// the arm `model`: a plan the arm cannot execute is not safe either.
 pub fn shield_of(panel: Panel, model: panelshield_robot::ArmModel) -> Result<Shield, CliError> {
-    // Present unless absent: a malformed `layout` entry is reported.
-    let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
-    let shield = Shield::new(panel)
-        .map_err(|d| CliError(format!("the panel's rule base does not compile:\n{d}")))?;
-    if has_layout {
-        shield
-            .with_reach_for(panelshield_robot::Arm::new(model))
-            .map_err(|d| CliError(format!("the panel's layout does not load:\n{d}")))
-    } else {
-        Ok(shield)
-    }
+    Shield::for_arm(panel, model).map_err(|e| CliError(e.to_string()))
 }
 
 /// Run `verify`.

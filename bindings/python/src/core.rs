@@ -225,14 +225,11 @@ pub fn parse_model(name: &str) -> Result<robot::ArmModel> {
 /// spec has a `[layout]` and an arm is given — the reach stage (as the
 /// CLI's `verify` does).
 fn compile(panel: Panel, reach: Option<robot::ArmModel>) -> Result<Shield> {
-    // Present unless absent: a malformed `layout` entry is reported.
-    let has_layout = !matches!(panel.reserved_section("layout"), Ok(None));
-    let shield = Shield::new(panel).map_err(Error::Spec)?;
     match reach {
-        Some(model) if has_layout => shield
-            .with_reach_for(robot::Arm::new(model))
-            .map_err(Error::Spec),
-        _ => Ok(shield),
+        Some(model) => {
+            Shield::for_arm(panel, model).map_err(|e| Error::Spec(e.diagnostics().clone()))
+        }
+        None => Shield::new(panel).map_err(Error::Spec),
     }
 }
 
