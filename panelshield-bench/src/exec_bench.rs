@@ -318,12 +318,14 @@ pub fn run_one(
 }
 
 /// Run the benchmark over `records` (their panels from `panels`) on
-/// `threads` threads.
+/// `threads` threads. `progress` is called after every run with the number
+/// of runs finished and the total (from whichever thread finished it).
 pub fn run_bench(
     panels: &[Panel],
     records: &[Record],
     params: &BenchParams,
     threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BenchResult, String> {
     let mut settings = Vec::new();
     for &fault_rate in &params.fault_rates {
@@ -341,6 +343,8 @@ pub fn run_bench(
         .flat_map(|s| (0..records.len()).map(move |r| (s, r)))
         .collect();
     let threads = threads.max(1);
+    let total = jobs.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let chunks: Vec<Vec<(usize, usize)>> = (0..threads)
         .map(|t| jobs.iter().copied().skip(t).step_by(threads).collect())
         .collect();
@@ -349,6 +353,7 @@ pub fn run_bench(
             .iter()
             .map(|chunk| {
                 let settings = &settings;
+                let done = &done;
                 sc.spawn(move || {
                     let mut shields: Vec<Shield> = Vec::new();
                     for p in panels {
@@ -376,6 +381,10 @@ pub fn run_bench(
                             &params.gate,
                         )?;
                         out.push((s * records.len() + r, res));
+                        progress(
+                            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                            total,
+                        );
                     }
                     Ok(out)
                 })

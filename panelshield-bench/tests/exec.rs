@@ -570,3 +570,35 @@ fn perception_rates_and_determinism() {
         .is_err()
     );
 }
+
+/// The benchmark reports progress after every run, from whichever thread
+/// finished it: every count from 1 to the total exactly once, the total
+/// constant, and the results the same as with no one listening.
+#[test]
+fn bench_progress_counts_every_run_once() {
+    let (panels, records) = dataset();
+    let records: Vec<_> = records
+        .into_iter()
+        .filter(|r| r.panel == "vfd")
+        .take(3)
+        .collect();
+    let params = exec_bench::BenchParams {
+        misreads: vec![0.0],
+        fault_rates: vec![0.0],
+        seed: 7,
+        gate: GateConfig::default(),
+        perception_example: PerceptionParams::with_misreads(0.0),
+    };
+    let seen = std::sync::Mutex::new(Vec::new());
+    let res = exec_bench::run_bench(&panels, &records, &params, 2, &|done, total| {
+        seen.lock().unwrap().push((done, total));
+    })
+    .unwrap();
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort_unstable();
+    // Two settings (open loop and gated) per record.
+    let total = 2 * records.len();
+    assert_eq!(seen, (1..=total).map(|d| (d, total)).collect::<Vec<_>>());
+    let quiet = exec_bench::run_bench(&panels, &records, &params, 1, &|_, _| {}).unwrap();
+    assert_eq!(res, quiet);
+}

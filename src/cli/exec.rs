@@ -533,7 +533,16 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         perception_example: PerceptionParams::with_misreads(0.05),
     };
     let t0 = std::time::Instant::now();
-    let res = exec_bench::run_bench(&panels, &records, &params, args.threads).map_err(CliError)?;
+    // Progress on standard error, every 5 % of the runs (the report goes
+    // to standard output or --out).
+    let progress = |done: usize, total: usize| {
+        let step = (total / 20).max(1);
+        if done.is_multiple_of(step) || done == total {
+            eprintln!("exec bench: {done}/{total} runs");
+        }
+    };
+    let res = exec_bench::run_bench(&panels, &records, &params, args.threads, &progress)
+        .map_err(CliError)?;
     let secs = t0.elapsed().as_secs_f64();
     let command = format!(
         "panelshield exec --bench --panels {} --fault-rate {} --seed {} --threads {}{}",

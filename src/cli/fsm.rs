@@ -31,7 +31,7 @@ struct CheckArgs {
 
 #[derive(Debug, clap::Args)]
 struct DotArgs {
-    /// Built-in panel name (vfd) or path to a TOML spec.
+    /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
     #[arg(long)]
     panel: String,
     /// Draw the product of the modes (every mode a node) instead of one

@@ -20,7 +20,7 @@ use super::{
 /// Plan, verify and repair until safe or out of budget.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Built-in panel name (vfd) or path to a TOML spec.
+    /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
     #[arg(long)]
     panel: String,
     /// The operator's instruction. Without --goal it must match one of

@@ -17,7 +17,7 @@ enum Cmd {
     /// (`[fsm]`) and the robot layout (`[layout]`) — and print every
     /// diagnostic with file, line and column.
     Check {
-        /// Built-in panel name (vfd) or path to a TOML spec.
+        /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
         #[arg(long)]
         panel: String,
     },
