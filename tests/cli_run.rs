@@ -53,6 +53,52 @@ fn spec_check_reports_all_diagnostics_with_exit_1() {
     assert!(out.contains("2 diagnostics"), "{out}");
 }
 
+/// One pass over a spec: an error in the model-level entries of a rule (an
+/// unknown clause id) does not hide the errors the shield finds in the
+/// formulas (an unknown atom, a syntax error), before or after it; an
+/// error in the model itself stops there (the formulas need the model).
+#[test]
+fn spec_check_reports_rule_metadata_and_formula_errors_together() {
+    let vfd = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/panelshield-ir/panels/vfd.toml"
+    ))
+    .unwrap();
+    let cite = "clauses = [\"VFD-M-4.2\"]";
+    let before = "formula = \"G((dir_change & direction != OFF) -> Y(at_standstill))\"";
+    let after = "formula = \"G((start_cmd | jog_cmd) -> Y(direction != OFF))\"";
+    for part in [cite, before, after] {
+        assert!(vfd.contains(part), "{part}");
+    }
+    let bad = vfd
+        .replacen(cite, "clauses = [\"VFD-X-9\"]", 1)
+        .replacen(before, &before.replace("dir_change", "dir_chang"), 1)
+        .replacen(after, &after.replace("!=", "!!="), 1);
+    let p = tmp("vfd_three.toml", &bad);
+    let o = panelshield(&["spec", "check", "--panel", &p], None);
+    assert_eq!(o.status.code(), Some(1));
+    let out = text(&o.stdout);
+    assert!(out.contains("unknown clause id `VFD-X-9`"), "{out}");
+    assert!(out.contains("unknown atom `dir_chang`"), "{out}");
+    assert!(
+        out.contains("rule R-DIR-BEFORE-START: expected ')'"),
+        "{out}"
+    );
+    assert!(out.contains("3 diagnostics"), "{out}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(
+        lines[0].contains("VFD-X-9") && lines[2].contains("R-DIR-BEFORE-START"),
+        "{out}"
+    );
+    // A broken variable: the model does not load, so only that is said.
+    let broken = bad.replacen("type = \"bool\"", "type = \"boolean\"", 1);
+    let p = tmp("vfd_model.toml", &broken);
+    let o = panelshield(&["spec", "check", "--panel", &p], None);
+    assert_eq!(o.status.code(), Some(1));
+    let out = text(&o.stdout);
+    assert!(!out.contains("dir_chang"), "{out}");
+}
+
 #[test]
 fn unknown_panel_is_bad_input() {
     let o = panelshield(&["spec", "check", "--panel", "nope"], None);

@@ -116,6 +116,7 @@ pub use prop::{
 };
 pub use run::Run;
 pub use spec::{
-    GoalError, Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task, compile_prop,
+    Draft, GoalError, Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task,
+    compile_prop,
 };
 pub use state::{Ambiguity, AmbiguityReason, Observation, ObservedValue, Snapshot, Value};

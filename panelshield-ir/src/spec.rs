@@ -53,6 +53,17 @@ pub struct RuleSpec {
     pub explain: String,
 }
 
+/// A spec that failed validation ([`Panel::from_toml_draft`]).
+#[derive(Clone, Debug)]
+pub struct Draft {
+    /// Every diagnostic, in file order.
+    pub diagnostics: Diagnostics,
+    /// The panel as far as it loaded, when its model did: for finding the
+    /// diagnostics of the other stages, never for verifying a plan (it did
+    /// not pass validation).
+    pub panel: Option<Box<Panel>>,
+}
+
 /// A task template: instruction phrases and the goal they mean.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Task {
@@ -176,6 +187,16 @@ impl Panel {
     /// document, see [`crate::json`]); locations count from the character
     /// after it.
     pub fn from_toml(file: &str, text: &str) -> Result<Panel, Diagnostics> {
+        Panel::from_toml_draft(file, text).map_err(|d| d.diagnostics)
+    }
+
+    /// [`Panel::from_toml`] for a checker that reports every finding of a
+    /// file in one pass: on failure, the diagnostics and, when the model
+    /// itself (clauses, variables, controls, actions, derived atoms) has
+    /// none, the panel without the rules, tasks and snapshots that failed
+    /// ([`Draft::panel`]), so that what this crate cannot see (the rule
+    /// formulas, the `[fsm]` and `[layout]` sections) can be checked too.
+    pub fn from_toml_draft(file: &str, text: &str) -> Result<Panel, Draft> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         Loader::new(SourceFile::new(file, text)).load()
     }
@@ -615,13 +636,16 @@ impl Loader {
         }
     }
 
-    fn load(mut self) -> Result<Panel, Diagnostics> {
+    fn load(mut self) -> Result<Panel, Draft> {
         let src = self.src.clone();
         let doc = match parse_document(&src) {
             Ok(d) => d.into_inner(),
             Err(d) => {
                 self.diags.push(d);
-                return Err(Diagnostics(self.diags));
+                return Err(Draft {
+                    diagnostics: Diagnostics(self.diags),
+                    panel: None,
+                });
             }
         };
         for (k, v) in doc.iter() {
@@ -688,6 +712,9 @@ impl Loader {
         let actions = self.raw_actions(&doc, &mut model);
         self.load_atoms(&doc, &mut model);
         self.load_actions(actions, &mut model);
+        // What follows refers to the model and drops what fails; with the
+        // model intact, a failed spec still gives a draft to check further.
+        let model_ok = self.diags.is_empty();
         let rules = self.load_rules(&doc, &model);
         let tasks = self.load_tasks(&doc, &model);
         let snapshots = self.load_snapshots(&doc, &model);
@@ -704,20 +731,24 @@ impl Loader {
                 ),
             );
         }
+        let panel = Panel {
+            title,
+            description,
+            model,
+            rules,
+            tasks,
+            snapshots,
+            default_snapshot: default_snapshot.map(Spanned::into_inner),
+            source: self.src,
+        };
         if self.diags.is_empty() {
-            Ok(Panel {
-                title,
-                description,
-                model,
-                rules,
-                tasks,
-                snapshots,
-                default_snapshot: default_snapshot.map(Spanned::into_inner),
-                source: self.src,
-            })
+            Ok(panel)
         } else {
             self.diags.sort_by_key(|d| (d.span.start, d.span.end));
-            Err(Diagnostics(self.diags))
+            Err(Draft {
+                diagnostics: Diagnostics(self.diags),
+                panel: model_ok.then(|| Box::new(panel)),
+            })
         }
     }
 

@@ -151,7 +151,9 @@ pub use repair_loop::{
 };
 #[cfg(feature = "reach")]
 pub use shield::BuildError;
-pub use shield::{Report, Shield, Tag, VerifyError, Violation, check_spec};
+pub use shield::{
+    Report, Shield, Tag, VerifyError, Violation, check_spec, check_spec_text, load_checked,
+};
 pub use verified::{Checked, VerifiedPlan};
 
 /// Everything a verifier user or a custom planner needs, in one import:

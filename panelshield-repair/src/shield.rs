@@ -11,8 +11,8 @@ use std::ops::Range;
 
 use panelshield_fsm as fsm;
 use panelshield_ir::{
-    Ambiguity, Clause, Diagnostic, Diagnostics, Panel, Plan, PlanErrors, RuleSpec, Run, Snapshot,
-    SnapshotErrors, Step, Value,
+    Ambiguity, Clause, Diagnostic, Diagnostics, LoadError, Panel, Plan, PlanErrors, RuleSpec, Run,
+    Snapshot, SnapshotErrors, Step, Value,
 };
 use panelshield_ltl as ltl;
 use serde::{Deserialize, Serialize};
@@ -465,6 +465,47 @@ impl BuildError {
             BuildError::Rules(d) | BuildError::Layout(d) => d,
         }
     }
+}
+
+/// Load a spec text and validate it fully, reporting every finding of the
+/// file in one pass: the model's diagnostics and, when the model itself
+/// loaded ([`Panel::from_toml_draft`]), those of the rules, the safety
+/// automaton and the layout ([`check_spec`] on the draft) too, in file
+/// order. An unknown clause id no longer hides a formula error after it.
+pub fn check_spec_text(file: &str, text: &str) -> Result<Panel, Diagnostics> {
+    match Panel::from_toml_draft(file, text) {
+        Ok(p) => check_spec(&p).map(|()| p),
+        Err(draft) => {
+            let mut all = draft.diagnostics.0;
+            if let Some(p) = draft.panel.as_deref()
+                && let Err(d) = check_spec(p)
+            {
+                all.extend(d.0);
+            }
+            all.sort_by_key(|d| (d.line, d.column));
+            all.dedup();
+            Err(Diagnostics(all))
+        }
+    }
+}
+
+/// [`check_spec_text`] of a built-in panel by name or of a spec file by
+/// path (as [`Panel::load`] finds it).
+pub fn load_checked(name_or_path: &str) -> Result<Panel, LoadError> {
+    let (file, text) = match panelshield_ir::builtin::source(name_or_path) {
+        Some(src) => (
+            panelshield_ir::builtin::file_name(name_or_path),
+            src.to_string(),
+        ),
+        None => (
+            name_or_path.to_string(),
+            std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
+                name: name_or_path.to_string(),
+                io,
+            })?,
+        ),
+    };
+    check_spec_text(&file, &text).map_err(LoadError::Invalid)
 }
 
 impl Shield {

@@ -32,13 +32,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             print_json(&panelshield_ir::plan_json_schema());
             Ok(Status::Ok)
         }
-        Cmd::Check { panel } => match panelshield_ir::Panel::load(panel)
-            .map_err(LoadOr::Load)
-            .and_then(|p| {
-                panelshield_repair::check_spec(&p)
-                    .map(|()| p)
-                    .map_err(LoadOr::Sections)
-            }) {
+        Cmd::Check { panel } => match panelshield_repair::load_checked(panel) {
             Ok(p) => {
                 match format {
                     Format::Json => print_json(&json!({
@@ -68,7 +62,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Ok)
             }
-            Err(LoadOr::Load(panelshield_ir::LoadError::Invalid(d)) | LoadOr::Sections(d)) => {
+            Err(panelshield_ir::LoadError::Invalid(d)) => {
                 match format {
                     Format::Json => print_json(&json!({ "valid": false, "diagnostics": d.0 })),
                     Format::Human => {
@@ -82,15 +76,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Findings)
             }
-            Err(LoadOr::Load(e)) => Err(CliError(e.to_string())),
+            Err(e) => Err(CliError(e.to_string())),
         },
     }
-}
-
-/// Why `spec check` found the spec invalid: the IR's loader, or the
-/// sections the higher crates compile (`panelshield_repair::check_spec`,
-/// the same validation as the Python package's).
-enum LoadOr {
-    Load(panelshield_ir::LoadError),
-    Sections(panelshield_ir::Diagnostics),
 }

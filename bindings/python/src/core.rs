@@ -80,13 +80,11 @@ pub fn panel_from_file(path: &str) -> Result<Panel> {
 }
 
 /// A panel from TOML text; `file` names it in diagnostics. Validated as
-/// `panelshield spec check` does: the model, then
-/// [`panelshield_repair::check_spec`] (every rule, the automaton and the
-/// layout, all diagnostics together in file order).
+/// `panelshield spec check` does ([`panelshield_repair::check_spec_text`]:
+/// the model, every rule, the automaton and the layout, all diagnostics of
+/// the file together in file order).
 pub fn panel_from_toml(file: &str, text: &str) -> Result<Panel> {
-    let panel = Panel::from_toml(file, text).map_err(Error::Spec)?;
-    panelshield_repair::check_spec(&panel).map_err(Error::Spec)?;
-    Ok(panel)
+    panelshield_repair::check_spec_text(file, text).map_err(Error::Spec)
 }
 
 /// A snapshot of the panel by name; an unknown name lists the known ones.

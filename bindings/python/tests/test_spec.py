@@ -123,6 +123,29 @@ def test_layout_and_rule_findings_same_as_spec_check(cli, tmp_path):
     assert "nosuch_key" in got[0]["message"] and "nosuch_atom" in got[1]["message"]
 
 
+def test_an_unknown_clause_id_hides_no_formula_error(cli, tmp_path):
+    """One pass: a rule citing a clause that does not exist, and a later
+    rule whose formula does not parse, are both reported, by `spec check`
+    and by loading the panel alike."""
+    text = (REPO / "panelshield-ir" / "panels" / "vfd.toml").read_text()
+    cite = 'clauses = ["VFD-M-4.2"]'
+    later = 'formula = "G((start_cmd | jog_cmd) -> Y(direction != OFF))"'
+    assert cite in text and later in text and text.index(cite) < text.index(later)
+    text = text.replace(cite, 'clauses = ["VFD-X-9"]', 1)
+    text = text.replace(later, 'formula = "G((start_cmd | jog_cmd) -> Y(direction !!= OFF))"', 1)
+    f = tmp_path / "vfd_two.toml"
+    f.write_text(text)
+    code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
+    assert code == 1, err
+    with pytest.raises(ps.SpecError) as ei:
+        ps.Panel.from_file(f)
+    got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
+           for d in ei.value.diagnostics]
+    assert got == out["diagnostics"]
+    assert len(got) == 2, got
+    assert "VFD-X-9" in got[0]["message"] and "R-DIR-BEFORE-START" in got[1]["message"]
+
+
 def test_loading_errors():
     with pytest.raises(FileNotFoundError):
         ps.Panel.from_file("/no/such/panel.toml")
