@@ -276,6 +276,7 @@
 
 mod fk;
 mod ik;
+pub mod input;
 pub mod layout;
 mod mapping;
 mod model;
@@ -290,6 +291,7 @@ pub use ik::{
     REACH_SLACK, REFINE_ABOVE, Singularities, SingularityMeasures, Solution, UnreachableReason,
     WRIST_SINGULAR, WRIST_TRADE_BUDGET, reference_flange_pose,
 };
+pub use input::{MAX_ANGLE_RAD, MAX_LENGTH_M, Six, SixError, check_six};
 pub use layout::{ControlLayout, Geometry, KnobGeometry, Layout, PositionSource};
 #[doc(hidden)]
 pub use mapping::map_run_unmemoized;

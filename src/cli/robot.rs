@@ -8,8 +8,8 @@
 
 use panelshield_ir::text::escape;
 use panelshield_robot::{
-    Arm, ArmModel, IkError, Joints, Layout, Pose, RobotPlan, Speeds, Tcp, pose_from_vector,
-    pose_to_vector,
+    Arm, ArmModel, IkError, Joints, Layout, Pose, RobotPlan, Six, Speeds, Tcp, check_six,
+    pose_from_vector, pose_to_vector,
 };
 use serde_json::json;
 
@@ -73,25 +73,9 @@ enum Cmd {
     },
 }
 
-/// Largest length accepted in a pose or tool offset, metres: far beyond any
-/// arm's reach, small enough that the kinematics stay finite.
-const MAX_LENGTH_M: f64 = 100.0;
-/// Largest angle accepted in joints, seeds and rotation vectors, radians
-/// (more than 150 turns: surely an input error).
-const MAX_ANGLE_RAD: f64 = 1000.0;
-
-/// What the six numbers of an option are.
-#[derive(Clone, Copy)]
-enum Six {
-    /// Six joint angles (radians).
-    Joints,
-    /// x,y,z (metres) then a rotation vector (radians).
-    Pose,
-}
-
-/// Parse exactly six comma-separated finite numbers within the option's
-/// range ([`MAX_LENGTH_M`], [`MAX_ANGLE_RAD`]); the error names the option
-/// and the value.
+/// Parse exactly six comma-separated numbers and check them
+/// ([`check_six`]: finite, within the kind's range); the error names the
+/// option and the value.
 fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 6 {
@@ -110,24 +94,9 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
                 escape(part)
             ))
         })?;
-        if !v.is_finite() {
-            return Err(CliError(format!(
-                "--{option}: value {} (`{part}`) is not finite",
-                i + 1
-            )));
-        }
-        let (limit, unit) = match kind {
-            Six::Pose if i < 3 => (MAX_LENGTH_M, "m"),
-            _ => (MAX_ANGLE_RAD, "rad"),
-        };
-        if v.abs() > limit {
-            return Err(CliError(format!(
-                "--{option}: value {} (`{part}`) is out of range: at most {limit} {unit} in magnitude",
-                i + 1
-            )));
-        }
         *slot = v;
     }
+    check_six(&out, kind).map_err(|e| CliError(format!("--{option}: {e}")))?;
     Ok(out)
 }
 
@@ -171,12 +140,9 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
             let format = format.text()?;
             let arm = arm(model, tcp.as_ref())?;
             let q = six("joints", joints, Six::Joints)?;
-            let pose = arm.fk(&q);
-            if !pose_to_vector(&pose).iter().all(|x| x.is_finite()) {
-                return Err(CliError(
-                    "--joints/--tcp: the pose is not finite for these numbers".to_string(),
-                ));
-            }
+            let pose = arm
+                .fk_checked(&q)
+                .map_err(|e| CliError(format!("--joints/--tcp: {e}")))?;
             match format {
                 Format::Json => print_json(&pose_json(&pose)),
                 Format::Human => {

@@ -668,6 +668,7 @@ impl OnlineMonitor {
 fn arm(model: &str, tcp: Option<[f64; 6]>) -> Result<robot::Arm> {
     let mut arm = robot::Arm::new(parse_model(model)?);
     if let Some(t) = tcp {
+        robot::check_six(&t, robot::Six::Pose).map_err(|e| Error::Robot(format!("tcp: {e}")))?;
         let tcp = robot::Tcp::from_vector(&t).map_err(|e| Error::Robot(format!("tcp: {e}")))?;
         arm = arm.with_tcp(tcp);
     }
@@ -688,7 +689,9 @@ pub struct PoseOut {
 /// Forward kinematics of the flange (or the TCP).
 pub fn fk(model: &str, joints: [f64; 6], tcp: Option<[f64; 6]>) -> Result<PoseOut> {
     let arm = arm(model, tcp)?;
-    let pose = arm.fk(&joints);
+    let pose = arm
+        .fk_checked(&joints)
+        .map_err(|e| Error::Robot(format!("joints: {e}")))?;
     let v = robot::pose_to_vector(&pose);
     let h = pose.to_homogeneous();
     let mut matrix = [[0.0; 4]; 4];
@@ -721,6 +724,8 @@ pub struct IkOut {
 /// Inverse kinematics: every solution for a flange (or TCP) pose.
 pub fn ik(model: &str, pose: [f64; 6], seed: [f64; 6], tcp: Option<[f64; 6]>) -> Result<IkOut> {
     let arm = arm(model, tcp)?;
+    robot::check_six(&pose, robot::Six::Pose).map_err(|e| Error::Robot(format!("pose: {e}")))?;
+    robot::check_six(&seed, robot::Six::Joints).map_err(|e| Error::Robot(format!("seed: {e}")))?;
     let target = robot::pose_from_vector(&pose);
     match arm.ik(&target, &seed) {
         Ok(sols) => Ok(IkOut {

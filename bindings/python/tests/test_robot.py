@@ -58,6 +58,30 @@ def test_same_numbers_as_the_cli(cli):
     assert res.out_of_limits == out["out_of_limits"]
 
 
+def test_out_of_range_numbers_are_refused_as_by_the_cli(cli):
+    """One rule for both (the robot crate's check_six): a number beyond its
+    range is refused by the CLI (exit 2) and raises RobotError in Python,
+    with the same words, never a NaN pose."""
+    cases = [
+        ("fk", "--joints", [1e308] * 6, lambda v: ps.robot.fk("ur3", v)),
+        ("fk", "--joints", [0, 0, 1001, 0, 0, 0], lambda v: ps.robot.fk("ur3", v)),
+        ("ik", "--pose", [101, 0, 0.3, 0, 3.14, 0], lambda v: ps.robot.ik("ur3", v)),
+        ("fk", "--tcp", [0, 0, 1e9, 0, 0, 0],
+         lambda v: ps.robot.fk("ur3", [0.0] * 6, tcp=v)),
+    ]
+    for cmd, option, v, call in cases:
+        args = ["robot", cmd, "--model", "ur3", option, ",".join(repr(float(x)) for x in v)]
+        if cmd == "fk" and option == "--tcp":
+            args += ["--joints", "0,0,0,0,0,0"]
+        if cmd == "ik":
+            args += ["--seed", "0,0,0,0,0,0"]
+        code, _, err = run_cli(cli, *args)
+        assert code == 2, (args, err)
+        assert "out of range" in err, err
+        with pytest.raises(ps.RobotError, match="out of range"):
+            call(v)
+
+
 def test_unreachable_is_a_result_not_an_error():
     res = ps.robot.ik("ur3", [2.0, 0.0, 0.3, 0.0, 3.14, 0.0])
     assert not res.reachable and res.solutions == [] and res.selected is None
