@@ -86,18 +86,25 @@ def test_rule_errors_are_located_in_the_file(tmp_path):
     assert lines[atom_err.line - 1][atom_err.column - 1:].startswith("at_standstil")
 
 
+def same_as_spec_check(cli, f):
+    """The spec file `f` fails `spec check` (exit 1) and loading it raises
+    SpecError with the same diagnostics; those diagnostics."""
+    code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
+    assert code == 1, err
+    with pytest.raises(ps.SpecError) as ei:
+        ps.Panel.from_file(f)
+    got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
+           for d in ei.value.diagnostics]
+    assert got == out["diagnostics"]
+    return got
+
+
 def test_same_diagnostics_as_spec_check(cli, tmp_path):
     text, _ = broken_spec()
     for variant in (text, text.replace('kind = "levitator"', 'kind = "toggle"', 1)):
         f = tmp_path / "b.toml"
         f.write_text(variant)
-        code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
-        assert code == 1, err
-        with pytest.raises(ps.SpecError) as ei:
-            ps.Panel.from_file(f)
-        got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
-               for d in ei.value.diagnostics]
-        assert got == out["diagnostics"]
+        same_as_spec_check(cli, f)
 
 
 def test_layout_and_rule_findings_same_as_spec_check(cli, tmp_path):
@@ -112,13 +119,7 @@ def test_layout_and_rule_findings_same_as_spec_check(cli, tmp_path):
     text = text.replace(rule, 'formula = "G(nosuch_atom) & G(Y(direction == FWD)', 1)
     f = tmp_path / "vfd_bad.toml"
     f.write_text(text)
-    code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
-    assert code == 1, err
-    with pytest.raises(ps.SpecError) as ei:
-        ps.Panel.from_file(f)
-    got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
-           for d in ei.value.diagnostics]
-    assert got == out["diagnostics"]
+    got = same_as_spec_check(cli, f)
     assert len(got) == 2 and got[0]["line"] < got[1]["line"]
     assert "nosuch_key" in got[0]["message"] and "nosuch_atom" in got[1]["message"]
 
@@ -135,13 +136,7 @@ def test_an_unknown_clause_id_hides_no_formula_error(cli, tmp_path):
     text = text.replace(later, 'formula = "G((start_cmd | jog_cmd) -> Y(direction !!= OFF))"', 1)
     f = tmp_path / "vfd_two.toml"
     f.write_text(text)
-    code, out, err = run_cli(cli, "spec", "check", "--panel", str(f))
-    assert code == 1, err
-    with pytest.raises(ps.SpecError) as ei:
-        ps.Panel.from_file(f)
-    got = [{"file": d.file, "line": d.line, "column": d.column, "message": d.message}
-           for d in ei.value.diagnostics]
-    assert got == out["diagnostics"]
+    got = same_as_spec_check(cli, f)
     assert len(got) == 2, got
     assert "VFD-X-9" in got[0]["message"] and "R-DIR-BEFORE-START" in got[1]["message"]
 
