@@ -8,7 +8,7 @@
 
 use panelshield_ir::text::escape;
 use panelshield_robot::{
-    Arm, ArmModel, IkError, Joints, Layout, Pose, RobotPlan, Six, Speeds, Tcp, check_six,
+    Arm, ArmModel, IkError, Joints, Layout, Pose, RobotPlan, Six, SixError, Speeds, Tcp, check_six,
     pose_from_vector, pose_to_vector,
 };
 use serde_json::json;
@@ -96,7 +96,22 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
         })?;
         *slot = v;
     }
-    check_six(&out, kind).map_err(|e| CliError(format!("--{option}: {e}")))?;
+    // The rule is the robot crate's; the message quotes the value as typed.
+    check_six(&out, kind).map_err(|e| {
+        let typed = |index: usize| parts.get(index - 1).copied().unwrap_or("");
+        CliError(match e {
+            SixError::NotFinite { index, .. } => {
+                format!("--{option}: value {index} (`{}`) is not finite", typed(index))
+            }
+            SixError::OutOfRange {
+                index, limit, unit, ..
+            } => format!(
+                "--{option}: value {index} (`{}`) is out of range: at most {limit} {unit} in magnitude",
+                typed(index)
+            ),
+            other => format!("--{option}: {other}"),
+        })
+    })?;
     Ok(out)
 }
 
