@@ -20,6 +20,8 @@
 //! The names are opaque here, as everywhere in this crate: what an atom
 //! means is the caller's business.
 
+use panelshield_tri::text::escape;
+
 use crate::{Atom, Formula, Tri};
 
 /// What a name in the trace that the formula does not use is.
@@ -38,7 +40,11 @@ pub enum ExtraNames {
 pub enum ColumnError {
     /// The trace names something the formula has no atom for (and extra
     /// names are rejected).
-    #[error("trace step {step}: the formula has no atom `{column}` (its atoms: {})", list(.atoms))]
+    #[error(
+        "trace step {step}: the formula has no atom `{}` (its atoms: {})",
+        escape(column),
+        list(.atoms)
+    )]
     UnknownName {
         /// The step (0-based).
         step: usize,
@@ -56,7 +62,11 @@ pub enum ColumnError {
         atom: String,
     },
     /// Two names of one step are the same atom.
-    #[error("trace step {step}: atom `{atom}` is given twice (as `{first}` and `{second}`)")]
+    #[error(
+        "trace step {step}: atom `{atom}` is given twice (as `{}` and `{}`)",
+        escape(first),
+        escape(second)
+    )]
     GivenTwice {
         /// The step (0-based).
         step: usize,
@@ -221,6 +231,19 @@ mod tests {
             }
         );
         assert_eq!(e.to_string(), "trace step 3: no value for atom `b`");
+    }
+
+    /// A trace's names are input: printed through the one escaping rule,
+    /// so a name cannot forge a line or recolour a terminal.
+    #[test]
+    fn names_from_the_trace_are_printed_escaped() {
+        let f = f("F a");
+        let e = TraceColumns::new(&f, ExtraNames::Reject)
+            .listed(0, ["x\u{1b}[31m\ny\u{202e}"])
+            .expect_err("unknown");
+        let text = e.to_string();
+        assert!(text.contains("`x\\u{1b}[31m\\ny\\u{202e}`"), "{text}");
+        assert!(!text.contains(['\u{1b}', '\n', '\u{202e}']), "{text:?}");
     }
 
     #[test]

@@ -15,12 +15,14 @@
 //! assert!(!Tri::Unknown.is_true() && !Tri::Unknown.is_false());
 //! ```
 //!
-//! It also holds the text of a comparison atom that both crates parse
-//! ([`atom`]: the operator, the value, and the one lexer of a value with
-//! its unit), for the same reason.
+//! It also holds, for the same reason, the text of a comparison atom that
+//! both crates parse ([`atom`]: the operator, the value, and the one lexer
+//! of a value with its unit) and the one rule for printing names that came
+//! from input ([`text::escape`]).
 #![deny(missing_docs)]
 
 pub mod atom;
+pub mod text;
 
 use std::fmt;
 use std::ops::{BitAnd, BitOr, Not};
