@@ -116,6 +116,14 @@ pub struct Setting {
     pub fault_rate: f64,
 }
 
+impl Setting {
+    /// `gated` or `open-loop`, as the report names the setting.
+    #[must_use]
+    pub fn mode(&self) -> &'static str {
+        if self.gated { "gated" } else { "open-loop" }
+    }
+}
+
 /// The outcome of one run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunResult {
@@ -523,11 +531,7 @@ Hazards are judged by each twin from its panel's clauses and its own physics (po
         let _ = writeln!(
             s,
             "| {} | {:.0} % | {} | {} | {} | {} | {:.1} % | {:.1} % ({}) | {} | {} | {:.1} | {:.2} | {} | {} |",
-            if r.setting.gated {
-                "gated"
-            } else {
-                "open-loop"
-            },
+            r.setting.mode(),
             r.setting.misread * 100.0,
             r.setting.fault_rate,
             r.runs,
@@ -609,11 +613,7 @@ fn count_line<'a>(
     let _ = writeln!(
         s,
         "- {} at {:.0} % misreads, {} trips/min: {}",
-        if row.setting.gated {
-            "gated"
-        } else {
-            "open-loop"
-        },
+        row.setting.mode(),
         row.setting.misread * 100.0,
         row.setting.fault_rate,
         counts

@@ -19,6 +19,8 @@
 //! assert!(Panel::builtin("no_such_panel").is_none());
 //! ```
 
+use std::borrow::Cow;
+
 use crate::diag::Diagnostics;
 use crate::spec::Panel;
 
@@ -47,6 +49,23 @@ pub fn file_name(name: &str) -> String {
 /// there because loading validates as for any spec.
 pub fn load(name: &str) -> Option<Result<Panel, Diagnostics>> {
     source(name).map(|src| Panel::from_toml(&file_name(name), src))
+}
+
+/// The file name (for diagnostics) and text of a built-in panel by name,
+/// or of a spec file by path: what [`Panel::load`] reads, for a loader
+/// that validates further.
+///
+/// # Errors
+/// [`LoadError::Unknown`] when `name_or_path` is neither.
+pub fn read_spec(name_or_path: &str) -> Result<(String, Cow<'static, str>), LoadError> {
+    if let Some(src) = source(name_or_path) {
+        return Ok((file_name(name_or_path), Cow::Borrowed(src)));
+    }
+    let text = std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
+        name: name_or_path.to_string(),
+        io,
+    })?;
+    Ok((name_or_path.to_string(), Cow::Owned(text)))
 }
 
 /// Why [`Panel::load`] could not load a panel.
@@ -78,14 +97,8 @@ impl Panel {
     /// assert!(e.contains("unknown panel `no/such/spec.toml`"), "{e}");
     /// ```
     pub fn load(name_or_path: &str) -> Result<Panel, LoadError> {
-        if let Some(loaded) = load(name_or_path) {
-            return loaded.map_err(LoadError::Invalid);
-        }
-        let text = std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
-            name: name_or_path.to_string(),
-            io,
-        })?;
-        Panel::from_toml(name_or_path, &text).map_err(LoadError::Invalid)
+        let (file, text) = read_spec(name_or_path)?;
+        Panel::from_toml(&file, &text).map_err(LoadError::Invalid)
     }
 
     /// A built-in panel by name (`vfd`, `pms`, `hcu`; see

@@ -821,12 +821,7 @@ impl Model {
     }
 
     fn list<'a>(&self, it: impl Iterator<Item = &'a str>) -> String {
-        let v: Vec<&str> = it.collect();
-        if v.is_empty() {
-            "none".into()
-        } else {
-            v.join(", ")
-        }
+        listing(&it.collect::<Vec<&str>>())
     }
 
     /// Abs: abstract a raw snapshot into the initial symbolic state s0.

@@ -62,16 +62,6 @@ struct Frame {
     goal_tried: bool,
 }
 
-/// What [`Frame::next_letter`] gives.
-enum Step {
-    /// Try this letter.
-    Letter(Code),
-    /// The state has no goal letter: ask again.
-    Skip,
-    /// Every letter is tried.
-    Done,
-}
-
 impl Frame {
     fn new<G: Graph>(g: &mut G, state: u32, via: Code) -> Frame {
         let supp = g.support(state);
@@ -84,17 +74,20 @@ impl Frame {
         }
     }
 
-    fn next_letter<G: Graph>(&mut self, g: &mut G) -> Step {
+    /// The next letter to try, `None` when every one is tried.
+    fn next_letter<G: Graph>(&mut self, g: &mut G) -> Option<Code> {
         if !self.goal_tried {
             self.goal_tried = true;
-            return g.goal_letter(self.state).map_or(Step::Skip, Step::Letter);
+            if let Some(c) = g.goal_letter(self.state) {
+                return Some(c);
+            }
         }
         if self.next < 1u128 << self.bits.len() {
             let c = mask_code(&self.bits, self.next);
             self.next += 1;
-            Step::Letter(c)
+            Some(c)
         } else {
-            Step::Done
+            None
         }
     }
 }
@@ -128,13 +121,9 @@ pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
     let mut found = false;
     'search: while let Some(top) = stack.last_mut() {
         let s = top.state;
-        let code = match top.next_letter(g) {
-            Step::Letter(c) => c,
-            Step::Skip => continue,
-            Step::Done => {
-                stack.pop();
-                continue;
-            }
+        let Some(code) = top.next_letter(g) else {
+            stack.pop();
+            continue;
         };
         let t = g.next(s, code);
         match g.quick_live(t) {
@@ -237,21 +226,16 @@ fn live_path<G: Graph>(g: &mut G, q: u32) -> Option<Vec<Code>> {
     }
     let mut visited: HashSet<u32> = HashSet::from([q]);
     let mut stack = vec![Frame::new(g, q, 0)];
-    while let Some(top) = stack.last_mut() {
-        let s = top.state;
+    while let Some(s) = stack.last().map(|f| f.state) {
         if g.accepts(s) {
             let states: Vec<u32> = stack.iter().map(|f| f.state).collect();
             let letters: Vec<Code> = stack.iter().skip(1).map(|f| f.via).collect();
             return Some(shortcut(g, states, letters));
         }
         let top = stack.last_mut()?;
-        let code = match top.next_letter(g) {
-            Step::Letter(c) => c,
-            Step::Skip => continue,
-            Step::Done => {
-                stack.pop();
-                continue;
-            }
+        let Some(code) = top.next_letter(g) else {
+            stack.pop();
+            continue;
         };
         let t = g.next(s, code);
         if visited.insert(t) && live(g, t) {

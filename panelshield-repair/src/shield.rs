@@ -492,19 +492,7 @@ pub fn check_spec_text(file: &str, text: &str) -> Result<Panel, Diagnostics> {
 /// [`check_spec_text`] of a built-in panel by name or of a spec file by
 /// path (as [`Panel::load`] finds it).
 pub fn load_checked(name_or_path: &str) -> Result<Panel, LoadError> {
-    let (file, text) = match panelshield_ir::builtin::source(name_or_path) {
-        Some(src) => (
-            panelshield_ir::builtin::file_name(name_or_path),
-            src.to_string(),
-        ),
-        None => (
-            name_or_path.to_string(),
-            std::fs::read_to_string(name_or_path).map_err(|io| LoadError::Unknown {
-                name: name_or_path.to_string(),
-                io,
-            })?,
-        ),
-    };
+    let (file, text) = panelshield_ir::builtin::read_spec(name_or_path)?;
     check_spec_text(&file, &text).map_err(LoadError::Invalid)
 }
 

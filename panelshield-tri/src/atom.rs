@@ -184,6 +184,21 @@ fn word_len(b: &[u8]) -> usize {
     }
 }
 
+/// Length of the unit part at byte `at` of `src`: 1 for `%`, a word's
+/// length unless `reserved` says the word is the caller's; 0 otherwise.
+fn unit_len(src: &str, at: usize, reserved: &impl Fn(&str) -> bool) -> usize {
+    let b = &src.as_bytes()[at.min(src.len())..];
+    if b.first() == Some(&b'%') {
+        return 1;
+    }
+    let w = word_len(b);
+    if w > 0 && !reserved(&src[at..at + w]) {
+        w
+    } else {
+        0
+    }
+}
+
 fn digits_len(b: &[u8]) -> usize {
     b.iter().take_while(|c| c.is_ascii_digit()).count()
 }
@@ -237,27 +252,14 @@ pub fn lex_value(
     while k < b.len() && b[k].is_ascii_whitespace() {
         k += 1;
     }
-    let first = if b.get(k) == Some(&b'%') {
-        1
-    } else {
-        let w = word_len(&b[k..]);
-        if w > 0 && !reserved(&src[k..k + w]) {
-            w
-        } else {
-            0
-        }
-    };
+    let first = unit_len(src, k, &reserved);
     if first == 0 {
         return Some(Ok((Literal::Number { value, unit: None }, end)));
     }
     end = k + first;
     while b.get(end) == Some(&b'/') {
-        let seg = if b.get(end + 1) == Some(&b'%') {
-            1
-        } else {
-            word_len(&b[end + 1..])
-        };
-        if seg == 0 || (seg > 0 && b[end + 1] != b'%' && reserved(&src[end + 1..end + 1 + seg])) {
+        let seg = unit_len(src, end + 1, &reserved);
+        if seg == 0 {
             let next = src[end + 1..].chars().next().map_or(0, char::len_utf8);
             return Some(Err(ValueError::UnitAfterSlash {
                 span: end + 1..end + 1 + next,
