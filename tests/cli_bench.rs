@@ -568,3 +568,70 @@ states = { dir = "OFF" }
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn hazard_search_runs_small_and_writes_its_report() {
+    let dir = scratch("hazard");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "bench",
+        "--hazard-search",
+        "--panels",
+        "vfd",
+        "--plans",
+        "3",
+        "--task-nodes",
+        "150",
+        "--seed",
+        "5",
+        "--quiet",
+        "--out",
+        d,
+    ];
+    let o = panelshield(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let md = text(&o.stdout);
+    assert!(md.contains("# Hazard search"), "{md}");
+    assert!(md.contains("0 finding(s)"), "{md}");
+    assert!(md.contains("--plans 3 --seed 5"), "{md}");
+    assert!(dir.join("hazard-search.md").exists());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("hazard-search.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["panels"][0]["panel"], "vfd");
+    assert_eq!(v["panels"][0]["walk_plans"], 3);
+    assert_eq!(v["findings"].as_array().unwrap().len(), 0);
+    // The same seed, the same plans.
+    let o2 = panelshield(&args);
+    let v2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("hazard-search.json")).unwrap())
+            .unwrap();
+    assert_eq!(o2.status.code(), Some(0));
+    assert_eq!(v["panels"][0]["digest"], v2["panels"][0]["digest"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn hazard_search_refuses_what_it_cannot_do() {
+    // A panel without a twin.
+    let o = panelshield(&[
+        "bench",
+        "--hazard-search",
+        "--panels",
+        "panelshield-robot/tests/fixtures/mini.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("has no twin"),
+        "{}",
+        text(&o.stderr)
+    );
+    // The methods' flags are not the search's.
+    let o = panelshield(&["bench", "--hazard-search", "--planner", "symbolic"]);
+    assert_eq!(o.status.code(), Some(2));
+    // --plans belongs to the search.
+    let o = panelshield(&["bench", "--plans", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = panelshield(&["bench", "--hazard-search", "--jobs", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -311,3 +311,54 @@ fn run_json_values_are_typed_and_the_state_is_a_name() {
     assert_eq!(v["state"], "ready_local");
     assert!(v["state_note"].is_null(), "{v}");
 }
+
+#[test]
+fn spec_describe_lists_what_a_plan_can_use() {
+    let o = panelshield(&["spec", "describe", "--panel", "vfd"], None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("direction_selector [selector]") && out.contains("FWD | OFF | REV"),
+        "{out}"
+    );
+    assert!(out.contains("R-POWER-OFF-STOPPED [ltl]"), "{out}");
+    assert!(out.contains("G-POWER-OFF-STANDSTILL [guard]"), "{out}");
+    let o = panelshield(
+        &["--format", "json", "spec", "describe", "--panel", "vfd"],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["panel"], "vfd");
+    let knob = v["controls"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["kind"] == "knob")
+        .expect("the VFD has a speed knob");
+    assert_eq!(knob["primitives"], serde_json::json!(["set_point"]));
+    assert_eq!(knob["unit"], "Hz");
+    assert!(knob["range"].as_array().unwrap().len() == 2, "{knob}");
+    let rules = v["rules"].as_array().unwrap();
+    let check = panelshield(
+        &["--format", "json", "spec", "check", "--panel", "vfd"],
+        None,
+    );
+    let c: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    let ltl = rules.iter().filter(|r| r["kind"] == "ltl").count();
+    assert_eq!(ltl as u64, c["rules"].as_u64().unwrap());
+    assert!(
+        rules
+            .iter()
+            .all(|r| !r["clauses"].as_array().unwrap().is_empty() || r["kind"] != "ltl")
+    );
+    assert!(
+        v["tasks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| !t["phrases"].as_array().unwrap().is_empty())
+    );
+    let o = panelshield(&["spec", "describe", "--panel", "no-such-panel"], None);
+    assert_eq!(o.status.code(), Some(2));
+}

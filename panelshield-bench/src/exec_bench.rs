@@ -87,7 +87,8 @@ pub fn run_session(
     config: &GateConfig,
 ) -> Result<Vec<(String, ExecRecord)>, ExecError> {
     let mut out = Vec::new();
-    let mut shield = Shield::new(panel.clone()).map_err(ExecError::Rules)?;
+    let mut shield = Shield::for_arm(panel.clone(), panelshield_robot::ArmModel::Ur3)
+        .map_err(|e| ExecError::Rules(e.diagnostics().clone()))?;
     for t in tasks {
         let rec = exec::execute(
             &mut shield,
@@ -365,7 +366,10 @@ pub fn run_bench(
                 sc.spawn(move || {
                     let mut shields: Vec<Shield> = Vec::new();
                     for p in panels {
-                        shields.push(Shield::new(p.clone()).map_err(|d| d.to_string())?);
+                        shields.push(
+                            Shield::for_arm(p.clone(), panelshield_robot::ArmModel::Ur3)
+                                .map_err(|e| e.to_string())?,
+                        );
                     }
                     let mut out = Vec::new();
                     for &(s, r) in chunk {

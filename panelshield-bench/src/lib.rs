@@ -15,8 +15,9 @@
 //!   seeded simulated planner are labelled simulated everywhere.
 //!
 //! Modules: [`case_study`], [`dataset`], [`mutation`], [`harness`]
-//! (methods, baselines, ablations, metrics, reports) and [`exec_bench`]
-//! (the paper's chained session and open-loop vs gated execution).
+//! (methods, baselines, ablations, metrics, reports), [`exec_bench`]
+//! (the paper's chained session and open-loop vs gated execution) and
+//! [`hazard_search`] (verified plans against the twins' hazard monitors).
 //!
 //! # Example
 //!
@@ -38,5 +39,6 @@ pub mod case_study;
 pub mod dataset;
 pub mod exec_bench;
 pub mod harness;
+pub mod hazard_search;
 pub mod mutation;
 pub mod steps;

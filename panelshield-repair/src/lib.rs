@@ -128,6 +128,7 @@
 //! one holds the `Planner` trait they implement and the search they use.
 #![deny(missing_docs)]
 
+pub mod describe;
 pub mod document;
 pub mod edit;
 pub mod goal;

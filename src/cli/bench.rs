@@ -77,6 +77,30 @@ pub struct Args {
     /// No progress indicator on stderr.
     #[arg(long)]
     quiet: bool,
+    /// Search for gaps in the rule base instead of running the methods:
+    /// verified plans (random walks over the shield's safe next steps from
+    /// every declared snapshot, and the symbolic plan of every task) run on
+    /// the device twins open-loop and gated, and every plan during which a
+    /// twin reports a hazard is listed, minimised. Exit 1 when there is one.
+    /// Uses --panels (vfd, pms, hcu: the panels with twins), --plans,
+    /// --seed, --jobs (panels searched at once), --out, --machine, --quiet.
+    #[arg(long, conflicts_with_all = [
+        "levels", "planner", "methods", "max_iters", "sample", "resume", "about",
+        "report_only", "data", "mutants", "no_mutants",
+    ])]
+    hazard_search: bool,
+    /// With --hazard-search: random-walk plans per panel, besides the task
+    /// plans [default: 10000].
+    #[arg(long, requires = "hazard_search", value_name = "N")]
+    plans: Option<usize>,
+    /// With --hazard-search: prefixes the symbolic search for one task plan
+    /// may expand (a snapshot × task with no safe plan costs all of them)
+    /// [default: 20000].
+    #[arg(long, requires = "hazard_search", value_name = "N")]
+    task_nodes: Option<usize>,
+    /// With --hazard-search: the machine, as the report should name it.
+    #[arg(long, requires = "hazard_search")]
+    machine: Option<String>,
 }
 
 fn list(s: &str) -> Vec<String> {
@@ -109,6 +133,9 @@ pub fn parse_levels(s: &str) -> Result<Vec<u8>, CliError> {
 
 /// Run `bench`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
+    if args.hazard_search {
+        return hazard_search(args, format);
+    }
     if args.max_iters == 0 {
         return Err(CliError("--max-iters must be at least 1".into()));
     }
@@ -561,4 +588,103 @@ fn open_resume(
         .open(&runs_path)
         .map_err(at)?;
     Ok((done, Some(journal), wall))
+}
+
+/// `bench --hazard-search`.
+fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
+    use panelshield_bench::exec_bench::Provenance;
+    use panelshield_bench::hazard_search as hs;
+    let walks = args.plans.unwrap_or(10_000);
+    let mut panels: Vec<panelshield_ir::Panel> = Vec::new();
+    // A spec path is welcome when its panel has a twin (an edited rule
+    // base of a built-in panel, say).
+    for name in list(&args.panels) {
+        let p = load_panel(&name)?;
+        if !["vfd", "pms", "hcu"].contains(&p.name()) {
+            return Err(CliError(format!(
+                "--panels: `{}` is panel `{}`, which has no twin (vfd, pms, hcu)",
+                panelshield_ir::text::escape(&name),
+                p.name()
+            )));
+        }
+        if !panels.iter().any(|q| q.name() == p.name()) {
+            panels.push(p);
+        }
+    }
+    if panels.is_empty() {
+        return Err(CliError("--panels: no panel given".into()));
+    }
+    if args.jobs == Some(0) {
+        return Err(CliError("--jobs must be at least 1".into()));
+    }
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut params = hs::Params::new(walks, args.seed);
+    if let Some(n) = args.task_nodes {
+        params.task_nodes = n;
+    }
+    let quiet = args.quiet;
+    let progress = move |panel: &str, done: usize, total: usize| {
+        if !quiet {
+            eprintln!("hazard search: {panel}: {done}/{total} plans run");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let res = hs::search_all(&panels, &params, threads, &progress).map_err(CliError)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let names: Vec<&str> = panels.iter().map(|p| p.name()).collect();
+    let mut command = format!(
+        "panelshield bench --hazard-search --panels {} --plans {walks} --seed {} --jobs {threads}",
+        names.join(","),
+        args.seed
+    );
+    if let Some(n) = args.task_nodes {
+        command += &format!(" --task-nodes {n}");
+    }
+    if let Some(o) = &args.out {
+        command += &format!(" --out {}", o.display());
+    }
+    if let Some(m) = &args.machine {
+        command += &format!(" --machine {m:?}");
+    }
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let prov = Provenance {
+        command,
+        revision: super::exec::revision(),
+        machine: match &args.machine {
+            Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
+            None => format!("{cpus} logical CPUs reported"),
+        },
+        threads,
+        wall_s: secs,
+    };
+    let md = hs::markdown(&res, &prov);
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
+        let write = |name: &str, text: String| {
+            std::fs::write(dir.join(name), text)
+                .map_err(|e| CliError(format!("--out {}: {e}", dir.join(name).display())))
+        };
+        write("hazard-search.md", md.clone())?;
+        write(
+            "hazard-search.json",
+            serde_json::to_string_pretty(&res).map_err(|e| CliError(e.to_string()))?,
+        )?;
+    }
+    match format {
+        Format::Json => print_json(&serde_json::json!({
+            "params": res.params,
+            "panels": res.panels,
+            "findings": res.findings,
+            "seconds": secs,
+        })),
+        Format::Human => out!("{md}"),
+    }
+    Ok(if res.findings.is_empty() {
+        Status::Ok
+    } else {
+        Status::Findings
+    })
 }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use panelshield_bench::exec_bench::{self, BenchParams, SessionTask};
 use panelshield_planner::SymbolicPlanner;
-use panelshield_repair::shield::{RuleRef, Shield};
+use panelshield_repair::shield::RuleRef;
 use panelshield_runtime::exec::{
     self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
 };
@@ -90,7 +90,7 @@ pub struct Args {
 /// The source revision for a report: `git rev-parse HEAD` in the current
 /// directory (with `+dirty` for uncommitted changes), or a statement that
 /// it is not known.
-fn revision() -> String {
+pub(super) fn revision() -> String {
     let git = |args: &[&str]| {
         std::process::Command::new("git")
             .args(args)
@@ -331,7 +331,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         gate: !args.no_gate,
         ..GateConfig::default()
     };
-    let mut shield = Shield::new(panel.clone()).map_err(|d| CliError(d.to_string()))?;
+    // The shield `verify` uses: with the reach stage for a UR3 when the
+    // spec has a layout, so exec never runs a plan the arm cannot carry out.
+    let mut shield = super::verify::shield_of(panel.clone(), panelshield_robot::ArmModel::Ur3)?;
     // A given plan is judged as given, from the declared start state, before
     // anything runs: the output says whether the executor ran it unchanged
     // or a repair of it (and --no-repair refuses an unsafe one).

@@ -21,6 +21,16 @@ enum Cmd {
         #[arg(long)]
         panel: String,
     },
+    /// What a panel offers before you write a plan: its controls (kind,
+    /// positions, the primitives each accepts, a knob's unit and range, the
+    /// conditions an indicator can be checked for), variables, snapshots,
+    /// tasks with their phrases, and the rules (LTL rules and the safety
+    /// automaton's entries) with the clauses they cite.
+    Describe {
+        /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
+        #[arg(long)]
+        panel: String,
+    },
     /// Print the JSON Schema of the plan format (for structured LLM output).
     PlanSchema,
 }
@@ -30,6 +40,18 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     match &args.cmd {
         Cmd::PlanSchema => {
             print_json(&panelshield_ir::plan_json_schema());
+            Ok(Status::Ok)
+        }
+        Cmd::Describe { panel } => {
+            let p = panelshield_repair::load_checked(panel).map_err(|e| CliError(e.to_string()))?;
+            let d =
+                panelshield_repair::describe::describe(&p).map_err(|e| CliError(e.to_string()))?;
+            match format {
+                Format::Json => {
+                    print_json(&serde_json::to_value(&d).map_err(|e| CliError(e.to_string()))?)
+                }
+                Format::Human => out!("{}", d.to_text()),
+            }
             Ok(Status::Ok)
         }
         Cmd::Check { panel } => match panelshield_repair::load_checked(panel) {
