@@ -564,16 +564,18 @@ fn listed(h: &[(String, String)]) -> Vec<String> {
     h.iter().map(|(c, w)| format!("{c}: {w}")).collect()
 }
 
-/// Search one panel (see the module docs). `progress` is called with the
+/// Search one panel (see the module docs): the plans are generated in
+/// order, then run on `threads` workers. `progress` is called with the
 /// plans run so far and the total, every so often.
 pub fn search_panel(
     panel: &Panel,
     params: &Params,
-    progress: &dyn Fn(&str, usize, usize),
+    threads: usize,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<(PanelSummary, Vec<Finding>), String> {
     let mut cx = Ctx::new(panel)?;
     let (mut summary, plans) = generate_in(&mut cx, params)?;
-    run_in(&mut cx, params, &plans, &mut summary, progress).map(|f| (summary, f))
+    run_all(panel, params, &plans, &mut summary, threads, progress).map(|f| (summary, f))
 }
 
 /// A plan the search generated, verified.
@@ -726,111 +728,151 @@ fn generate_in(
     Ok((summary, plans))
 }
 
-/// Run every plan open-loop and gated; the findings.
-fn run_in(
+/// What the two runs of one plan showed.
+struct PlanSeen {
+    device_s: f64,
+    /// Per run (open-loop, then gated) with a hazard: gated, and whether
+    /// the truth broke no rule.
+    hazards: Vec<(bool, bool)>,
+    /// The clauses of open-loop hazards whose truth broke a rule.
+    blind: Vec<String>,
+    findings: Vec<Finding>,
+}
+
+/// Run plan `c` (number `i`) open-loop and gated (see the module docs).
+fn run_plan(
     cx: &mut Ctx<'_>,
+    params: &Params,
+    i: usize,
+    c: &Candidate,
+) -> Result<PlanSeen, String> {
+    let panel = cx.panel;
+    let seed = seed_of(params.seed, panel.name(), i as u64, 2);
+    let mut seen = PlanSeen {
+        device_s: 0.0,
+        hazards: vec![],
+        blind: vec![],
+        findings: vec![],
+    };
+    for gated in [false, true] {
+        let r = cx.run(params, c.snapshot, &c.plan, gated, seed)?;
+        seen.device_s += r.device_s;
+        let Some((clause, _)) = r.hazards.first().cloned() else {
+            continue;
+        };
+        let gap = r.actual.is_empty();
+        seen.hazards.push((gated, gap));
+        if !gap && !gated {
+            // Run blind, the plan's own confirmations were not honoured
+            // and the truth broke the rules: the baseline's failure, which
+            // the rule base names. Counted, not a finding.
+            seen.blind.extend(r.hazards.iter().map(|(c, _)| c.clone()));
+            continue;
+        }
+        let (minimal, minimal_hazards) =
+            cx.minimise(params, c.snapshot, &c.plan, gated, seed, &clause)?;
+        seen.findings.push(Finding {
+            panel: panel.name().to_string(),
+            snapshot: cx.snaps[c.snapshot].0.clone(),
+            origin: c.origin.clone(),
+            mode: if gated { "gated" } else { "open-loop" },
+            plan: c.plan.clone(),
+            hazards: listed(&r.hazards),
+            actual: r.actual,
+            minimal,
+            minimal_hazards: listed(&minimal_hazards),
+        });
+    }
+    Ok(seen)
+}
+
+/// Run every plan open-loop and gated on `threads` workers (each with its
+/// own shield; plan `i` goes to worker `i mod threads`), and fold what
+/// they saw into `summary` in plan order, so the result does not depend on
+/// the worker count. The findings, in plan order.
+fn run_all(
+    panel: &Panel,
     params: &Params,
     plans: &[Candidate],
     summary: &mut PanelSummary,
-    progress: &dyn Fn(&str, usize, usize),
+    threads: usize,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<Vec<Finding>, String> {
-    let panel = cx.panel;
-    let mut findings = Vec::new();
+    let threads = threads.max(1);
     let total = plans.len();
-    for (i, c) in plans.iter().enumerate() {
-        let seed = seed_of(params.seed, panel.name(), i as u64, 2);
-        for gated in [false, true] {
-            let r = cx.run(params, c.snapshot, &c.plan, gated, seed)?;
-            summary.runs += 1;
-            summary.device_s += r.device_s;
-            let Some((clause, _)) = r.hazards.first().cloned() else {
-                continue;
-            };
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let step = (total / 20).max(1);
+    type Worker = Result<Vec<(usize, PlanSeen)>, String>;
+    let parts: Vec<Worker> = std::thread::scope(|sc| {
+        let hs: Vec<_> = (0..threads)
+            .map(|t| {
+                let done = &done;
+                sc.spawn(move || -> Worker {
+                    let mut cx = Ctx::new(panel)?;
+                    let mut out = Vec::new();
+                    for (i, c) in plans.iter().enumerate().skip(t).step_by(threads) {
+                        out.push((i, run_plan(&mut cx, params, i, c)?));
+                        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        if n.is_multiple_of(step) || n == total {
+                            progress(panel.name(), n, total);
+                        }
+                    }
+                    Ok(out)
+                })
+            })
+            .collect();
+        hs.into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a search thread panicked".into()))
+            })
+            .collect()
+    });
+    let mut all: Vec<(usize, PlanSeen)> = Vec::with_capacity(total);
+    for p in parts {
+        all.extend(p?);
+    }
+    all.sort_by_key(|(i, _)| *i);
+    let mut findings = Vec::new();
+    for (_, seen) in all {
+        summary.runs += 2;
+        summary.device_s += seen.device_s;
+        for (gated, gap) in seen.hazards {
             if gated {
                 summary.gated_hazards += 1;
             } else {
                 summary.open_loop_hazards += 1;
             }
-            let gap = r.actual.is_empty();
             if gap {
                 summary.gaps += 1;
-            }
-            if !gap && !gated {
-                // Run blind, the plan's own confirmations were not
-                // honoured and the truth broke the rules: the baseline's
-                // failure, which the rule base names. Counted, not a
-                // finding.
+            } else if !gated {
                 summary.open_loop_blind += 1;
-                for (c, _) in &r.hazards {
-                    if !summary.open_loop_blind_clauses.contains(c) {
-                        summary.open_loop_blind_clauses.push(c.clone());
-                    }
-                }
-                continue;
             }
-            let (minimal, minimal_hazards) =
-                cx.minimise(params, c.snapshot, &c.plan, gated, seed, &clause)?;
-            findings.push(Finding {
-                panel: panel.name().to_string(),
-                snapshot: cx.snaps[c.snapshot].0.clone(),
-                origin: c.origin.clone(),
-                mode: if gated { "gated" } else { "open-loop" },
-                plan: c.plan.clone(),
-                hazards: listed(&r.hazards),
-                actual: r.actual,
-                minimal,
-                minimal_hazards: listed(&minimal_hazards),
-            });
         }
-        if (i + 1) % (total / 20).max(1) == 0 || i + 1 == total {
-            progress(panel.name(), i + 1, total);
+        for c in seen.blind {
+            if !summary.open_loop_blind_clauses.contains(&c) {
+                summary.open_loop_blind_clauses.push(c);
+            }
         }
+        findings.extend(seen.findings);
     }
     Ok(findings)
 }
 
-/// Search every panel, one thread per panel (at most `threads` at once).
+/// Search every panel in turn, each panel's runs on `threads` workers.
 pub fn search_all(
     panels: &[Panel],
     params: &Params,
     threads: usize,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<SearchResult, String> {
-    let threads = threads.max(1);
-    type PanelResult = Result<(PanelSummary, Vec<Finding>), String>;
-    let mut results: Vec<Option<PanelResult>> = (0..panels.len()).map(|_| None).collect();
-    for batch in (0..panels.len()).collect::<Vec<_>>().chunks(threads) {
-        let out: Vec<(usize, PanelResult)> = std::thread::scope(|sc| {
-            let hs: Vec<_> = batch
-                .iter()
-                .map(|&k| {
-                    (
-                        k,
-                        sc.spawn(move || search_panel(&panels[k], params, progress)),
-                    )
-                })
-                .collect();
-            hs.into_iter()
-                .map(|(k, h)| {
-                    (
-                        k,
-                        h.join()
-                            .unwrap_or_else(|_| Err("a search thread panicked".into())),
-                    )
-                })
-                .collect()
-        });
-        for (k, r) in out {
-            results[k] = Some(r);
-        }
-    }
     let mut res = SearchResult {
         params: params.clone(),
         panels: vec![],
         findings: vec![],
     };
-    for r in results.into_iter().flatten() {
-        let (s, f) = r?;
+    for panel in panels {
+        let (s, f) = search_panel(panel, params, threads, progress)?;
         res.panels.push(s);
         res.findings.extend(f);
     }

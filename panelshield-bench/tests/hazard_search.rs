@@ -31,7 +31,7 @@ fn verified_plans_cause_no_hazard_on_the_builtin_panels() {
     let n = params.walks;
     for name in ["vfd", "pms", "hcu"] {
         let panel = Panel::load(name).unwrap();
-        let (summary, findings) = hazard_search::search_panel(&panel, &params, &quiet).unwrap();
+        let (summary, findings) = hazard_search::search_panel(&panel, &params, 2, &quiet).unwrap();
         assert!(
             findings.is_empty(),
             "{name}: verified plans caused hazards: {findings:#?}"
@@ -39,6 +39,11 @@ fn verified_plans_cause_no_hazard_on_the_builtin_panels() {
         assert_eq!(summary.walk_plans, n, "{name}: {summary:?}");
         assert!(summary.task_plans > 0, "{name}: {summary:?}");
         assert_eq!(summary.runs, 2 * (summary.walk_plans + summary.task_plans));
+        if name == "hcu" {
+            // The result does not depend on the worker count.
+            let one = hazard_search::search_panel(&panel, &params, 1, &quiet).unwrap();
+            assert_eq!(one, (summary, findings));
+        }
     }
 }
 
@@ -94,7 +99,7 @@ fn weakened_vfd() -> Panel {
 fn a_weakened_rule_is_found_and_minimised() {
     let panel = weakened_vfd();
     let (summary, findings) =
-        hazard_search::search_panel(&panel, &Params::new(300, 1), &quiet).unwrap();
+        hazard_search::search_panel(&panel, &Params::new(300, 1), 2, &quiet).unwrap();
     let coasting: Vec<_> = findings
         .iter()
         .filter(|f| f.minimal_hazards.iter().any(|h| h.starts_with("VFD-M-2.3")))

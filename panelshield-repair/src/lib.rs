@@ -155,7 +155,7 @@ pub use shield::BuildError;
 pub use shield::{
     Report, Shield, Tag, VerifyError, Violation, check_spec, check_spec_text, load_checked,
 };
-pub use verified::{Checked, VerifiedPlan};
+pub use verified::{Checked, ContinuationError, VerifiedPlan};
 
 /// Everything a verifier user or a custom planner needs, in one import:
 /// `use panelshield_repair::prelude::*;` (the IR's plan, step, snapshot

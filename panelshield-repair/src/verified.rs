@@ -80,8 +80,8 @@ impl Checked {
     }
 }
 
-/// A plan the shield passed, with its report. Only [`Shield::check`]
-/// constructs it.
+/// A plan the shield passed, with its report. Only [`Shield::check`] and
+/// [`Shield::verify_continuation`] construct it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VerifiedPlan {
     plan: Plan,
@@ -175,6 +175,83 @@ impl Shield {
         Ok(Checked::Unsafe {
             report,
             counterexample,
+        })
+    }
+}
+
+/// Why a plan does not continue an executed history safely
+/// ([`Shield::verify_continuation`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ContinuationError {
+    /// A step does not resolve against the model.
+    #[error("{0}")]
+    Plan(PlanErrors),
+    /// Step `step` (1-based, of the continuation) is illegal for the
+    /// automaton or makes a rule's prefix bad, given the history.
+    #[error("step {step} `{text}` breaks a rule given the steps already taken")]
+    Breaks {
+        /// The step's index in the continuation.
+        step: usize,
+        /// The step, printed.
+        text: String,
+    },
+    /// Obligations the history opened (a JOG to release) are still open at
+    /// the end of the continuation.
+    #[error("obligations left open at its end: {}", .rules.join(", "))]
+    Pending {
+        /// The LTL rules not satisfied at the end.
+        rules: Vec<String>,
+    },
+    /// The plan alone, from the history's last state, does not pass the
+    /// whole shield (the robot stage, say).
+    #[error("the plan alone does not pass the shield from the present state")]
+    Unsafe(Box<Report>),
+}
+
+impl Shield {
+    /// Verify `plan` as the continuation of an executed `history` (the
+    /// prefix the runtime gate built from what it observed): every step is
+    /// checked from the history's monitor and automaton positions, every
+    /// obligation the history opened must be met by the end, and the plan
+    /// alone must pass the whole shield (robot stage included) from the
+    /// history's last state. A replan made from a fresh snapshot does not
+    /// know what is under way (a JOG held, a release deadline running);
+    /// this is the check that does.
+    pub fn verify_continuation(
+        &mut self,
+        history: &crate::shield::Prefix,
+        plan: &Plan,
+    ) -> Result<VerifiedPlan, ContinuationError> {
+        let steps = self
+            .panel()
+            .model
+            .resolve_plan(plan)
+            .map_err(ContinuationError::Plan)?;
+        let mut p = history.clone();
+        for (i, s) in steps.iter().enumerate() {
+            p = self
+                .extend(&p, s)
+                .ok_or_else(|| ContinuationError::Breaks {
+                    step: i + 1,
+                    text: s.step.to_string(),
+                })?;
+        }
+        let rules = self.unsatisfied_at_end(&p);
+        if !rules.is_empty() {
+            return Err(ContinuationError::Pending { rules });
+        }
+        let report = self
+            .verify_from(&history.state, &[], plan)
+            .map_err(ContinuationError::Plan)?;
+        if !report.safe {
+            return Err(ContinuationError::Unsafe(Box::new(report)));
+        }
+        Ok(VerifiedPlan {
+            plan: plan.clone(),
+            report,
+            panel: self.panel().name().to_string(),
+            spec_hash: self.panel().source_hash(),
         })
     }
 }

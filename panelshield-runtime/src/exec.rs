@@ -58,7 +58,7 @@ use panelshield_ir::{
 use serde::{Deserialize, Serialize};
 
 use panelshield_repair::repair_loop::{self, LoopConfig, LoopVerdict, RepairTask};
-use panelshield_repair::shield::{RuleRef, Shield, Tag};
+use panelshield_repair::shield::{Prefix, RuleRef, Shield, Tag};
 use panelshield_repair::{Planner, VerifiedPlan};
 
 /// What a device integration implements: read the panel, act on it, let
@@ -767,6 +767,33 @@ impl Exec<'_> {
         })
     }
 
+    /// The replan `v` when it continues the observed history `hist`
+    /// safely ([`Shield::verify_continuation`]); otherwise the shortest
+    /// safe continuation of the history that reaches the goal, found by
+    /// the shield's search from the history itself (the caller's planner
+    /// sees only the snapshot), when there is one within the search's
+    /// default bounds.
+    fn continuation(&mut self, hist: &Prefix, v: VerifiedPlan) -> Result<VerifiedPlan, String> {
+        let why = match self.shield.verify_continuation(hist, v.plan()) {
+            Ok(c) => return Ok(c),
+            Err(e) => e,
+        };
+        let found = panelshield_repair::search::search_extension(
+            self.shield,
+            hist.clone(),
+            &self.goal,
+            panelshield_repair::search::SearchBounds::default(),
+        );
+        match found {
+            Ok(plan) => self.shield.verify_continuation(hist, &plan).map_err(|e| {
+                format!("the replan does not continue the executed steps safely ({why}), nor does the search's ({e})")
+            }),
+            Err(e) => Err(format!(
+                "the replan does not continue the executed steps safely ({why}), and no continuation does: {e}"
+            )),
+        }
+    }
+
     fn resolve(&self, plan: &Plan) -> Result<Vec<ResolvedStep>, ExecError> {
         self.shield
             .panel()
@@ -917,7 +944,15 @@ impl Exec<'_> {
         let mut segment = 0usize;
         'segments: loop {
             let t1 = Instant::now();
-            let verified = match self.plan(&z, initial.take())? {
+            let planned = match self.plan(&z, initial.take())? {
+                // A replan is made from the snapshot, which does not show
+                // what the executed steps left under way (a JOG held, a
+                // release deadline running): it runs only as a verified
+                // continuation of the observed history.
+                Ok(v) if segment > 0 => self.continuation(&hist, v),
+                other => other,
+            };
+            let verified = match planned {
                 Ok(v) => v,
                 Err(reason) => {
                     self.decide(Decision {

@@ -475,3 +475,57 @@ fn a_replan_uses_the_callers_planner() {
     // The gate ran the replan, the planner's extra look included.
     assert!(rec.executed.contains(&Step::observe("fault_lamp")));
 }
+
+/// The drive trips the moment JOG is pressed (the second actuation). The
+/// replan is made from the faulted snapshot, which does not show that JOG
+/// is held and due for release within two steps: it runs only as a
+/// verified continuation of what was executed, so JOG is released in
+/// time and the goal is reached with no obligation left open (before, the
+/// snapshot's replan began with a reset, the gate refused it, and the run
+/// stopped with JOG held).
+#[test]
+fn a_replan_continues_what_the_executed_steps_left_under_way() {
+    let panel = panel();
+    let trip_on_jog = |m: &Model, s: &mut [Value], st: Stage| {
+        if let Stage::Actuated { actuations: 2 } = st {
+            set(m, s, "drive_state", "FAULT");
+            set(m, s, "motor", "STANDSTILL");
+        }
+        None
+    };
+    let mut dev = ModelDevice::new(&panel, "ready_local", Box::new(trip_on_jog));
+    let mut shield = Shield::new(panel).expect("shield");
+    let task = ExecTask {
+        instruction: "jog forward".into(),
+        goal: Some("drive_state == READY".into()),
+        plan: Some(Plan::new(vec![
+            Step::selector("direction_selector", "FWD"),
+            Step::press("jog_button"),
+            Step::release("jog_button"),
+        ])),
+    };
+    let rec = exec::execute(
+        &mut shield,
+        &mut dev,
+        &mut SymbolicPlanner::new(),
+        &task,
+        &GateConfig::default(),
+    )
+    .expect("executes");
+    assert_eq!(rec.replans, 1, "{:#?}", rec.decisions);
+    assert_eq!(
+        rec.outcome,
+        ExecOutcome::GoalReached,
+        "{:#?}",
+        rec.decisions
+    );
+    // Within two steps of the press (R-JOG-RELEASE), the continuation
+    // releases JOG.
+    assert_eq!(dev.actuated[1], Step::press("jog_button"));
+    assert!(
+        rec.plans[1].steps[..2].contains(&Step::release("jog_button")),
+        "{:?}",
+        rec.plans[1]
+    );
+    assert!(dev.actuated[2..4].contains(&Step::release("jog_button")));
+}

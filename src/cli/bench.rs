@@ -83,7 +83,7 @@ pub struct Args {
     /// the device twins open-loop and gated, and every plan during which a
     /// twin reports a hazard is listed, minimised. Exit 1 when there is one.
     /// Uses --panels (vfd, pms, hcu: the panels with twins), --plans,
-    /// --seed, --jobs (panels searched at once), --out, --machine, --quiet.
+    /// --seed, --jobs (worker threads), --out, --machine, --quiet.
     #[arg(long, conflicts_with_all = [
         "levels", "planner", "methods", "max_iters", "sample", "resume", "about",
         "report_only", "data", "mutants", "no_mutants",
@@ -630,6 +630,8 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
             eprintln!("hazard search: {panel}: {done}/{total} plans run");
         }
     };
+    // The revision as the run starts (the tree may change while it runs).
+    let rev = super::exec::revision();
     let t0 = std::time::Instant::now();
     let res = hs::search_all(&panels, &params, threads, &progress).map_err(CliError)?;
     let secs = t0.elapsed().as_secs_f64();
@@ -651,7 +653,7 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let prov = Provenance {
         command,
-        revision: super::exec::revision(),
+        revision: rev,
         machine: match &args.machine {
             Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
             None => format!("{cpus} logical CPUs reported"),

@@ -534,6 +534,8 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         gate: GateConfig::default(),
         perception_example: PerceptionParams::with_misreads(0.05),
     };
+    // The revision as the run starts (the tree may change while it runs).
+    let rev = revision();
     let t0 = std::time::Instant::now();
     // Progress on standard error, every 5 % of the runs (the report goes
     // to standard output or --out).
@@ -562,7 +564,7 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let prov = exec_bench::Provenance {
         command,
-        revision: revision(),
+        revision: rev,
         machine: match &args.machine {
             Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
             None => format!("{cpus} logical CPUs reported"),
