@@ -71,8 +71,17 @@ fn map_records(
                 Checked::Safe(v) => v,
                 Checked::Unsafe { report, .. } => panic!("{}: {report}", r.id),
             };
-            v.to_urscript(&Speeds::default())
-                .expect("the robot stage ran")
+            let script = v
+                .to_urscript(&Speeds::default())
+                .expect("the robot stage ran");
+            // Every program enforces its checks and drives its gripper.
+            panelshield_test_support::urscript::check_program(
+                &script,
+                v.robot_plan().expect("the robot stage ran"),
+                panelshield_robot::Handshake::default().grip_output(),
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}\n{script}", r.id));
+            script
         });
         match check_plan_all(&arm, layout, &run) {
             Ok(p) => plans.push((p, script)),

@@ -416,6 +416,73 @@ impl Search<'_> {
     }
 }
 
+/// Steps the search for a continuation of an empty plan may take.
+const END_DEPTH: usize = 6;
+/// Prefixes it may expand.
+const END_NODES: usize = 4000;
+
+/// Ω's edit for an empty plan whose only fault is where it ends: the
+/// shortest safe continuation from the snapshot (within [`END_DEPTH`]
+/// steps and [`END_NODES`] prefixes), checked as a whole plan.
+fn end_of_empty_plan(
+    shield: &mut Shield,
+    s0: &[Value],
+    start: Prefix,
+    v: &Violation,
+) -> EditProposal {
+    let tail = crate::search::search_extension(
+        shield,
+        start,
+        &panelshield_ir::Prop::Const(true),
+        crate::search::SearchBounds {
+            max_depth: END_DEPTH,
+            max_nodes: END_NODES,
+        },
+    );
+    let empty = Plan::new(vec![]);
+    if let Ok(tail) = tail
+        && !tail.steps.is_empty()
+    {
+        let edit = Edit::Insert {
+            at: 1,
+            steps: tail.steps.clone(),
+        };
+        let effect = match shield.panel().model.simulate(s0, &tail) {
+            Ok(run) => match shield.earliest_index(&run, false) {
+                None => Some(EditEffect::Fixes),
+                Some(to) if to > 0 => Some(EditEffect::MovesLater { to }),
+                Some(_) => None,
+            },
+            Err(_) => None,
+        };
+        if let Some(effect) = effect {
+            return EditProposal {
+                text: format!(
+                    "The plan is empty, and it must not end at the snapshot ({}): {}",
+                    v.cause.sentence,
+                    edit.describe(&empty)
+                ),
+                size: edit.size(),
+                edit: Some(edit),
+                effect,
+                candidates_checked: 1,
+                search: None,
+            };
+        }
+    }
+    EditProposal {
+        edit: None,
+        size: 0,
+        effect: EditEffect::NoneFound,
+        text: format!(
+            "The plan is empty, and it must not end at the snapshot ({}); no safe continuation of up to {END_DEPTH} steps was found: plan the steps that make it hold.",
+            v.cause.sentence
+        ),
+        candidates_checked: 0,
+        search: None,
+    }
+}
+
 /// Search the minimal edit for violation `v` of `plan` (see the module docs).
 pub fn synthesize(
     shield: &mut Shield,
@@ -424,6 +491,15 @@ pub fn synthesize(
     plan: &Plan,
     v: &Violation,
 ) -> EditProposal {
+    if v.idx == 0
+        && ambiguous.is_empty()
+        && plan.steps.is_empty()
+        && let Some(start) = shield.start(s0)
+    {
+        // The snapshot is no bad prefix: the empty plan breaks a rule only
+        // by ending there (an end-of-plan rule, an obligation still open).
+        return end_of_empty_plan(shield, s0, start, v);
+    }
     if v.idx == 0 || !ambiguous.is_empty() {
         return EditProposal {
             edit: None,

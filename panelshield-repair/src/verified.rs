@@ -123,22 +123,41 @@ impl VerifiedPlan {
         self.report.reach.as_ref().map(|m| &m.plan)
     }
 
+    /// The plan as a URScript program with the default
+    /// [`Handshake`](panelshield_robot::Handshake):
+    /// [`VerifiedPlan::to_urscript_with`].
+    #[cfg(feature = "reach")]
+    pub fn to_urscript(&self, speeds: &panelshield_robot::Speeds) -> Option<String> {
+        self.to_urscript_with(speeds, &panelshield_robot::Handshake::default())
+    }
+
     /// The plan as a URScript program: `def panelshield_plan(): … end`
     /// and the call; `None` when the shield did not run the robot stage
     /// (there are no verified waypoints to move through).
     ///
-    /// The program sets the TCP, moves to the home configuration, and for
-    /// each step emits its waypoints: free moves and wrist turns as `movej`
-    /// to the exact joint vector (so the IK branch is the one verified),
-    /// straight lines as `movel` to the TCP pose `p[x, y, z, rx, ry, rz]`
-    /// in the controller's base frame; a `wait` step is a `sleep`. It ends
-    /// back at home. Speeds are `speeds` with invalid settings replaced by
-    /// the defaults ([`Speeds::sanitized`](panelshield_robot::Speeds::sanitized)).
-    /// Where a turn needs the gripper closed, a comment marks the place:
-    /// tool I/O is site-specific.
+    /// The program sets the TCP and waits for the host's go (`handshake`,
+    /// step 0) before its first motion; moves to the home configuration;
+    /// and for each step `k` waits for the host to confirm step `k` — for a
+    /// `safety_check` or `observe` step at its camera view, where the host
+    /// reads the control, otherwise before the step's first motion — and
+    /// halts on a timeout or a refusal. Each step's waypoints: free moves
+    /// and wrist turns as `movej` to the exact joint vector (so the IK
+    /// branch is the one verified), straight lines as `movel` to the TCP
+    /// pose `p[x, y, z, rx, ry, rz]` in the controller's base frame; the
+    /// gripper closes on the tool output after each `grip` and opens after
+    /// each `turn` and `twist`; a `wait` step is a `sleep`. It ends back at
+    /// home with the gripper open. Speeds are `speeds` with invalid
+    /// settings replaced by the defaults
+    /// ([`Speeds::sanitized`](panelshield_robot::Speeds::sanitized)). The
+    /// program's header says what it enforces and what it leaves to the
+    /// host.
     #[cfg(feature = "reach")]
-    pub fn to_urscript(&self, speeds: &panelshield_robot::Speeds) -> Option<String> {
-        self.robot_plan().map(|p| urscript(p, speeds))
+    pub fn to_urscript_with(
+        &self,
+        speeds: &panelshield_robot::Speeds,
+        handshake: &panelshield_robot::Handshake,
+    ) -> Option<String> {
+        self.robot_plan().map(|p| urscript(p, speeds, handshake))
     }
 }
 
@@ -257,10 +276,15 @@ impl Shield {
 }
 
 #[cfg(feature = "reach")]
-fn urscript(plan: &panelshield_robot::RobotPlan, speeds: &panelshield_robot::Speeds) -> String {
+fn urscript(
+    plan: &panelshield_robot::RobotPlan,
+    speeds: &panelshield_robot::Speeds,
+    hs: &panelshield_robot::Handshake,
+) -> String {
     let sp = speeds.sanitized();
     let mut out = String::new();
     let model = plan.model.map_or("custom arm", |m| m.name());
+    let (req, ack, ok, g) = (hs.request(), hs.ack(), hs.verdict(), hs.grip_output());
     let _ = writeln!(out, "def panelshield_plan():");
     let _ = writeln!(
         out,
@@ -273,7 +297,40 @@ fn urscript(plan: &panelshield_robot::RobotPlan, speeds: &panelshield_robot::Spe
         out,
         "  # Poses: TCP in the controller's base frame (m, rotation vector in rad); joints in rad."
     );
+    let _ = writeln!(
+        out,
+        "  # Enforced here: the arm moves only through the waypoints the shield verified, at the speeds below; before its first motion and before each step k it writes k to output integer register {req} and waits at most {:.1} s for the host to write k to input integer register {ack}, then goes on only if input boolean register {ok} is True (else it halts); a check or observe step waits at its camera view; the gripper closes and opens on tool digital output {g}.",
+        hs.timeout_s()
+    );
+    let _ = writeln!(
+        out,
+        "  # Left to the host: reading the panel and judging each step before confirming it (the runtime gate: re-observe, compare with the verified prediction, check the rules on what it observed), writing register {ok} before register {ack}, stopping and replanning on a deviation; the gripper's wiring; the controller's own safety configuration."
+    );
+    let _ = writeln!(out, "  def panelshield_await(k):");
+    let _ = writeln!(out, "    write_output_integer_register({req}, k)");
+    let _ = writeln!(out, "    waited = 0.0");
+    let _ = writeln!(out, "    while read_input_integer_register({ack}) != k:");
+    let _ = writeln!(out, "      if waited >= {:.3}:", hs.timeout_s());
+    let _ = writeln!(
+        out,
+        "        popup(\"PanelShield: the host did not confirm the next step in time\", title=\"PanelShield\", error=True)"
+    );
+    let _ = writeln!(out, "        halt");
+    let _ = writeln!(out, "      end");
+    let _ = writeln!(out, "      sleep(0.020)");
+    let _ = writeln!(out, "      waited = waited + 0.020");
+    let _ = writeln!(out, "    end");
+    let _ = writeln!(out, "    if not read_input_boolean_register({ok}):");
+    let _ = writeln!(
+        out,
+        "      popup(\"PanelShield: the host refused the next step\", title=\"PanelShield\", error=True)"
+    );
+    let _ = writeln!(out, "      halt");
+    let _ = writeln!(out, "    end");
+    let _ = writeln!(out, "  end");
     let _ = writeln!(out, "  set_tcp(p[{}])", list(&plan.tcp));
+    let _ = writeln!(out, "  set_tool_digital_out({g}, False)");
+    let _ = writeln!(out, "  panelshield_await(0)");
     let _ = writeln!(out, "  # home");
     let _ = writeln!(
         out,
@@ -287,11 +344,44 @@ fn urscript(plan: &panelshield_robot::RobotPlan, speeds: &panelshield_robot::Spe
         if let Some(note) = &s.note {
             let _ = writeln!(out, "  # no motion: {}", comment(note));
         }
+        let view = waypoints.iter().position(|w| w.target_name == "view");
+        if view.is_none() {
+            let _ = writeln!(out, "  panelshield_await({})", s.index);
+        }
         if let Some(t) = s.dwell {
             let _ = writeln!(out, "  sleep({t:.3})");
         }
-        for w in waypoints {
+        for (j, w) in waypoints.iter().enumerate() {
             move_line(&mut out, w, &sp);
+            match w.target_name.as_str() {
+                "view" if view == Some(j) => {
+                    let _ = writeln!(
+                        out,
+                        "  sleep({:.3})  # the arm settles for the camera",
+                        sp.view_dwell
+                    );
+                    let _ = writeln!(
+                        out,
+                        "  panelshield_await({})  # the host reads the control here",
+                        s.index
+                    );
+                }
+                "grip" => {
+                    let _ = writeln!(
+                        out,
+                        "  set_tool_digital_out({g}, True)  # close the gripper"
+                    );
+                    let _ = writeln!(out, "  sleep({:.3})", hs.grip_s());
+                }
+                "turn" | "twist" => {
+                    let _ = writeln!(
+                        out,
+                        "  set_tool_digital_out({g}, False)  # open the gripper"
+                    );
+                    let _ = writeln!(out, "  sleep({:.3})", hs.grip_s());
+                }
+                _ => {}
+            }
         }
     }
     let _ = writeln!(out, "  # back home");
@@ -343,23 +433,4 @@ fn move_line(out: &mut String, w: &panelshield_robot::Waypoint, sp: &panelshield
         }
     };
     let _ = writeln!(out, "  {line}  # {}", w.target_name);
-    match w.target_name.as_str() {
-        "view" => {
-            let _ = writeln!(
-                out,
-                "  sleep({:.3})  # the camera reads the control",
-                sp.view_dwell
-            );
-        }
-        "grip" => {
-            let _ = writeln!(
-                out,
-                "  # close the gripper on the control here (tool I/O is site-specific)"
-            );
-        }
-        "turn" | "twist" => {
-            let _ = writeln!(out, "  # open the gripper here before the retreat");
-        }
-        _ => {}
-    }
 }

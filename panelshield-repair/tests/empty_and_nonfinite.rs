@@ -100,3 +100,46 @@ fn non_finite_numbers_built_in_code_are_errors_of_verify() {
         }
     }
 }
+
+/// Ω of an empty plan whose snapshot breaks no rule but may not be where a
+/// plan ends (the synchronizer left active: an end-of-plan rule) offers
+/// the continuation that fixes it, not "no plan edit can fix the initial
+/// state"; a snapshot that is itself a bad prefix still gets that answer.
+#[test]
+fn an_empty_plan_that_only_ends_badly_gets_a_continuation() {
+    let pms = Panel::builtin("pms").unwrap();
+    let mut z = pms.snapshot("gen_running_unsync").unwrap().clone();
+    z.bits.insert(
+        "synchronizing".into(),
+        panelshield_ir::Observation::Bare(Some(true)),
+    );
+    let mut sh = Shield::new(pms).unwrap();
+    let checked = sh.check(&Plan::default(), &z).unwrap();
+    let omega = checked.counterexample().expect("unsafe: Ω");
+    assert_eq!((omega.idx, omega.rule.as_str()), (0, "R-END-SETTLED"));
+    assert!(
+        omega
+            .edit
+            .text
+            .starts_with("The plan is empty, and it must not end at the snapshot"),
+        "{}",
+        omega.edit.text
+    );
+    let edit = omega.edit.edit.as_ref().expect("a continuation");
+    assert_eq!(omega.edit.effect, panelshield_repair::EditEffect::Fixes);
+    let fixed = edit.apply(&Plan::default()).unwrap();
+    assert!(!fixed.steps.is_empty());
+    assert!(sh.check(&fixed, &z).unwrap().is_safe());
+    // A snapshot that breaks a rule by itself: nothing to append.
+    let vfd = panel();
+    let amb = vfd.snapshot("ambiguous_direction").unwrap().clone();
+    let mut sh = Shield::new(vfd).unwrap();
+    let checked = sh.check(&Plan::default(), &amb).unwrap();
+    let omega = checked.counterexample().expect("unsafe: Ω");
+    assert!(
+        omega
+            .edit
+            .text
+            .starts_with("No plan edit can fix the initial state")
+    );
+}

@@ -48,7 +48,18 @@ fn urscript_program_shape() {
     assert!(s.ends_with("end\npanelshield_plan()\n"), "{s}");
     assert!(s.contains("  set_tcp(p[0.000000, 0.000000, 0.100000, 0.000000, 0.000000, 0.000000])"));
     assert!(s.contains("  # step 1: control_trigger(start_button, press)"));
-    assert!(s.contains("  # step 2: wait(10 s)\n  sleep(10.000)"));
+    assert!(s.contains("  # step 2: wait(10 s)\n  panelshield_await(2)\n  sleep(10.000)"));
+    // The structure every program has (the handshake, the gripper).
+    panelshield_test_support::urscript::check_program(&s, &rp, 0)
+        .unwrap_or_else(|e| panic!("{e}\n{s}"));
+    // A check waits at its camera view for the host.
+    let view = s.lines().position(|l| l.ends_with("# view")).unwrap();
+    let lines: Vec<&str> = s.lines().collect();
+    assert!(lines[view + 1].starts_with("  sleep(0.500)"), "{s}");
+    assert_eq!(
+        lines[view + 2],
+        "  panelshield_await(4)  # the host reads the control here"
+    );
     assert!(s.contains("  # step 3: selector(direction_selector, FWD)"));
     // Contact moves at the contact speed, free moves at the joint speed.
     let contact = s.lines().find(|l| l.ends_with("# press")).unwrap();
@@ -126,4 +137,50 @@ fn without_the_robot_stage_a_verified_plan_has_no_program() {
     let v = checked.into_verified().expect("safe");
     assert!(v.robot_plan().is_none());
     assert!(v.to_urscript(&Speeds::default()).is_none());
+}
+
+/// Another handshake: its registers, timeout and tool output are the
+/// program's; the structure holds for it too, and a program with its
+/// confirmation removed, or a grip without closing, fails the check.
+#[test]
+fn the_handshake_is_configurable_and_the_check_can_fail() {
+    let (checked, rp) = verified(
+        r#"{"steps": [
+            {"primitive": "selector", "control": "direction_selector", "position": "FWD"},
+            {"primitive": "observe", "control": "run_lamp"}
+        ]}"#,
+    );
+    let v = checked.verified().unwrap();
+    let hs = panelshield_robot::Handshake::new(3, 4, 5, 12.5, 1, 0.25).unwrap();
+    let s = v.to_urscript_with(&Speeds::default(), &hs).unwrap();
+    assert!(
+        s.contains("    write_output_integer_register(3, k)\n"),
+        "{s}"
+    );
+    assert!(
+        s.contains("    while read_input_integer_register(4) != k:\n"),
+        "{s}"
+    );
+    assert!(
+        s.contains("    if not read_input_boolean_register(5):\n"),
+        "{s}"
+    );
+    assert!(s.contains("      if waited >= 12.500:\n"), "{s}");
+    assert!(
+        s.contains("  set_tool_digital_out(1, True)  # close the gripper\n  sleep(0.250)"),
+        "{s}"
+    );
+    use panelshield_test_support::urscript::check_program;
+    check_program(&s, &rp, 1).unwrap_or_else(|e| panic!("{e}\n{s}"));
+    // The same program against the wrong tool output, with a step's
+    // confirmation removed, with a grip that does not close: refused.
+    assert!(check_program(&s, &rp, 0).is_err());
+    let unconfirmed = s.replacen("  panelshield_await(1)\n", "", 1);
+    assert!(check_program(&unconfirmed, &rp, 1).is_err());
+    let open_grip = s.replacen(
+        "  set_tool_digital_out(1, True)  # close the gripper\n",
+        "",
+        1,
+    );
+    assert!(check_program(&open_grip, &rp, 1).is_err());
 }

@@ -270,7 +270,12 @@
 //! straight lines as `movel(p[…])` to the TCP pose in the controller's
 //! base frame — with the speed and acceleration limits of [`Speeds`]
 //! (conservative defaults; moves that touch a control at the contact
-//! speed), `sleep` for waits, back home, and the call.
+//! speed), `sleep` for waits, back home, and the call. The program waits
+//! for its host before the first motion and before every step (at a check's
+//! camera view), on the RTDE registers of a [`Handshake`], and halts on a
+//! timeout or a refusal; it closes and opens the gripper on the
+//! handshake's tool output; its header says what it enforces and what it
+//! leaves to the host.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -309,7 +314,7 @@ pub use pose::{
     pose_to_vector, rotation_from_rotvec, rotvec_from_rotation, tool0_to_ros_flange, validate_pose,
 };
 pub use urdf::{JointKind, UrdfChain, UrdfError, UrdfJoint, rotation_from_rpy};
-pub use urscript::{SpeedError, Speeds};
+pub use urscript::{Handshake, HandshakeError, SpeedError, Speeds};
 
 /// The linear-algebra crate the poses are expressed in (re-exported so that
 /// users need not pin the same version).

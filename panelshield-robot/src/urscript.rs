@@ -117,3 +117,152 @@ impl Speeds {
         }
     }
 }
+
+/// How a generated program waits for its host and drives its gripper: the
+/// registers of the confirmation handshake, its timeout, and the tool
+/// output of the gripper. Valid by construction ([`Handshake::new`]; the
+/// default is valid).
+///
+/// The handshake, before each step `k` (and once with `k = 0` before the
+/// first motion): the program writes `k` to the output integer register
+/// `request`; the host (the runtime gate, a ROS 2 node) re-observes the
+/// panel, writes its verdict to the input boolean register `verdict` (true:
+/// go on) and then `k` to the input integer register `ack`. The program
+/// waits for `ack == k` at most `timeout_s` seconds and halts on a timeout
+/// or a false verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Handshake {
+    request: u8,
+    ack: u8,
+    verdict: u8,
+    timeout_s: f64,
+    grip_output: u8,
+    grip_s: f64,
+}
+
+/// A handshake setting out of range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum HandshakeError {
+    /// A general-purpose RTDE register is numbered 0..=23.
+    #[error("register `{name}` = {value} is not a general-purpose register (0..=23)")]
+    Register {
+        /// Which register.
+        name: &'static str,
+        /// Its number.
+        value: u8,
+    },
+    /// The tool has digital outputs 0 and 1.
+    #[error("tool digital output {0} does not exist (0 or 1)")]
+    ToolOutput(u8),
+    /// A time outside its range.
+    #[error("`{name}` = {value} s is outside (0, {max}] s")]
+    Time {
+        /// Which setting.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The largest accepted.
+        max: f64,
+    },
+}
+
+impl Default for Handshake {
+    fn default() -> Self {
+        Handshake {
+            request: 0,
+            ack: 0,
+            verdict: 0,
+            timeout_s: 30.0,
+            grip_output: 0,
+            grip_s: 0.3,
+        }
+    }
+}
+
+impl Handshake {
+    /// A handshake on output integer register `request`, input integer
+    /// register `ack` and input boolean register `verdict`, waiting at most
+    /// `timeout_s` (up to an hour), with the gripper on tool digital output
+    /// `grip_output` taking `grip_s` (up to 10 s) to close or open.
+    pub fn new(
+        request: u8,
+        ack: u8,
+        verdict: u8,
+        timeout_s: f64,
+        grip_output: u8,
+        grip_s: f64,
+    ) -> Result<Handshake, HandshakeError> {
+        for (name, value) in [("request", request), ("ack", ack), ("verdict", verdict)] {
+            if value > 23 {
+                return Err(HandshakeError::Register { name, value });
+            }
+        }
+        if grip_output > 1 {
+            return Err(HandshakeError::ToolOutput(grip_output));
+        }
+        for (name, value, max) in [("timeout_s", timeout_s, 3600.0), ("grip_s", grip_s, 10.0)] {
+            if !(value.is_finite() && value > 0.0 && value <= max) {
+                return Err(HandshakeError::Time { name, value, max });
+            }
+        }
+        Ok(Handshake {
+            request,
+            ack,
+            verdict,
+            timeout_s,
+            grip_output,
+            grip_s,
+        })
+    }
+
+    /// The output integer register the program writes the step number to.
+    pub fn request(&self) -> u8 {
+        self.request
+    }
+    /// The input integer register the host acknowledges a step number in.
+    pub fn ack(&self) -> u8 {
+        self.ack
+    }
+    /// The input boolean register of the host's verdict.
+    pub fn verdict(&self) -> u8 {
+        self.verdict
+    }
+    /// Seconds to wait for a confirmation.
+    pub fn timeout_s(&self) -> f64 {
+        self.timeout_s
+    }
+    /// The tool digital output of the gripper.
+    pub fn grip_output(&self) -> u8 {
+        self.grip_output
+    }
+    /// Seconds the gripper takes.
+    pub fn grip_s(&self) -> f64 {
+        self.grip_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_handshake_is_valid_by_construction() {
+        assert!(Handshake::new(0, 1, 2, 30.0, 1, 0.3).is_ok());
+        assert!(matches!(
+            Handshake::new(24, 0, 0, 30.0, 0, 0.3),
+            Err(HandshakeError::Register {
+                name: "request",
+                ..
+            })
+        ));
+        assert!(matches!(
+            Handshake::new(0, 0, 0, 30.0, 2, 0.3),
+            Err(HandshakeError::ToolOutput(2))
+        ));
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY, 3601.0] {
+            assert!(Handshake::new(0, 0, 0, t, 0, 0.3).is_err(), "{t}");
+        }
+        assert!(Handshake::new(0, 0, 0, 30.0, 0, 11.0).is_err());
+    }
+}

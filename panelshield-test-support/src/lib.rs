@@ -9,7 +9,9 @@
 //! - `soundness` (feature `shield`): the shield's differential soundness
 //!   check, a random panel, plan and snapshot from bytes against a naive
 //!   reference, shared by the repair crate's property test and the
-//!   `shield_soundness` fuzz target.
+//!   `shield_soundness` fuzz target;
+//! - `urscript` (feature `robot`): the structure every generated URScript
+//!   program must have.
 //!
 //! ```
 //! use panelshield_test_support::scaled;
@@ -24,3 +26,5 @@ pub mod http;
 pub mod scaled;
 #[cfg(feature = "shield")]
 pub mod soundness;
+#[cfg(feature = "robot")]
+pub mod urscript;

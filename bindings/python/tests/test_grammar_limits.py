@@ -1,0 +1,90 @@
+"""The grammars' limits hold from Python as in Rust: long chains are linear
+(no recursion, no stack overflow), nesting is accepted to its limit and
+refused beyond it with a typed exception that says where, never a crash."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import panelshield as ps
+
+# panelshield_ir::MAX_PROP_DEPTH and panelshield_ltl::MAX_DEPTH.
+MAX_PROP_DEPTH = 128
+MAX_LTL_DEPTH = 256
+
+VFD_TOML = Path(__file__).resolve().parents[3] / "panelshield-ir" / "panels" / "vfd.toml"
+
+
+def test_a_long_goal_chain_is_linear(vfd):
+    # 200 000 operands, true at cold_start (the main power is off): the
+    # goal already holds, so the loop accepts the empty plan.
+    goal = " & ".join(["!main_power"] * 200_000)
+    out = ps.repair(vfd, snapshot="cold_start", goal=goal)
+    assert out.is_safe
+
+
+def test_goal_nesting_to_the_limit_and_beyond(vfd):
+    at = lambda d: "(" * d + "!main_power" + ")" * d  # noqa: E731
+    assert ps.repair(vfd, snapshot="cold_start", goal=at(MAX_PROP_DEPTH)).is_safe
+    with pytest.raises(ps.PanelShieldError, match="nested deeper than"):
+        ps.repair(vfd, snapshot="cold_start", goal=at(MAX_PROP_DEPTH + 1))
+    with pytest.raises(ps.PanelShieldError, match="nested deeper than"):
+        ps.repair(vfd, snapshot="cold_start", goal="!" * 1_000_000 + "main_power")
+
+
+def test_a_derived_atom_with_a_long_chain_loads():
+    text = VFD_TOML.read_text()
+    chain = " | ".join(["ready"] * 40_000)
+    spec = text + f'\n[[derived]]\nname = "any_of_many"\ndef = "{chain}"\n'
+    panel = ps.Panel.from_toml(spec, "vfd-long.toml")
+    assert panel.name == "vfd"
+
+
+def test_spec_nesting_beyond_the_limit_is_a_located_spec_error():
+    text = VFD_TOML.read_text()
+    deep = "(" * (MAX_PROP_DEPTH + 1) + "ready" + ")" * (MAX_PROP_DEPTH + 1)
+    spec = text + f'\n[[derived]]\nname = "too_deep"\ndef = "{deep}"\n'
+    with pytest.raises(ps.SpecError) as ei:
+        ps.Panel.from_toml(spec, "vfd-deep.toml")
+    assert ei.value.file == "vfd-deep.toml" and ei.value.line is not None
+    assert "nested deeper than" in str(ei.value)
+
+
+def test_ltl_nesting_to_the_limit_and_beyond():
+    trace = [{"p": True}]
+    f = "!" * (MAX_LTL_DEPTH - 1) + "p"
+    ps.ltl.check(f, trace)
+    with pytest.raises(ps.LtlError, match="nested deeper than") as ei:
+        ps.ltl.check("(" * (MAX_LTL_DEPTH + 1) + "p" + ")" * (MAX_LTL_DEPTH + 1), trace)
+    assert ei.value.span is not None
+    with pytest.raises(ps.LtlError):
+        ps.ltl.check("!" * 1_000_000 + "p", trace)
+
+
+def test_ltl_long_chain_is_linear():
+    trace = [{"p": True}, {"p": True}]
+    r = ps.ltl.check(" & ".join(["p"] * 100_000), trace)
+    assert r.satisfied
+
+
+def test_beyond_the_limits_in_a_fresh_interpreter_never_crashes():
+    code = (
+        "import panelshield as ps\n"
+        "vfd = ps.Panel.builtin('vfd')\n"
+        "for g in ['(' * 10**6 + 'ready', '!' * 10**6 + 'ready', ' & '.join(['!main_power'] * 300000)]:\n"
+        "    try:\n"
+        "        ps.repair(vfd, snapshot='cold_start', goal=g, max_iters=1)\n"
+        "    except ps.PanelShieldError:\n"
+        "        pass\n"
+        "for f in ['(' * 10**6 + 'p', 'G F ' * 10**5 + 'p']:\n"
+        "    try:\n"
+        "        ps.ltl.check(f, [{'p': True}])\n"
+        "    except ps.PanelShieldError:\n"
+        "        pass\n"
+        "print('done')\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "done"
