@@ -1,6 +1,7 @@
 """The grammars' limits hold from Python as in Rust: long chains are linear
 (no recursion, no stack overflow), nesting is accepted to its limit and
-refused beyond it with a typed exception that says where, never a crash."""
+refused beyond it with a typed exception that says where, never a crash.
+Failures print no formula (a failing `pytest.raises` would echo megabytes)."""
 
 import subprocess
 import sys
@@ -22,30 +23,36 @@ def test_a_long_goal_chain_is_linear(vfd):
     # goal already holds, so the loop accepts the empty plan.
     goal = " & ".join(["!main_power"] * 200_000)
     out = ps.repair(vfd, snapshot="cold_start", goal=goal)
-    assert out.is_safe
+    assert out.safe
 
 
 def test_goal_nesting_to_the_limit_and_beyond(vfd):
-    at = lambda d: "(" * d + "!main_power" + ")" * d  # noqa: E731
-    assert ps.repair(vfd, snapshot="cold_start", goal=at(MAX_PROP_DEPTH)).is_safe
+    # Each `(` and the `!` is one level.
+    at = lambda d: "(" * (d - 1) + "!main_power" + ")" * (d - 1)  # noqa: E731
+    assert ps.repair(vfd, snapshot="cold_start", goal=at(MAX_PROP_DEPTH)).safe
     with pytest.raises(ps.PanelShieldError, match="nested deeper than"):
         ps.repair(vfd, snapshot="cold_start", goal=at(MAX_PROP_DEPTH + 1))
     with pytest.raises(ps.PanelShieldError, match="nested deeper than"):
         ps.repair(vfd, snapshot="cold_start", goal="!" * 1_000_000 + "main_power")
 
 
-def test_a_derived_atom_with_a_long_chain_loads():
+def with_atom(name, definition):
+    """The VFD spec with one more derived atom, before `moving`."""
     text = VFD_TOML.read_text()
-    chain = " | ".join(["ready"] * 40_000)
-    spec = text + f'\n[[derived]]\nname = "any_of_many"\ndef = "{chain}"\n'
+    anchor = '[[atom]]\nname = "moving"'
+    assert anchor in text
+    return text.replace(anchor, f'[[atom]]\nname = "{name}"\ndef = "{definition}"\n\n{anchor}', 1)
+
+
+def test_a_derived_atom_with_a_long_chain_loads():
+    spec = with_atom("any_of_many", " | ".join(["main_power"] * 40_000))
     panel = ps.Panel.from_toml(spec, "vfd-long.toml")
     assert panel.name == "vfd"
 
 
 def test_spec_nesting_beyond_the_limit_is_a_located_spec_error():
-    text = VFD_TOML.read_text()
-    deep = "(" * (MAX_PROP_DEPTH + 1) + "ready" + ")" * (MAX_PROP_DEPTH + 1)
-    spec = text + f'\n[[derived]]\nname = "too_deep"\ndef = "{deep}"\n'
+    deep = "(" * (MAX_PROP_DEPTH + 1) + "main_power" + ")" * (MAX_PROP_DEPTH + 1)
+    spec = with_atom("too_deep", deep)
     with pytest.raises(ps.SpecError) as ei:
         ps.Panel.from_toml(spec, "vfd-deep.toml")
     assert ei.value.file == "vfd-deep.toml" and ei.value.line is not None
@@ -63,10 +70,14 @@ def test_ltl_nesting_to_the_limit_and_beyond():
         ps.ltl.check("!" * 1_000_000 + "p", trace)
 
 
-def test_ltl_long_chain_is_linear():
+def test_ltl_chains_to_the_limit_and_beyond():
+    # An LTL chain is capped by the syntax tree's depth (1024, each operand
+    # one level), with the column; the proposition grammar's chains are not.
     trace = [{"p": True}, {"p": True}]
-    r = ps.ltl.check(" & ".join(["p"] * 100_000), trace)
-    assert r.satisfied
+    assert ps.ltl.check(" & ".join(["p"] * 1000), trace).satisfied
+    with pytest.raises(ps.LtlError, match="formula too deep") as ei:
+        ps.ltl.check(" & ".join(["p"] * 2000), trace)
+    assert ei.value.span is not None
 
 
 def test_beyond_the_limits_in_a_fresh_interpreter_never_crashes():
