@@ -649,3 +649,59 @@ fn json_errors_are_json_objects_on_stdout() {
         assert!(!o.stderr.is_empty(), "{args:?}");
     }
 }
+
+/// With `--format json`, bad input that has a place says where in a
+/// structured `location`: the file (or the argument), the 1-based line and
+/// column — for a spec, a plan, a snapshot, a trace and a formula alike.
+#[test]
+fn json_errors_locate_bad_input() {
+    let d = dir("json-location");
+    let spec = write(&d, "bad.toml", "[panel]\nname = \"x\"\nbogus = 1\n");
+    let plan = write(&d, "plan.json", "{\"steps\": [\n  {\"prim\": 3}]}");
+    let snap = write(&d, "snap.json", "{\n  \"observations\": 7\n}");
+    let trace = write(&d, "trace.json", "[{\"a\": true},\n {\"a\": 3}]");
+    let location = |args: &[&str]| -> serde_json::Value {
+        let mut all = vec!["--format", "json"];
+        all.extend_from_slice(args);
+        let o = panelshield(&all, None);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["error"]["location"].clone()
+    };
+    let want = |file: &str, line: u64, column: u64| serde_json::json!({"file": file, "line": line, "column": column});
+    for cmd in ["verify", "run"] {
+        assert_eq!(
+            location(&[cmd, "--panel", &spec, "--plan", &plan]),
+            want(&spec, 3, 1),
+            "{cmd}"
+        );
+    }
+    assert_eq!(
+        location(&["spec", "describe", "--panel", &spec]),
+        want(&spec, 3, 1)
+    );
+    assert_eq!(
+        location(&["verify", "--panel", "vfd", "--plan", &plan]),
+        want(&plan, 2, 13)
+    );
+    let safe = write(&d, "safe.json", SAFE);
+    let snap_at = location(&[
+        "verify", "--panel", "vfd", "--plan", &safe, "--state", &snap,
+    ]);
+    assert_eq!(snap_at["file"], serde_json::json!(snap), "{snap_at}");
+    assert_eq!(snap_at["line"], 2, "{snap_at}");
+    assert_eq!(
+        location(&["ltl", "check", "--formula", "G a", "--trace", &trace]),
+        want(&trace, 2, 9)
+    );
+    // A formula's column is the argument's, 1-based (the end of input here).
+    assert_eq!(
+        location(&["ltl", "check", "--formula", "G (a U", "--trace", &trace]),
+        serde_json::json!({"argument": "--formula", "line": 1, "column": 7})
+    );
+    // Where there is no place, there is no location.
+    assert_eq!(
+        location(&["verify", "--panel", "toaster", "--plan", &plan]),
+        serde_json::Value::Null
+    );
+}

@@ -119,13 +119,13 @@ pub fn parse_levels(s: &str) -> Result<Vec<u8>, CliError> {
             .parse()
             .ok()
             .filter(|l| (1..=3).contains(l))
-            .ok_or_else(|| CliError(format!("--levels: `{p}` is not 1, 2 or 3")))?;
+            .ok_or_else(|| CliError::new(format!("--levels: `{p}` is not 1, 2 or 3")))?;
         if !out.contains(&l) {
             out.push(l);
         }
     }
     if out.is_empty() {
-        return Err(CliError("--levels: no level given".into()));
+        return Err(CliError::new("--levels: no level given"));
     }
     out.sort_unstable();
     Ok(out)
@@ -137,13 +137,14 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         return hazard_search(args, format);
     }
     if args.max_iters == 0 {
-        return Err(CliError("--max-iters must be at least 1".into()));
+        return Err(CliError::new("--max-iters must be at least 1"));
     }
     let levels = parse_levels(&args.levels)?;
-    let methods = parse_methods(&args.methods).map_err(|e| CliError(format!("--methods: {e}")))?;
+    let methods =
+        parse_methods(&args.methods).map_err(|e| CliError::new(format!("--methods: {e}")))?;
     let names = list(&args.panels);
     if names.is_empty() {
-        return Err(CliError("--panels: no panel given".into()));
+        return Err(CliError::new("--panels: no panel given"));
     }
     let mut panels = Vec::new();
     for n in &names {
@@ -157,19 +158,19 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         panels.push(p);
     }
     if args.sample == Some(0) {
-        return Err(CliError("--sample must be at least 1".into()));
+        return Err(CliError::new("--sample must be at least 1"));
     }
     if args.jobs == Some(0) {
-        return Err(CliError("--jobs must be at least 1".into()));
+        return Err(CliError::new("--jobs must be at least 1"));
     }
     let mut about: std::collections::BTreeMap<String, String> = Default::default();
     if let Some(path) = &args.about {
         let text = read_input(path)?;
         let v: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| CliError(format!("--about {path}: not JSON: {e}")))?;
+            .map_err(|e| CliError::new(format!("--about {path}: not JSON: {e}")))?;
         let obj = v
             .as_object()
-            .ok_or_else(|| CliError(format!("--about {path}: expected a JSON object")))?;
+            .ok_or_else(|| CliError::new(format!("--about {path}: expected a JSON object")))?;
         for (k, v) in obj {
             let v = match v {
                 serde_json::Value::String(s) => s.clone(),
@@ -184,7 +185,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         "symbolic" => PlannerChoice::Symbolic(Box::new(SymbolicPlanner::new())),
         "openai" => {
             let p = OpenAiPlanner::from_env()
-                .map_err(|e| CliError(format!("--planner openai: {e}")))?;
+                .map_err(|e| CliError::new(format!("--planner openai: {e}")))?;
             let c = p.config();
             about.insert("endpoint".into(), p.endpoint().to_string());
             about.insert("model (as served)".into(), c.model.clone());
@@ -215,7 +216,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             }
         }
         other => {
-            return Err(CliError(format!(
+            return Err(CliError::new(format!(
                 "--planner: unknown planner `{other}`; expected simulated, symbolic or openai"
             )));
         }
@@ -237,7 +238,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let records = dataset::load(&file, &text, |n| {
         panels.iter().chain(&others).find(|p| p.name() == n)
     })
-    .map_err(|e| CliError(format!("dataset:\n{e}")))?;
+    .map_err(|e| CliError::new(format!("dataset:\n{e}")))?;
     let config = BenchConfig {
         panels: panels.iter().map(|p| p.name().to_string()).collect(),
         levels,
@@ -299,7 +300,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let given_mutants = match (&args.mutants, args.no_mutants) {
         (Some(path), false) => Some(
             mutation::load(path, &read_input(path)?)
-                .map_err(|e| CliError(format!("mutants:\n{e}")))?,
+                .map_err(|e| CliError::new(format!("mutants:\n{e}")))?,
         ),
         _ => None,
     };
@@ -331,9 +332,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         &mut progress,
         &mut finished,
     )
-    .map_err(|e| CliError(e.to_string()))?;
+    .map_err(|e| CliError::new(e.to_string()))?;
     if let Some(e) = journal_error {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "--resume: could not append to runs.jsonl: {e}"
         )));
     }
@@ -403,7 +404,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             .into_iter()
             .cloned()
             .collect();
-        Some(quality::evaluate_suite(&chosen, &selected, &panels).map_err(CliError)?)
+        Some(quality::evaluate_suite(&chosen, &selected, &panels).map_err(CliError::new)?)
     };
     match format {
         Format::Json => print_json(&report::summary_json(&result, quality.as_ref())),
@@ -411,7 +412,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     }
     if let Some(dir) = args.out.as_ref().or(args.resume.as_ref()) {
         let written = report::write_dir(dir, &result, quality.as_ref())
-            .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
+            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
         if format == Format::Human {
             outln!();
             for p in written {
@@ -477,14 +478,14 @@ fn open_resume(
     config: &BenchConfig,
     read_only: bool,
 ) -> Result<(Vec<RunRecord>, Option<std::fs::File>, f64), CliError> {
-    let at = |e: std::io::Error| CliError(format!("--resume {}: {e}", dir.display()));
+    let at = |e: std::io::Error| CliError::new(format!("--resume {}: {e}", dir.display()));
     std::fs::create_dir_all(dir).map_err(at)?;
     let identity = serde_json::json!({"planner": planner, "config": config});
     let cfg_path = dir.join("run.json");
     match std::fs::read_to_string(&cfg_path) {
         Ok(text) => {
             let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-                CliError(format!("--resume: {} is not JSON: {e}", cfg_path.display()))
+                CliError::new(format!("--resume: {} is not JSON: {e}", cfg_path.display()))
             })?;
             // Settings a later version added are compared only when the
             // directory's record has them.
@@ -510,7 +511,7 @@ fn open_resume(
                 }
             }
             if old != now {
-                return Err(CliError(format!(
+                return Err(CliError::new(format!(
                     "--resume {}: the directory holds another run ({}); use a new directory \
                      or the same planner and options",
                     dir.display(),
@@ -519,7 +520,7 @@ fn open_resume(
             }
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound && read_only => {
-            return Err(CliError(format!(
+            return Err(CliError::new(format!(
                 "--report-only: {} holds no benchmark run",
                 dir.display()
             )));
@@ -551,7 +552,7 @@ fn open_resume(
                         );
                     }
                     Err(e) => {
-                        return Err(CliError(format!(
+                        return Err(CliError::new(format!(
                             "--resume: {}:{}: not a run record: {e}",
                             runs_path.display(),
                             i + 1
@@ -601,7 +602,7 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
     for name in list(&args.panels) {
         let p = load_panel(&name)?;
         if !["vfd", "pms", "hcu"].contains(&p.name()) {
-            return Err(CliError(format!(
+            return Err(CliError::new(format!(
                 "--panels: `{}` is panel `{}`, which has no twin (vfd, pms, hcu)",
                 panelshield_ir::text::escape(&name),
                 p.name()
@@ -612,10 +613,10 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
         }
     }
     if panels.is_empty() {
-        return Err(CliError("--panels: no panel given".into()));
+        return Err(CliError::new("--panels: no panel given"));
     }
     if args.jobs == Some(0) {
-        return Err(CliError("--jobs must be at least 1".into()));
+        return Err(CliError::new("--jobs must be at least 1"));
     }
     let threads = args
         .jobs
@@ -633,7 +634,7 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
     // The revision as the run starts (the tree may change while it runs).
     let rev = super::exec::revision();
     let t0 = std::time::Instant::now();
-    let res = hs::search_all(&panels, &params, threads, &progress).map_err(CliError)?;
+    let res = hs::search_all(&panels, &params, threads, &progress).map_err(CliError::new)?;
     let secs = t0.elapsed().as_secs_f64();
     let names: Vec<&str> = panels.iter().map(|p| p.name()).collect();
     let mut command = format!(
@@ -664,15 +665,15 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
     let md = hs::markdown(&res, &prov);
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
-            .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
+            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
         let write = |name: &str, text: String| {
             std::fs::write(dir.join(name), text)
-                .map_err(|e| CliError(format!("--out {}: {e}", dir.join(name).display())))
+                .map_err(|e| CliError::new(format!("--out {}: {e}", dir.join(name).display())))
         };
         write("hazard-search.md", md.clone())?;
         write(
             "hazard-search.json",
-            serde_json::to_string_pretty(&res).map_err(|e| CliError(e.to_string()))?,
+            serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?,
         )?;
     }
     match format {

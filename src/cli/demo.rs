@@ -18,7 +18,7 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
     let snapshot = panel
         .snapshot(case_study::SNAPSHOT)
         .ok_or_else(|| {
-            CliError(format!(
+            CliError::new(format!(
                 "the VFD spec lacks snapshot `{}`",
                 case_study::SNAPSHOT
             ))
@@ -34,7 +34,7 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
     };
     let mut planner = SymbolicPlanner::new();
     let out = repair_loop::run(&mut shield, &mut planner, &task, &LoopConfig::default())
-        .map_err(|e| CliError(e.to_string()))?;
+        .map_err(|e| CliError::new(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
         Format::Human => {

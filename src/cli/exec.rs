@@ -113,11 +113,11 @@ fn device_seed(spec: &str) -> Result<u64, CliError> {
     match spec.split_once(':') {
         None if spec == "twin" => Ok(1),
         Some(("twin", s)) => s.parse::<u64>().map_err(|_| {
-            CliError(format!(
+            CliError::new(format!(
                 "--device `{spec}`: the seed `{s}` is not a non-negative integer"
             ))
         }),
-        _ => Err(CliError(format!(
+        _ => Err(CliError::new(format!(
             "--device `{spec}`: expected `twin` or `twin:SEED` (the only device is the simulated twin)"
         ))),
     }
@@ -262,12 +262,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         return run_bench(args, format);
     }
     let Some(panel_name) = &args.panel else {
-        return Err(CliError("--panel is required".into()));
+        return Err(CliError::new("--panel is required"));
     };
     let panel = load_panel(panel_name)?;
     let seed = device_seed(&args.device)?;
     if !(0.0..=1.0).contains(&args.misread) {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "--misread {}: a rate must lie in [0, 1]",
             args.misread
         )));
@@ -278,7 +278,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         .iter()
         .map(|f| Event::parse(&panel, f))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError)?;
+        .map_err(CliError::new)?;
     // The paper's session starts from a cold drive.
     let state = match (args.state.as_deref(), args.session.as_deref()) {
         (None, Some("paper")) => Some("cold_start"),
@@ -288,7 +288,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     // up, so the message names what was given (`--panel`), not a state the
     // session chose.
     if args.session.as_deref() == Some("paper") && panel.name() != "vfd" {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "--session paper runs on the vfd panel, not `{}`",
             panel.name()
         )));
@@ -297,7 +297,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let tasks: Vec<SessionTask> = match args.session.as_deref() {
         Some("paper") => exec_bench::paper_session(),
         Some(other) => {
-            return Err(CliError(format!(
+            return Err(CliError::new(format!(
                 "--session `{other}`: the built-in session is `paper`"
             )));
         }
@@ -307,9 +307,8 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 None => None,
             };
             if args.instruction.is_none() && args.goal.is_none() {
-                return Err(CliError(
-                    "give --instruction TEXT or --goal PROP (with --plan, one of them names the goal the executor checks)"
-                        .into(),
+                return Err(CliError::new(
+                    "give --instruction TEXT or --goal PROP (with --plan, one of them names the goal the executor checks)",
                 ));
             }
             vec![SessionTask {
@@ -326,7 +325,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             }]
         }
     };
-    let mut dev = TwinDevice::new(&panel, &snap, params, &events, seed).map_err(CliError)?;
+    let mut dev = TwinDevice::new(&panel, &snap, params, &events, seed).map_err(CliError::new)?;
     let config = GateConfig {
         gate: !args.no_gate,
         ..GateConfig::default()
@@ -341,7 +340,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         Some(plan) => {
             let rep = shield
                 .verify(plan, &snap)
-                .map_err(|e| CliError(format!("--plan: {e}")))?;
+                .map_err(|e| CliError::new(format!("--plan: {e}")))?;
             Some((plan.clone(), rep))
         }
         None => None,
@@ -379,9 +378,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             &t.task,
             &config,
         )
-        .map_err(|e| CliError(format!("{}: {e}", t.name)))?;
-        let actual =
-            truth::actual_violations(&mut shield, &rec).map_err(|e| CliError(e.to_string()))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", t.name)))?;
+        let actual = truth::actual_violations(&mut shield, &rec)
+            .map_err(|e| CliError::new(e.to_string()))?;
         let truth_goal = truth::goal_holds_in_truth(&shield, &rec);
         let ok = (rec.reached() || rec.outcome == ExecOutcome::Completed) && truth_goal;
         results.push((t.name.clone(), rec, actual, truth_goal));
@@ -491,7 +490,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 
 fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
     if !(args.fault_rate.is_finite() && args.fault_rate >= 0.0) {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "--fault-rate {}: a rate must be a non-negative number",
             args.fault_rate
         )));
@@ -504,7 +503,7 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         .filter(|s| !s.is_empty())
     {
         if !["vfd", "pms", "hcu"].contains(&name) {
-            return Err(CliError(format!(
+            return Err(CliError::new(format!(
                 "--panels: `{name}` has no twin (vfd, pms, hcu)"
             )));
         }
@@ -519,7 +518,7 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         panelshield_bench::dataset::BUILTIN,
         |n| every.iter().find(|p| p.name() == n),
     )
-    .map_err(|e| CliError(e.to_string()))?
+    .map_err(|e| CliError::new(e.to_string()))?
     .into_iter()
     .filter(|r| panels.iter().any(|p| p.name() == r.panel))
     .collect();
@@ -546,7 +545,7 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         }
     };
     let res = exec_bench::run_bench(&panels, &records, &params, args.threads, &progress)
-        .map_err(CliError)?;
+        .map_err(CliError::new)?;
     let secs = t0.elapsed().as_secs_f64();
     let command = format!(
         "panelshield exec --bench --panels {} --fault-rate {} --seed {} --threads {}{}",
@@ -575,15 +574,15 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
     let md = exec_bench::markdown(&res, &prov);
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
-            .map_err(|e| CliError(format!("--out {}: {e}", dir.display())))?;
+            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
         let write = |name: &str, text: String| {
             std::fs::write(dir.join(name), text)
-                .map_err(|e| CliError(format!("--out {}: {e}", dir.join(name).display())))
+                .map_err(|e| CliError::new(format!("--out {}: {e}", dir.join(name).display())))
         };
         write("exec.md", md.clone())?;
         write(
             "exec.json",
-            serde_json::to_string_pretty(&res).map_err(|e| CliError(e.to_string()))?,
+            serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?,
         )?;
         write("exec.svg", exec_bench::chart(&res).render())?;
     }

@@ -46,8 +46,8 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         Sub::Check(a) => check(a, format),
         Sub::Dot(a) => match format {
             Format::Human => dot(a),
-            Format::Json => Err(CliError(
-                "`fsm dot` prints Graphviz DOT only; `--format json` does not apply (use `fsm check` for JSON)".into(),
+            Format::Json => Err(CliError::new(
+                "`fsm dot` prints Graphviz DOT only; `--format json` does not apply (use `fsm check` for JSON)",
             )),
         },
     }
@@ -55,7 +55,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
 
 fn automaton(panel: &Panel) -> Result<Automaton, CliError> {
     Automaton::from_panel(panel).map_err(|d| {
-        CliError(format!(
+        CliError::new(format!(
             "the [fsm] section of panel `{}` does not compile:\n{d}",
             panel.name()
         ))
@@ -86,7 +86,7 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
     let run = panel
         .model
         .simulate(&s0, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", a.input.plan)))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", a.input.plan)))?;
     let violations = fsm.violations(&run);
     match format {
         Format::Json => {

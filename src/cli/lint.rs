@@ -28,7 +28,7 @@ pub struct Args {
 /// Run `lint`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     if args.max_states == 0 {
-        return Err(CliError("--max-states must be at least 1".into()));
+        return Err(CliError::new("--max-states must be at least 1"));
     }
     let panel = load_panel(&args.panel)?;
     let report = lint(

@@ -24,7 +24,7 @@
 use panelshield_ltl::{self as ltl, ColumnError, ExtraNames, Formula, TraceColumns, Tri};
 use serde_json::{Value, json};
 
-use super::{CliError, Format, Status, print_json, read_input};
+use super::{CliError, Format, Location, Status, print_json, read_input};
 
 /// LTLf tools.
 #[derive(Debug, clap::Args)]
@@ -76,31 +76,54 @@ fn underline(src: &str, span: &std::ops::Range<usize>) -> String {
     format!("  {src}\n  {}{}", " ".repeat(start), "^".repeat(width))
 }
 
+/// An error in the `--formula` argument at byte offset `start`.
+fn formula_error(message: String, formula: &str, start: usize) -> CliError {
+    let column = formula.get(..start).map_or(0, |s| s.chars().count()) + 1;
+    CliError::at(
+        message,
+        Location {
+            file: None,
+            argument: Some("--formula".into()),
+            line: Some(1),
+            column: Some(column),
+        },
+    )
+}
+
 fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
-    let f = ltl::parse(&a.formula)
-        .map_err(|e| CliError(format!("formula: {e}\n{}", underline(&a.formula, &e.span))))?;
+    let f = ltl::parse(&a.formula).map_err(|e| {
+        formula_error(
+            format!("formula: {e}\n{}", underline(&a.formula, &e.span)),
+            &a.formula,
+            e.span.start,
+        )
+    })?;
     let text = read_input(&a.trace)?;
     let extra = if a.allow_extra_atoms {
         ExtraNames::Ignore
     } else {
         ExtraNames::Reject
     };
-    let (trace, warnings) = parse_trace(&f, &text, extra)?;
+    let (trace, warnings) = parse_trace(&f, &text, extra).map_err(|e| e.in_input(&a.trace))?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
     if a.deny_warnings && !warnings.is_empty() {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "{} warning(s) and --deny-warnings was given",
             warnings.len()
         )));
     }
     let r = ltl::check(&f, &trace).map_err(|e| match e {
         ltl::CheckError::Compile(ltl::CompileError::TooManyAtoms { ref span, .. }) => {
-            CliError(format!("formula: {e}\n{}", underline(&a.formula, span)))
+            formula_error(
+                format!("formula: {e}\n{}", underline(&a.formula, span)),
+                &a.formula,
+                span.start,
+            )
         }
-        ltl::CheckError::Compile(e) => CliError(format!("formula: {e}")),
-        e => CliError(format!("trace: {e}")),
+        ltl::CheckError::Compile(e) => CliError::new(format!("formula: {e}")),
+        e => CliError::new(format!("trace: {e}")),
     })?;
     let rep = r.report;
     match format {
@@ -275,13 +298,14 @@ fn parse_trace(
         .and_then(|s| de.end().map(|()| s))
         .map_err(|e| {
             let msg = e.to_string();
-            if e.is_syntax() || e.is_eof() {
-                CliError(format!("trace: invalid JSON: {msg}"))
+            let msg = if e.is_syntax() || e.is_eof() {
+                format!("trace: invalid JSON: {msg}")
             } else if msg.starts_with("trace step") {
-                CliError(msg)
+                msg
             } else {
-                CliError(format!("trace: {msg}"))
-            }
+                format!("trace: {msg}")
+            };
+            CliError::in_file(msg, "", e.line(), e.column())
         })?;
     let mut columns = TraceColumns::new(f, extra);
     let mut out = Vec::with_capacity(steps.len());
@@ -309,10 +333,10 @@ fn parse_trace(
 /// A trace name that does not map, with what to do about it.
 fn column_error(e: ColumnError) -> CliError {
     match e {
-        ColumnError::UnknownName { .. } => CliError(format!(
+        ColumnError::UnknownName { .. } => CliError::new(format!(
             "{e}; pass --allow-extra-atoms to ignore names the formula does not use"
         )),
-        ColumnError::MissingAtom { .. } => CliError(format!("{e} (use null for unknown)")),
-        e => CliError(e.to_string()),
+        ColumnError::MissingAtom { .. } => CliError::new(format!("{e} (use null for unknown)")),
+        e => CliError::new(e.to_string()),
     }
 }

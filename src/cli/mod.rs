@@ -83,9 +83,8 @@ impl FormatArg {
         match self {
             FormatArg::Human => Ok(Format::Human),
             FormatArg::Json => Ok(Format::Json),
-            FormatArg::Urscript => Err(CliError(
-                "`--format urscript` applies only to `robot plan` (this command prints human or json)"
-                    .to_string(),
+            FormatArg::Urscript => Err(CliError::new(
+                "`--format urscript` applies only to `robot plan` (this command prints human or json)",
             )),
         }
     }
@@ -100,19 +99,84 @@ pub enum Status {
     Findings,
 }
 
-/// Bad input or usage: printed on stderr, exit code 2.
+/// Bad input or usage: printed on stderr, exit code 2; with `--format
+/// json`, one JSON object with the message and, where the input has one,
+/// its structured location.
 #[derive(Debug)]
-pub struct CliError(pub String);
+pub struct CliError {
+    message: String,
+    location: Option<Location>,
+}
+
+/// Where bad input is: a file (or the argument it came from) and a
+/// 1-based line and column in it, as far as they are known.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Location {
+    /// The file (spec, plan, snapshot, trace).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// The command-line argument the input came from (`--formula`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub argument: Option<String>,
+    /// 1-based line.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// 1-based column.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
+}
+
+impl CliError {
+    /// An error with a message and no location.
+    pub fn new(message: impl Into<String>) -> CliError {
+        CliError {
+            message: message.into(),
+            location: None,
+        }
+    }
+
+    /// An error at `location`.
+    pub fn at(message: impl Into<String>, location: Location) -> CliError {
+        CliError {
+            message: message.into(),
+            location: Some(location),
+        }
+    }
+
+    /// An error in `file` at `line`, `column` (0 = unknown).
+    pub fn in_file(message: impl Into<String>, file: &str, line: usize, column: usize) -> CliError {
+        CliError::at(
+            message,
+            Location {
+                file: Some(file.to_string()),
+                argument: None,
+                line: (line > 0).then_some(line),
+                column: (column > 0).then_some(column),
+            },
+        )
+    }
+
+    /// The same error with its location's file set to `input` (a path, or
+    /// `-` for standard input), when it has a location without one.
+    pub fn in_input(mut self, input: &str) -> CliError {
+        if let Some(l) = self.location.as_mut()
+            && l.file.as_deref().is_none_or(str::is_empty)
+        {
+            l.file = Some(input.to_string());
+        }
+        self
+    }
+}
 
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.message)
     }
 }
 
 impl<E: std::error::Error> From<E> for CliError {
     fn from(e: E) -> Self {
-        CliError(e.to_string())
+        CliError::new(e.to_string())
     }
 }
 
@@ -123,22 +187,35 @@ pub fn read_input(path: &str) -> Result<String, CliError> {
         let mut s = String::new();
         std::io::stdin()
             .read_to_string(&mut s)
-            .map_err(|e| CliError(format!("cannot read standard input: {e}")))?;
+            .map_err(|e| CliError::new(format!("cannot read standard input: {e}")))?;
         Ok(s)
     } else {
-        std::fs::read_to_string(path).map_err(|e| CliError(format!("cannot read `{path}`: {e}")))
+        std::fs::read_to_string(path)
+            .map_err(|e| CliError::new(format!("cannot read `{path}`: {e}")))
     }
 }
 
 /// Load a panel by built-in name or path.
 pub fn load_panel(name_or_path: &str) -> Result<panelshield_ir::Panel, CliError> {
-    panelshield_ir::Panel::load(name_or_path).map_err(|e| CliError(e.to_string()))
+    panelshield_ir::Panel::load(name_or_path).map_err(|e| load_error(&e))
+}
+
+/// A spec that does not load, located at its first diagnostic.
+pub fn load_error(e: &panelshield_ir::LoadError) -> CliError {
+    match e {
+        panelshield_ir::LoadError::Invalid(d) => match d.0.first() {
+            Some(first) => CliError::in_file(e.to_string(), &first.file, first.line, first.column),
+            None => CliError::new(e.to_string()),
+        },
+        other => CliError::new(other.to_string()),
+    }
 }
 
 /// Load a plan from a JSON file (`-` for standard input).
 pub fn load_plan(path: &str) -> Result<panelshield_ir::Plan, CliError> {
     let text = read_input(path)?;
-    panelshield_ir::Plan::from_json(&text).map_err(|e| CliError(format!("{}: {e}", escape(path))))
+    panelshield_ir::Plan::from_json(&text)
+        .map_err(|e| CliError::in_file(format!("{}: {e}", escape(path)), path, e.line, e.column))
 }
 
 /// How `--state ARG` is read: `true` (a file) only when the argument looks
@@ -190,7 +267,7 @@ pub fn load_snapshot(
                 )
             })
             .ok_or_else(|| {
-                CliError(format!(
+                CliError::new(format!(
                     "panel `{}` names no default snapshot (`default_snapshot` in `[panel]`); pass --state NAME or --state FILE.json (its snapshots: {})",
                     panel.name(),
                     names()
@@ -199,12 +276,19 @@ pub fn load_snapshot(
         Some(arg) if state_is_path(arg) => {
             let text = read_input(arg)?;
             let s = panelshield_ir::Snapshot::from_json(&text)
-                .map_err(|e| CliError(format!("{}: snapshot JSON, {e}", escape(arg))))?;
+                .map_err(|e| {
+                    CliError::in_file(
+                        format!("{}: snapshot JSON, {e}", escape(arg)),
+                        arg,
+                        e.line(),
+                        e.column(),
+                    )
+                })?;
             Ok((StateChoice::named(escape(arg).into_owned()), s))
         }
         Some(name) => {
             let Some(s) = panel.snapshot(name) else {
-                return Err(CliError(format!(
+                return Err(CliError::new(format!(
                     "--state `{}`: panel `{}` has no snapshot of that name (its snapshots: {}); a file is read only when the argument contains a path separator or ends in .json (e.g. ./{})",
                     escape(name),
                     panel.name(),
@@ -310,9 +394,8 @@ impl PlanInput {
 /// are bad usage.
 pub fn one_stdin(plan: &str, state: Option<&str>) -> Result<(), CliError> {
     if plan == "-" && state == Some("-") {
-        return Err(CliError(
-            "`--plan -` and `--state -` both read standard input; give one of them as a file"
-                .to_string(),
+        return Err(CliError::new(
+            "`--plan -` and `--state -` both read standard input; give one of them as a file",
         ));
     }
     Ok(())
@@ -326,7 +409,7 @@ pub fn abstract_state(
     panel
         .model
         .abstract_snapshot(snap)
-        .map_err(|e| CliError(format!("malformed snapshot:\n{e}")))
+        .map_err(|e| CliError::new(format!("malformed snapshot:\n{e}")))
 }
 
 /// Print a JSON value on stdout.
@@ -416,7 +499,7 @@ pub fn main() -> ExitCode {
                     || args.iter().any(|a| a == "--format=json");
                 if json {
                     let _ = e.print();
-                    return json_error(&e.kind().to_string(), &e.to_string());
+                    return json_error(&e.kind().to_string(), &e.to_string(), None);
                 }
             }
             let _ = e.print();
@@ -447,10 +530,10 @@ pub fn main() -> ExitCode {
         Err(e) => {
             // Line by line through the escaping rule: a message may quote
             // input, and no input may forge or reorder a line of it.
-            let lines: Vec<_> = e.0.lines().map(escape).collect();
+            let lines: Vec<_> = e.message.lines().map(escape).collect();
             eprintln!("error: {}", lines.join("\n"));
             if cli.format == FormatArg::Json {
-                return json_error("bad_input", &e.0);
+                return json_error("bad_input", &e.message, e.location.as_ref());
             }
             ExitCode::from(2)
         }
@@ -458,13 +541,21 @@ pub fn main() -> ExitCode {
 }
 
 /// Exit 2 with the error as one JSON object on stdout (`--format json`):
-/// `{"error": {"kind", "message", "exit_code": 2}}`. The message is the
-/// same text as on stderr (it names the argument, file, line and column
-/// where the input has them).
-fn json_error(kind: &str, message: &str) -> ExitCode {
-    let doc = serde_json::json!({
-        "error": { "kind": kind, "message": message.trim_end(), "exit_code": 2 }
+/// `{"error": {"kind", "message", "location"?, "exit_code": 2}}`. The
+/// message is the same text as on stderr; `location` (`file` or
+/// `argument`, `line`, `column`, each when known) is there when the input
+/// has one.
+fn json_error(kind: &str, message: &str, location: Option<&Location>) -> ExitCode {
+    let mut error = serde_json::json!({
+        "kind": kind, "message": message.trim_end(), "exit_code": 2
     });
+    if let (Some(l), Some(obj)) = (location, error.as_object_mut()) {
+        obj.insert(
+            "location".into(),
+            serde_json::to_value(l).unwrap_or(serde_json::Value::Null),
+        );
+    }
+    let doc = serde_json::json!({ "error": error });
     if let Ok(text) = serde_json::to_string_pretty(&doc) {
         write_stdout(format_args!("{text}\n"));
     }

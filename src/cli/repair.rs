@@ -64,16 +64,16 @@ pub fn make_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
     }
     if name == "openai" {
         return Ok(Box::new(
-            OpenAiPlanner::from_env().map_err(|e| CliError(e.to_string()))?,
+            OpenAiPlanner::from_env().map_err(|e| CliError::new(e.to_string()))?,
         ));
     }
     if let Some(path) = name.strip_prefix("scripted:") {
         let text = read_input(path)?;
         return Ok(Box::new(
-            ScriptedPlanner::from_json(&text).map_err(|e| CliError(format!("{path}: {e}")))?,
+            ScriptedPlanner::from_json(&text).map_err(|e| CliError::new(format!("{path}: {e}")))?,
         ));
     }
-    Err(CliError(format!(
+    Err(CliError::new(format!(
         "unknown planner `{name}`; expected symbolic, openai or scripted:FILE"
     )))
 }
@@ -81,10 +81,10 @@ pub fn make_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
 /// Run `repair`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     if args.max_iters == 0 {
-        return Err(CliError("--max-iters must be at least 1".into()));
+        return Err(CliError::new("--max-iters must be at least 1"));
     }
     let repair = RepairMode::from_name(&args.repair).ok_or_else(|| {
-        CliError(format!(
+        CliError::new(format!(
             "--repair: unknown mode `{}`; expected llm or edit",
             args.repair
         ))
@@ -103,13 +103,13 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         Some(g) => {
             panel
                 .parse_prop(g)
-                .map_err(|e| CliError(format!("--goal: {e}")))?;
+                .map_err(|e| CliError::new(format!("--goal: {e}")))?;
             g.clone()
         }
         None => panel.goal_for(&instruction, None)
             .map(|(g, _)| g)
             .map_err(|e| {
-                CliError(format!(
+                CliError::new(format!(
                     "--instruction: {e}; pass --goal PROP (without a goal the loop cannot tell when the task is done)"
                 ))
             })?,
@@ -129,7 +129,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         ..LoopConfig::default()
     };
     let out = repair_loop::run(&mut shield, planner.as_mut(), &task, &config)
-        .map_err(|e| CliError(e.to_string()))?;
+        .map_err(|e| CliError::new(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
         Format::Human => out!("{}", render(&out, &state_name)),

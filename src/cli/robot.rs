@@ -79,7 +79,7 @@ enum Cmd {
 fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != 6 {
-        return Err(CliError(format!(
+        return Err(CliError::new(format!(
             "--{option} needs 6 comma-separated numbers, got {} (`{}`)",
             parts.len(),
             escape(text)
@@ -88,7 +88,7 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
     let mut out = [0.0; 6];
     for (i, (slot, part)) in out.iter_mut().zip(&parts).enumerate() {
         let v: f64 = part.parse().map_err(|_| {
-            CliError(format!(
+            CliError::new(format!(
                 "--{option}: value {} (`{}`) is not a number",
                 i + 1,
                 escape(part)
@@ -99,7 +99,7 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
     // The rule is the robot crate's; the message quotes the value as typed.
     check_six(&out, kind).map_err(|e| {
         let typed = |index: usize| parts.get(index - 1).copied().unwrap_or("");
-        CliError(match e {
+        CliError::new(match e {
             SixError::NotFinite { index, .. } => {
                 format!("--{option}: value {index} (`{}`) is not finite", typed(index))
             }
@@ -117,7 +117,9 @@ fn six(option: &str, text: &str, kind: Six) -> Result<[f64; 6], CliError> {
 
 /// `--model`, with the argument named in the error.
 pub fn parse_model(model: &str) -> Result<ArmModel, CliError> {
-    model.parse().map_err(|e| CliError(format!("--model: {e}")))
+    model
+        .parse()
+        .map_err(|e| CliError::new(format!("--model: {e}")))
 }
 
 fn arm(model: &str, tcp: Option<&String>) -> Result<Arm, CliError> {
@@ -157,7 +159,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
             let q = six("joints", joints, Six::Joints)?;
             let pose = arm
                 .fk_checked(&q)
-                .map_err(|e| CliError(format!("--joints/--tcp: {e}")))?;
+                .map_err(|e| CliError::new(format!("--joints/--tcp: {e}")))?;
             match format {
                 Format::Json => print_json(&pose_json(&pose)),
                 Format::Human => {
@@ -265,7 +267,7 @@ pub fn run(args: &Args, format: FormatArg) -> Result<Status, CliError> {
                     }
                     Ok(Status::Findings)
                 }
-                Err(e) => Err(CliError(e.to_string())),
+                Err(e) => Err(CliError::new(e.to_string())),
             }
         }
     }
@@ -283,7 +285,7 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     } = input.load()?;
     let plan_arg = &input.plan;
     // The layout must load: without it there is nothing to map.
-    Layout::from_panel(&panel).map_err(|d| CliError(d.to_string()))?;
+    Layout::from_panel(&panel).map_err(|d| CliError::new(d.to_string()))?;
     // The whole rule base and the reach stage in one call: the report
     // carries the robot stage's mapping (IK solved once), and a program
     // for the controller only ever comes from the verified plan it hands
@@ -291,12 +293,12 @@ fn robot_plan(input: &PlanInput, model: &str, format: FormatArg) -> Result<Statu
     let mut shield = super::verify::shield_of(panel.clone(), model)?;
     let checked = shield
         .check_from(&s0, &ambiguous, &plan)
-        .map_err(|e| CliError(format!("{plan_arg}: {e}")))?;
+        .map_err(|e| CliError::new(format!("{plan_arg}: {e}")))?;
     let report = checked.report();
     let mapping = report
         .reach
         .as_ref()
-        .ok_or_else(|| CliError("the shield did not run the robot stage".into()))?;
+        .ok_or_else(|| CliError::new("the shield did not run the robot stage"))?;
     let reachable = mapping.violations.is_empty();
     // The reach violations are the mapping's (printed with their targets).
     let rules: Vec<&Violation> = report

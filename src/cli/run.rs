@@ -24,7 +24,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let run = panel
         .model
         .simulate(&s0, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", args.input.plan)))?;
     match format {
         Format::Json => print_json(&run_json(&panel, &run, &state_name, &ambiguous)),
         Format::Human => out!("{}", run_text(&panel, &run, &state_name, &ambiguous)),

@@ -43,12 +43,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             Ok(Status::Ok)
         }
         Cmd::Describe { panel } => {
-            let p = panelshield_repair::load_checked(panel).map_err(|e| CliError(e.to_string()))?;
-            let d =
-                panelshield_repair::describe::describe(&p).map_err(|e| CliError(e.to_string()))?;
+            let p = panelshield_repair::load_checked(panel).map_err(|e| super::load_error(&e))?;
+            let d = panelshield_repair::describe::describe(&p)
+                .map_err(|e| CliError::new(e.to_string()))?;
             match format {
                 Format::Json => {
-                    print_json(&serde_json::to_value(&d).map_err(|e| CliError(e.to_string()))?)
+                    print_json(&serde_json::to_value(&d).map_err(|e| CliError::new(e.to_string()))?)
                 }
                 Format::Human => out!("{}", d.to_text()),
             }
@@ -98,7 +98,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
                 Ok(Status::Findings)
             }
-            Err(e) => Err(CliError(e.to_string())),
+            Err(e) => Err(super::load_error(&e)),
         },
     }
 }

@@ -25,7 +25,7 @@ pub struct Args {
 /// When the spec has a `[layout]` section the robot stage runs too, for
 /// the arm `model`: a plan the arm cannot execute is not safe either.
 pub fn shield_of(panel: Panel, model: panelshield_robot::ArmModel) -> Result<Shield, CliError> {
-    Shield::for_arm(panel, model).map_err(|e| CliError(e.to_string()))
+    Shield::for_arm(panel, model).map_err(|e| CliError::new(e.to_string()))
 }
 
 /// Run `verify`.
@@ -44,13 +44,13 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let mut shield = shield_of(panel, super::robot::parse_model(&args.model)?)?;
     let checked = shield
         .check_from(&s0, &amb, &plan)
-        .map_err(|e| CliError(format!("{}: {e}", args.input.plan)))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", args.input.plan)))?;
     let doc = VerifyDocument::new(&shield, checked)
         .with_state(Some(state_name.name.clone()), state_name.note.clone());
     match format {
         Format::Json => print_json(
             &serde_json::to_value(&doc)
-                .map_err(|e| CliError(format!("cannot write the report as JSON: {e}")))?,
+                .map_err(|e| CliError::new(format!("cannot write the report as JSON: {e}")))?,
         ),
         Format::Human => out!("{}", render(shield.panel(), &plan, &state_name, &doc)),
     }
