@@ -157,4 +157,21 @@ fn main() {
             &random(&mut rng, 50, &probs),
         );
     }
+    // Bounded windows with a large lower bound: a pending deadline per
+    // step, none of which implies another.
+    let t = random(&mut rng, 10_000, &[(1, 2)]);
+    for b in [1200, 4096] {
+        case(
+            &format!("G(F[{b},{b}] p), 2 steps"),
+            &format!("G (F[{b},{b}] p)"),
+            &t[..2],
+        );
+    }
+    case("G(F[4096,4096] p), p 1/2", "G (F[4096,4096] p)", &t);
+    case("G(G[4096,4096] p), p 1/2", "G (G[4096,4096] p)", &t);
+    // Nested G F alternation up to the depth limit.
+    for k in [40, 80, 100] {
+        let src = format!("{}p", "G F ".repeat(k));
+        case(&format!("(G F)^{k} p, p 1/2"), &src, &t[..100]);
+    }
 }

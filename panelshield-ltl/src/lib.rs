@@ -234,7 +234,11 @@
 //! explores its reachable closure; translating LTLf to a DFA is doubly
 //! exponential in the worst case, and bounded windows with a lower bound
 //! `lo > 0` cost `2^lo` states. Rule formulas of the usual shapes have a
-//! handful of states, and bounds up to [`MAX_BOUND`] are linear.
+//! handful of states, and windows `[0, B]` up to [`MAX_BOUND`] are linear
+//! in `B`. A window with a large lower bound keeps one deadline per step,
+//! none implying another: `G(F[B,B] p)` builds `B` states of up to `B`
+//! deadlines each, so its cost is quadratic in `B` (seconds at
+//! `B = MAX_BOUND`; the crate README has the measurements).
 //!
 //! Explanations ([`explain`]) are computed from the formula's structure and
 //! the reference values on the trace, independently of the automaton.

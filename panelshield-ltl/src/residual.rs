@@ -385,25 +385,273 @@ fn signature(ar: &Arena, t: &[P]) -> u64 {
         .fold(0, |acc, &p| acc | 1u64 << (family(ar, p) >> 58))
 }
 
+/// Above this many nodes in a term (or terms in a residual) implication
+/// is found through an [`ImplIndex`] instead of testing every pair: a
+/// monitor of `G(F[B,B] p)` carries `B` pending deadlines, none implying
+/// another, and the pairwise tests made building its `B` states cubic.
+const INDEX_MIN: usize = 32;
+
 /// Drop every node of a sorted term that another node of it implies.
 fn reduce_term(ar: &Arena, t: &mut Vec<P>) {
     if t.len() < 2 {
         return;
     }
-    let keep: Vec<bool> = t
-        .iter()
+    let keep = if t.len() <= INDEX_MIN {
+        kept_pairwise(ar, t)
+    } else {
+        kept_indexed(ar, t)
+    };
+    let mut i = 0;
+    t.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
+}
+
+/// For each node of a term, whether no other node implies it (ties to the
+/// earlier), by testing every pair.
+fn kept_pairwise(ar: &Arena, t: &[P]) -> Vec<bool> {
+    t.iter()
         .enumerate()
         .map(|(i, &o)| {
             !t.iter()
                 .enumerate()
                 .any(|(j, &s)| j != i && implies(ar, s, o) && (!implies(ar, o, s) || j < i))
         })
-        .collect();
-    let mut i = 0;
-    t.retain(|_| {
-        i += 1;
-        keep[i - 1]
-    });
+        .collect()
+}
+
+/// [`kept_pairwise`] through an [`ImplIndex`].
+fn kept_indexed(ar: &Arena, t: &[P]) -> Vec<bool> {
+    let index = ImplIndex::new(ar, t.iter().enumerate().map(|(i, &o)| (o, i as u32)));
+    t.iter()
+        .enumerate()
+        .map(|(i, &o)| {
+            !index.any_stronger(ar, o, |s, j| {
+                j as usize != i && (!implies(ar, o, s) || (j as usize) < i)
+            })
+        })
+        .collect()
+}
+
+/// Which way a bounded family's implication runs: for `F[..]` / `U[..]`
+/// a narrower window implies a wider one and the bounded node implies the
+/// unbounded one; for `G[..]` / `R[..]` a wider window implies a narrower
+/// one and the unbounded node implies every bounded one.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Dir {
+    Exists,
+    Forall,
+}
+
+/// A node's place in a bounded family: the family's key, its direction,
+/// and the window (`None` for the unbounded member).
+fn window(ar: &Arena, p: P) -> Option<(FamilyKey, Dir, Option<Window>)> {
+    use PK::*;
+    const NO: P = P::MAX;
+    Some(match ar.kind(p) {
+        FB(x, l, h) => ((1, x, NO), Dir::Exists, Some((l, h))),
+        F(x) => ((1, x, NO), Dir::Exists, None),
+        UB(x, u, l, h) => ((3, x, u), Dir::Exists, Some((l, h))),
+        U(x, u) => ((3, x, u), Dir::Exists, None),
+        GB(x, l, h) => ((2, x, NO), Dir::Forall, Some((l, h))),
+        G(x) => ((2, x, NO), Dir::Forall, None),
+        RB(x, u, l, h) => ((4, x, u), Dir::Forall, Some((l, h))),
+        R(x, u) => ((4, x, u), Dir::Forall, None),
+        _ => return None,
+    })
+}
+
+/// A bounded family: the operator (1 `F`, 2 `G`, 3 `U`, 4 `R`) and its
+/// operands (`P::MAX` for the missing second one).
+type FamilyKey = (u8, P, P);
+
+/// A bounded node's window `[lo, hi]`.
+type Window = (u32, u32);
+
+/// One bounded family's members in an [`ImplIndex`].
+#[derive(Default)]
+struct Family {
+    /// `(lo, hi, node, owner)`, sorted.
+    bounded: Vec<(u32, u32, P, u32)>,
+    /// `max_hi[i]`: the largest `hi` of `bounded[..=i]`.
+    max_hi: Vec<u32>,
+    /// The unbounded member's `(node, owner)`s.
+    unbounded: Vec<(P, u32)>,
+}
+
+/// Nodes (each with an owner: its position in a term, or the term it
+/// keys) indexed for [`implies`] queries: the nodes a given node implies,
+/// or that imply it, without a scan of all of them. Every query visits
+/// exactly the indexed nodes `implies` relates to the given one (and a few
+/// windows of the same family the interval bounds cannot skip).
+struct ImplIndex {
+    exact: FxMap<P, Vec<u32>>,
+    families: FxMap<FamilyKey, Family>,
+}
+
+impl ImplIndex {
+    fn new(ar: &Arena, items: impl Iterator<Item = (P, u32)>) -> ImplIndex {
+        let mut exact: FxMap<P, Vec<u32>> = FxMap::default();
+        let mut families: FxMap<FamilyKey, Family> = FxMap::default();
+        for (p, owner) in items {
+            exact.entry(p).or_default().push(owner);
+            if let Some((key, _, win)) = window(ar, p) {
+                let fam = families.entry(key).or_default();
+                match win {
+                    Some((l, h)) => fam.bounded.push((l, h, p, owner)),
+                    None => fam.unbounded.push((p, owner)),
+                }
+            }
+        }
+        for fam in families.values_mut() {
+            fam.bounded.sort_unstable();
+            let mut m = 0;
+            fam.max_hi = fam
+                .bounded
+                .iter()
+                .map(|&(_, h, ..)| {
+                    m = m.max(h);
+                    m
+                })
+                .collect();
+        }
+        ImplIndex { exact, families }
+    }
+
+    /// Whether some indexed node `k` with `implies(s, k)` has an owner for
+    /// which `f(k, owner)` holds.
+    fn any_weaker(&self, ar: &Arena, s: P, mut f: impl FnMut(P, u32) -> bool) -> bool {
+        if self
+            .exact
+            .get(&s)
+            .is_some_and(|o| o.iter().any(|&j| f(s, j)))
+        {
+            return true;
+        }
+        let Some((key, dir, win)) = window(ar, s) else {
+            return false;
+        };
+        let Some(fam) = self.families.get(&key) else {
+            return false;
+        };
+        match (dir, win) {
+            // A narrower window implies a wider one, and the unbounded node.
+            (Dir::Exists, Some((l, h))) => {
+                fam.unbounded.iter().any(|&(k, j)| f(k, j))
+                    || containing(fam, l, h).any(|(k, j)| f(k, j))
+            }
+            // The unbounded node implies only itself.
+            (Dir::Exists, None) => false,
+            // A wider window implies a narrower one.
+            (Dir::Forall, Some((l, h))) => contained(fam, l, h).any(|(k, j)| f(k, j)),
+            // The unbounded node implies every bounded one.
+            (Dir::Forall, None) => fam.bounded.iter().any(|&(_, _, k, j)| f(k, j)),
+        }
+    }
+
+    /// Whether some indexed node `s` with `implies(s, o)` has an owner for
+    /// which `f(s, owner)` holds.
+    fn any_stronger(&self, ar: &Arena, o: P, mut f: impl FnMut(P, u32) -> bool) -> bool {
+        if self
+            .exact
+            .get(&o)
+            .is_some_and(|v| v.iter().any(|&j| f(o, j)))
+        {
+            return true;
+        }
+        let Some((key, dir, win)) = window(ar, o) else {
+            return false;
+        };
+        let Some(fam) = self.families.get(&key) else {
+            return false;
+        };
+        match (dir, win) {
+            (Dir::Exists, Some((l, h))) => contained(fam, l, h).any(|(k, j)| f(k, j)),
+            (Dir::Exists, None) => fam.bounded.iter().any(|&(_, _, k, j)| f(k, j)),
+            (Dir::Forall, Some((l, h))) => {
+                fam.unbounded.iter().any(|&(k, j)| f(k, j))
+                    || containing(fam, l, h).any(|(k, j)| f(k, j))
+            }
+            (Dir::Forall, None) => false,
+        }
+    }
+}
+
+/// The bounded members of `fam` whose window contains `[l, h]`
+/// (`lo <= l` and `hi >= h`): from the last `lo <= l` back while some
+/// earlier window still reaches `h`.
+fn containing(fam: &Family, l: u32, h: u32) -> impl Iterator<Item = (P, u32)> + '_ {
+    let end = fam.bounded.partition_point(|&(lo, ..)| lo <= l);
+    (0..end)
+        .rev()
+        .take_while(move |&i| fam.max_hi[i] >= h)
+        .map(move |i| fam.bounded[i])
+        .filter(move |&(_, hi, ..)| hi >= h)
+        .map(|(_, _, k, j)| (k, j))
+}
+
+/// The bounded members of `fam` whose window lies within `[l, h]`
+/// (`lo >= l` and `hi <= h`).
+fn contained(fam: &Family, l: u32, h: u32) -> impl Iterator<Item = (P, u32)> + '_ {
+    let start = fam.bounded.partition_point(|&(lo, ..)| lo < l);
+    fam.bounded[start..]
+        .iter()
+        .take_while(move |&&(lo, ..)| lo <= h)
+        .filter(move |&&(_, hi, ..)| hi <= h)
+        .map(|&(_, _, k, j)| (k, j))
+}
+
+/// For each term, whether it implies another one not already dropped
+/// (ties to the earlier), by testing every pair: the terms [`minimize`]
+/// drops. `sigs` are the terms' [`signature`]s.
+fn absorbed_pairwise(ar: &Arena, terms: &[Vec<P>], sigs: &[u64]) -> Vec<bool> {
+    let n = terms.len();
+    let mut dropped = vec![false; n];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j
+                && !dropped[j]
+                && sigs[j] & !sigs[i] == 0
+                && term_implies(ar, &terms[i], &terms[j])
+                && (!term_implies(ar, &terms[j], &terms[i]) || j < i)
+            {
+                dropped[i] = true;
+                break;
+            }
+        }
+    }
+    dropped
+}
+
+/// For each term, whether it implies another one (ties to the earlier):
+/// [`absorbed_pairwise`], found by looking up, for each node of a
+/// term, the terms whose first node it implies (a term `j` implied by
+/// term `i` has its first node implied by some node of `i`).
+///
+/// Equal to the pairwise loop of [`minimize`], which skips terms already
+/// dropped: [`term_implies`] is transitive, so a term that implies a
+/// dropped term implies the kept term that dropped it.
+fn absorbed(ar: &Arena, terms: &[Vec<P>], sigs: &[u64]) -> Vec<bool> {
+    if let Some(e) = terms.iter().position(Vec::is_empty) {
+        // The empty term (true) is implied by every term and implies none
+        // but itself; the terms are deduplicated, so it is the only one.
+        return (0..terms.len()).map(|i| i != e).collect();
+    }
+    let index = ImplIndex::new(ar, terms.iter().enumerate().map(|(j, t)| (t[0], j as u32)));
+    (0..terms.len())
+        .map(|i| {
+            terms[i].iter().any(|&s| {
+                index.any_weaker(ar, s, |_, j| {
+                    let j = j as usize;
+                    j != i
+                        && sigs[j] & !sigs[i] == 0
+                        && term_implies(ar, &terms[i], &terms[j])
+                        && (!term_implies(ar, &terms[j], &terms[i]) || j < i)
+                })
+            })
+        })
+        .collect()
 }
 
 /// Reduce every term, sort, deduplicate and drop every term that implies
@@ -440,20 +688,11 @@ fn minimize(ar: &Arena, mut terms: Vec<Vec<P>>) -> Vec<Vec<P>> {
     // made this quadratic loop the whole cost of building the states of
     // formulas with bounded operators under `<->`.
     let sigs: Vec<u64> = terms.iter().map(|t| signature(ar, t)).collect();
-    let mut dropped = vec![false; n];
-    for i in 0..n {
-        for j in 0..n {
-            if i != j
-                && !dropped[j]
-                && sigs[j] & !sigs[i] == 0
-                && term_implies(ar, &terms[i], &terms[j])
-                && (!term_implies(ar, &terms[j], &terms[i]) || j < i)
-            {
-                dropped[i] = true;
-                break;
-            }
-        }
-    }
+    let dropped = if n <= INDEX_MIN {
+        absorbed_pairwise(ar, &terms, &sigs)
+    } else {
+        absorbed(ar, &terms, &sigs)
+    };
     let mut kept: Vec<Vec<P>> = terms
         .into_iter()
         .zip(dropped)
@@ -485,5 +724,57 @@ mod tests {
         assert_eq!(r.and(ar, RTRUE, a), a);
         assert_eq!(r.or(ar, RFALSE, b), b);
         assert_eq!(r.and(ar, RFALSE, b), RFALSE);
+    }
+
+    /// The indexed implication queries drop exactly what the pairwise
+    /// tests drop, on random nodes of every bounded family (windows that
+    /// nest, overlap and coincide, unbounded members, unrelated nodes).
+    #[test]
+    fn indexed_absorption_is_pairwise_absorption() {
+        use proptest::prelude::*;
+        let mut ar = Arena::new();
+        let (a, b) = (ar.mk(PK::Lit(0)), ar.mk(PK::Lit(1)));
+        let mut pool = vec![a, b];
+        for l in 0..6u32 {
+            for h in l..8u32 {
+                pool.push(ar.mk(PK::FB(a, l, h)));
+                pool.push(ar.mk(PK::GB(a, l, h)));
+                pool.push(ar.mk(PK::UB(a, b, l, h)));
+                pool.push(ar.mk(PK::RB(b, a, l, h)));
+                pool.push(ar.mk(PK::FB(b, l, h)));
+            }
+        }
+        for k in [
+            PK::F(a),
+            PK::G(a),
+            PK::U(a, b),
+            PK::R(b, a),
+            PK::F(b),
+            PK::X(a),
+        ] {
+            pool.push(ar.mk(k));
+        }
+        pool.sort_unstable();
+        pool.dedup();
+        let pool_len = pool.len();
+        let pick = move |ix: Vec<usize>| -> Vec<P> {
+            let mut t: Vec<P> = ix.iter().map(|&i| pool[i % pool_len]).collect();
+            t.sort_unstable();
+            t.dedup();
+            t
+        };
+        let term = proptest::collection::vec(0..1000usize, 0..4).prop_map(pick.clone());
+        let terms = proptest::collection::vec(term, 0..90);
+        let one = proptest::collection::vec(0..1000usize, 0..90).prop_map(pick);
+        proptest!(ProptestConfig::with_cases(300), |(t in one, mut ts in terms)| {
+            prop_assert_eq!(kept_indexed(&ar, &t), kept_pairwise(&ar, &t));
+            for t in &mut ts {
+                reduce_term(&ar, t);
+            }
+            ts.sort_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
+            ts.dedup();
+            let sigs: Vec<u64> = ts.iter().map(|t| signature(&ar, t)).collect();
+            prop_assert_eq!(absorbed(&ar, &ts, &sigs), absorbed_pairwise(&ar, &ts, &sigs));
+        });
     }
 }
