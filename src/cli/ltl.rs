@@ -230,6 +230,7 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
     fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
         use serde::de::Error;
         let mut atoms: Vec<(String, Tri)> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
         while let Some(v) = seq.next_element::<serde_json::Value>()? {
             let Value::String(name) = v else {
                 return Err(A::Error::custom(format!(
@@ -237,7 +238,7 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
                     self.0
                 )));
             };
-            if atoms.iter().any(|(n, _)| *n == name) {
+            if !seen.insert(name.clone()) {
                 return Err(A::Error::custom(format!(
                     "trace step {}: atom `{name}` is listed twice",
                     self.0
@@ -253,8 +254,9 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
     fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         use serde::de::Error;
         let mut atoms: Vec<(String, Tri)> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
         while let Some(name) = map.next_key::<String>()? {
-            if atoms.iter().any(|(n, _)| *n == name) {
+            if !seen.insert(name.clone()) {
                 return Err(A::Error::custom(format!(
                     "trace step {}: duplicate key `{name}` (each atom is given once)",
                     self.0
