@@ -82,7 +82,7 @@ fn scaling(c: &mut Criterion) {
         if reach {
             shield = shield.with_reach().unwrap();
         }
-        for len in [101, 1001, 10_001] {
+        for len in [101, 1001, 10_000] {
             let plan = long_plan(len);
             let checked = shield.check(&plan, &ready).unwrap();
             let omega = checked.counterexample().expect("violates");

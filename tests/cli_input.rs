@@ -705,3 +705,32 @@ fn json_errors_locate_bad_input() {
         serde_json::Value::Null
     );
 }
+
+/// `verify`, `run`, `fsm check`, `robot plan` and `exec` share one plan
+/// length limit: at `MAX_PLAN_STEPS` the plan is checked, one step beyond
+/// it is bad input naming the limit, before any work.
+#[test]
+fn every_command_shares_the_plan_length_limit() {
+    let d = dir("plan-length");
+    let max = panelshield_ir::MAX_PLAN_STEPS;
+    let plan = |n: usize| {
+        let steps = vec![r#"{"primitive": "wait", "seconds": 0.1}"#; n].join(",");
+        format!("{{\"steps\": [{steps}]}}")
+    };
+    let at = write(&d, "at.json", &plan(max));
+    let beyond = write(&d, "beyond.json", &plan(max + 1));
+    let o = panelshield(&["verify", "--panel", "vfd", "--plan", &at], None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let want = format!("more than MAX_PLAN_STEPS = {max}");
+    for args in [
+        vec!["verify", "--panel", "vfd", "--plan", &beyond],
+        vec!["run", "--panel", "vfd", "--plan", &beyond],
+        vec!["fsm", "check", "--panel", "vfd", "--plan", &beyond],
+        vec!["robot", "plan", "--panel", "vfd", "--plan", &beyond],
+        vec![
+            "exec", "--panel", "vfd", "--plan", &beyond, "--goal", "true",
+        ],
+    ] {
+        bad_input(&panelshield(&args, None), &[&want]);
+    }
+}

@@ -137,7 +137,7 @@ fn bench_plans_map_as_recorded() {
     let want: [(usize, u64, u64); 3] = [
         (101, 0x797b_ee3d_1748_cbb4, 0x3718_33d2_986d_c572),
         (1001, 0xeb7e_721b_a9d4_0ee8, 0x8b79_ee34_ac6f_5af8),
-        (10_001, 0xcb49_26ec_bd77_7abe, 0x21e0_d413_256b_3038),
+        (10_000, 0x6998_217a_1a07_a8e4, 0x8f6b_6266_203e_3fe7),
     ];
     for (len, want_map, want_check) in want {
         let plan = long_plan(len);

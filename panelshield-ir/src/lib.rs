@@ -109,7 +109,9 @@ pub use model::{
 pub use panelshield_tri::Tri;
 #[cfg(feature = "schemars")]
 pub use plan::plan_json_schema;
-pub use plan::{ArgRef, MAX_WAIT_S, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction};
+pub use plan::{
+    ArgRef, MAX_PLAN_STEPS, MAX_WAIT_S, Plan, PlanParseError, PrimitiveKind, Step, TriggerAction,
+};
 pub use prop::{
     Atom, CmpOp, Literal, MAX_PROP_DEPTH, Prop, PropAst, PropError, RawAtom, StepArg, StepFacts,
     parse_prop,

@@ -32,6 +32,13 @@ fn listing<S: AsRef<str>>(items: &[S]) -> String {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum StepError {
+    /// The plan has more than [`crate::MAX_PLAN_STEPS`] steps (reported at
+    /// the first step beyond the limit).
+    #[error("{}", crate::plan::too_long(*steps))]
+    PlanTooLong {
+        /// The plan's length.
+        steps: usize,
+    },
     /// A value the step carries is not one it may carry (a set-point that
     /// is not finite, a wait out of its range: [`Step::check_values`]).
     #[error("{0}")]
@@ -992,7 +999,18 @@ impl Model {
     }
 
     /// Resolve every step of a plan against the model; all errors together.
+    /// A plan of more than [`crate::MAX_PLAN_STEPS`] steps is one error,
+    /// [`StepError::PlanTooLong`], at the first step beyond the limit.
     pub fn resolve_plan(&self, plan: &Plan) -> Result<Vec<ResolvedStep>, PlanErrors> {
+        if let Some(beyond) = plan.steps.get(crate::MAX_PLAN_STEPS) {
+            return Err(PlanErrors(vec![PlanError {
+                index: crate::MAX_PLAN_STEPS + 1,
+                step: beyond.to_string(),
+                error: StepError::PlanTooLong {
+                    steps: plan.steps.len(),
+                },
+            }]));
+        }
         let mut out = Vec::with_capacity(plan.steps.len());
         let mut errs = Vec::new();
         for (i, step) in plan.steps.iter().enumerate() {

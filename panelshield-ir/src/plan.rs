@@ -248,6 +248,22 @@ impl fmt::Display for ArgRef<'_> {
 /// twin's clock, a robot's timer) handles this range exactly.
 pub const MAX_WAIT_S: f64 = 86_400.0;
 
+/// The most steps a plan may have. Every consumer of a plan refuses a
+/// longer one with the same error: parsing it ([`Plan::check_values`]),
+/// resolving it against a model (so the shield, the repair loop and the
+/// runtime executor), the CLI and the Python package. A panel task is
+/// tens of steps; at this limit verifying takes a fraction of a second,
+/// and an execution's record (a read, a decision and the device's ground
+/// truth per step) stays within a few hundred megabytes.
+pub const MAX_PLAN_STEPS: usize = 10_000;
+
+/// The message for a plan of `steps > MAX_PLAN_STEPS` steps.
+pub(crate) fn too_long(steps: usize) -> String {
+    format!(
+        "the plan has {steps} steps, more than MAX_PLAN_STEPS = {MAX_PLAN_STEPS}; a longer task is several plans, each verified from the state the last one left"
+    )
+}
+
 impl Step {
     /// The primitive u of this step.
     pub fn primitive(&self) -> PrimitiveKind {
@@ -416,9 +432,16 @@ impl Plan {
         Ok(plan)
     }
 
-    /// [`Step::check_values`] of every step; the first error names the
-    /// 1-based step index.
+    /// At most [`MAX_PLAN_STEPS`] steps, and [`Step::check_values`] of
+    /// every step; the first error names the 1-based step index.
     pub fn check_values(&self) -> Result<(), PlanParseError> {
+        if self.steps.len() > MAX_PLAN_STEPS {
+            return Err(PlanParseError {
+                line: 0,
+                column: 0,
+                message: too_long(self.steps.len()),
+            });
+        }
         for (i, step) in self.steps.iter().enumerate() {
             if let Err(msg) = step.check_values() {
                 return Err(PlanParseError {

@@ -69,3 +69,41 @@ fn nesting_is_accepted_to_the_limit_and_refused_beyond_with_a_location() {
     let e = parse_prop(&"!".repeat(1_000_000)).unwrap_err();
     assert!(e.message.contains("nested deeper than"), "{e}");
 }
+
+/// A plan holds at most `MAX_PLAN_STEPS` steps, whichever way it comes in:
+/// parsed from JSON, built from a value, or built in code and resolved
+/// (the path of the shield and the executor). At the limit it resolves;
+/// one step beyond, every path refuses it with the same message.
+#[test]
+fn plans_hold_at_most_max_plan_steps() {
+    use panelshield_ir::{MAX_PLAN_STEPS, Plan, Step, StepError};
+    let panel = Panel::builtin("vfd").unwrap();
+    let wait = Step::Wait { seconds: 0.1 };
+    for n in [
+        MAX_PLAN_STEPS - 1,
+        MAX_PLAN_STEPS,
+        MAX_PLAN_STEPS + 1,
+        3 * MAX_PLAN_STEPS,
+    ] {
+        let plan = Plan::new(vec![wait.clone(); n]);
+        let json = plan.to_json();
+        let parsed = Plan::from_json(&json);
+        let valued = Plan::from_value(serde_json::from_str(&json).unwrap());
+        let resolved = panel.model.resolve_plan(&plan);
+        if n <= MAX_PLAN_STEPS {
+            assert_eq!(parsed.unwrap().steps.len(), n);
+            assert!(valued.is_ok() && resolved.is_ok(), "{n}");
+        } else {
+            let want =
+                format!("the plan has {n} steps, more than MAX_PLAN_STEPS = {MAX_PLAN_STEPS}");
+            for msg in [parsed.unwrap_err().message, valued.unwrap_err().message] {
+                assert!(msg.contains(&want), "{n}: {msg}");
+            }
+            let errs = resolved.unwrap_err().0;
+            assert_eq!(errs.len(), 1, "{n}");
+            assert_eq!(errs[0].index, MAX_PLAN_STEPS + 1);
+            assert_eq!(errs[0].error, StepError::PlanTooLong { steps: n });
+            assert!(errs[0].to_string().contains(&want), "{}", errs[0]);
+        }
+    }
+}

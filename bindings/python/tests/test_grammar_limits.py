@@ -99,3 +99,18 @@ def test_beyond_the_limits_in_a_fresh_interpreter_never_crashes():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "done"
+
+
+# panelshield_ir::MAX_PLAN_STEPS
+MAX_PLAN_STEPS = 10_000
+
+
+def test_plans_hold_at_most_max_plan_steps(shield):
+    wait = {"primitive": "wait", "seconds": 0.1}
+    assert shield.verify({"steps": [wait] * MAX_PLAN_STEPS}, "cold_start").safe
+    for steps in ([wait] * (MAX_PLAN_STEPS + 1), [wait] * (10 * MAX_PLAN_STEPS)):
+        with pytest.raises(ps.PlanError) as e:
+            shield.verify({"steps": steps}, "cold_start")
+        assert f"more than MAX_PLAN_STEPS = {MAX_PLAN_STEPS}" in str(e.value)
+        with pytest.raises(ps.PlanError):
+            ps.Plan({"steps": steps})
