@@ -120,3 +120,49 @@ fn verified_edit_repair_needs_one_planner_call() {
     );
     let _ = std::fs::remove_file(s);
 }
+
+/// `--search-budget-mib` bounds the symbolic planner's memory: on a spec
+/// whose search would take gigabytes it stops with "search budget
+/// exhausted" (exit 1, nothing approved); a budget out of range is usage.
+#[test]
+fn the_search_budget_stops_a_search_that_would_not_fit() {
+    let spec = std::env::temp_dir().join(format!(
+        "panelshield-cli-repair-{}-buttons.toml",
+        std::process::id()
+    ));
+    std::fs::write(&spec, panelshield_test_support::specs::buttons(40)).unwrap();
+    let spec = spec.display().to_string();
+    let goal: Vec<String> = (6..30).map(|i| format!("v{i}")).collect();
+    let goal = goal.join(" & ");
+    for cmd in ["repair", "exec"] {
+        let mut args = vec![
+            cmd,
+            "--panel",
+            &spec,
+            "--goal",
+            &goal,
+            "--search-budget-mib",
+            "4",
+        ];
+        if cmd == "exec" {
+            // exec runs on a twin, which only the built-in panels have.
+            args[2] = "vfd";
+            args[4] = "main_power";
+            args[6] = "0";
+        }
+        let o = panelshield(&args);
+        if cmd == "repair" {
+            assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+            let out = text(&o.stdout);
+            assert!(out.contains("search budget exhausted"), "{out}");
+            assert!(out.contains("REJECTED"), "{out}");
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
+            assert!(
+                text(&o.stderr).contains("--search-budget-mib"),
+                "{}",
+                text(&o.stderr)
+            );
+        }
+    }
+}

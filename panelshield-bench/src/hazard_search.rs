@@ -447,6 +447,7 @@ impl<'a> Ctx<'a> {
                 SearchBounds {
                     max_depth: params.completion_depth,
                     max_nodes: params.completion_nodes,
+                    ..Default::default()
                 },
             )
             .ok()?;
@@ -630,6 +631,7 @@ fn generate_in(
                         SearchBounds {
                             max_depth: params.task_depth,
                             max_nodes: params.task_nodes,
+                            ..Default::default()
                         },
                     )
                     .ok()

@@ -437,6 +437,7 @@ fn end_of_empty_plan(
         crate::search::SearchBounds {
             max_depth: END_DEPTH,
             max_nodes: END_NODES,
+            ..Default::default()
         },
     );
     let empty = Plan::new(vec![]);

@@ -10,7 +10,15 @@
 //! same futures and are explored once. The first prefix whose last state
 //! satisfies the goal and that every rule accepts as a complete plan is the
 //! answer, so the plan found is a shortest safe plan over the step catalog
-//! (within the depth and node bounds).
+//! (within the depth, node and byte bounds).
+//!
+//! The search's memory is bounded in bytes, not only in prefixes: every
+//! prefix it keeps (its state, its monitors' positions, its key in the
+//! set of seen futures) is counted, and when the total would pass
+//! [`SearchBounds::max_bytes`] the search stops with
+//! [`SearchError::BudgetExhausted`]. A panel with many controls has many
+//! successors per prefix, so a bound on expanded prefixes alone let a
+//! 10 KB spec take gigabytes.
 
 use std::collections::{HashSet, VecDeque};
 
@@ -25,13 +33,20 @@ pub struct SearchBounds {
     pub max_depth: usize,
     /// Most prefixes expanded.
     pub max_nodes: usize,
+    /// Most bytes of search state (kept prefixes and their keys, an
+    /// estimate from their sizes): [`DEFAULT_MAX_BYTES`] by default.
+    pub max_bytes: usize,
 }
+
+/// The default byte budget of a search, 512 MiB.
+pub const DEFAULT_MAX_BYTES: usize = 512 << 20;
 
 impl Default for SearchBounds {
     fn default() -> SearchBounds {
         SearchBounds {
             max_depth: 24,
             max_nodes: 200_000,
+            max_bytes: DEFAULT_MAX_BYTES,
         }
     }
 }
@@ -50,6 +65,20 @@ pub enum SearchError {
         depth: usize,
         /// Prefixes explored.
         nodes: usize,
+    },
+    /// The search state outgrew its byte budget before a plan was found.
+    #[error(
+        "search budget exhausted: the search kept {bytes} bytes of prefixes, more than its budget of {budget} bytes, without finding a safe plan ({nodes} prefixes explored, depth {depth} reached)"
+    )]
+    BudgetExhausted {
+        /// The estimate when the search stopped.
+        bytes: usize,
+        /// The budget.
+        budget: usize,
+        /// Prefixes explored.
+        nodes: usize,
+        /// The deepest prefix reached (steps beyond the start).
+        depth: usize,
     },
 }
 
@@ -139,6 +168,7 @@ fn search_steps(
     seen.insert(start.key());
     let mut queue = VecDeque::from([0usize]);
     let mut expanded = 0usize;
+    let mut bytes = kept_bytes(&start);
     while let Some(i) = queue.pop_front() {
         let (prefix, _, si) = nodes[i].clone();
         let facts = steps.get(si).map(|s| &s.facts);
@@ -161,6 +191,15 @@ fn search_steps(
             if let Some(next) = shield.extend(&prefix, step)
                 && seen.insert(next.key())
             {
+                bytes += kept_bytes(&next);
+                if bytes > bounds.max_bytes {
+                    return Err(SearchError::BudgetExhausted {
+                        bytes,
+                        budget: bounds.max_bytes,
+                        nodes: expanded,
+                        depth: next.len - depth0,
+                    });
+                }
                 nodes.push((next, i, k));
                 queue.push_back(nodes.len() - 1);
             }
@@ -170,4 +209,18 @@ fn search_steps(
         depth: bounds.max_depth,
         nodes: expanded,
     })
+}
+
+/// The bytes the search keeps for one prefix: its arena entry and heap
+/// (state, monitors, automaton positions), its key in the seen set (with
+/// a hash-table slot), and its queue slot.
+fn kept_bytes(p: &crate::shield::Prefix) -> usize {
+    use std::mem::size_of;
+    let (vals, dfa) = (p.state.len(), p.dfa_len());
+    size_of::<(crate::shield::Prefix, usize, usize)>()
+        + p.heap_bytes()
+        + size_of::<(Vec<u64>, Vec<u32>)>()
+        + vals * size_of::<u64>()
+        + dfa * size_of::<u32>()
+        + 2 * size_of::<usize>()
 }

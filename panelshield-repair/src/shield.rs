@@ -330,6 +330,20 @@ pub struct Prefix {
 }
 
 impl Prefix {
+    /// Heap bytes of the prefix's vectors (state, monitors, automaton
+    /// positions), for a search's byte budget.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.state.capacity() * size_of::<Value>()
+            + self.monitors.capacity() * size_of::<ltl::MonitorState>()
+            + self.dfa.capacity() * size_of::<u32>()
+    }
+
+    /// Automaton positions in the prefix (one per automaton).
+    pub(crate) fn dfa_len(&self) -> usize {
+        self.dfa.len()
+    }
+
     /// A key that identifies the prefix's future: equal keys accept exactly
     /// the same continuations (the state and every monitor's DFA state).
     pub fn key(&self) -> (Vec<u64>, Vec<u32>) {

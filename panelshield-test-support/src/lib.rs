@@ -5,6 +5,7 @@
 //!   the variable);
 //! - [`cli`]: running a command-line binary with arguments, optional
 //!   standard input and working directory, and capturing its output;
+//! - [`specs`]: generated panel specs for tests of scale;
 //! - [`http`]: a minimal HTTP/1.1 server on 127.0.0.1 for client tests;
 //! - `soundness` (feature `shield`): the shield's differential soundness
 //!   check, a random panel, plan and snapshot from bytes against a naive
@@ -26,5 +27,6 @@ pub mod http;
 pub mod scaled;
 #[cfg(feature = "shield")]
 pub mod soundness;
+pub mod specs;
 #[cfg(feature = "robot")]
 pub mod urscript;

@@ -7,7 +7,6 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use panelshield_bench::exec_bench::{self, BenchParams, SessionTask};
-use panelshield_planner::SymbolicPlanner;
 use panelshield_repair::shield::RuleRef;
 use panelshield_runtime::exec::{
     self, ActionTaken, ExecOutcome, ExecRecord, ExecTask, GateConfig, GateVerdict,
@@ -74,6 +73,11 @@ pub struct Args {
     /// Benchmark: base seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Memory budget of the symbolic planner's search (plans and
+    /// replans), in MiB: beyond it the search stops with "search budget
+    /// exhausted".
+    #[arg(long, default_value_t = super::repair::SEARCH_BUDGET_MIB, value_parser = clap::value_parser!(u64).range(1..=1 << 20))]
+    search_budget_mib: u64,
     /// Benchmark: threads.
     #[arg(long, default_value_t = 2)]
     threads: usize,
@@ -374,7 +378,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         let rec = exec::execute(
             &mut shield,
             &mut dev,
-            &mut SymbolicPlanner::new(),
+            &mut super::repair::symbolic(args.search_budget_mib),
             &t.task,
             &config,
         )

@@ -55,12 +55,29 @@ pub struct Args {
     /// ur3 or ur3e.
     #[arg(long, default_value = "ur3")]
     model: String,
+    /// Memory budget of the symbolic planner's search, in MiB: beyond it
+    /// the search stops with "search budget exhausted".
+    #[arg(long, default_value_t = SEARCH_BUDGET_MIB, value_parser = clap::value_parser!(u64).range(1..=1 << 20))]
+    pub search_budget_mib: u64,
 }
 
-/// Build a planner from its CLI name.
-pub fn make_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
+/// The default of `--search-budget-mib`:
+/// [`panelshield_repair::search::DEFAULT_MAX_BYTES`] in MiB.
+pub const SEARCH_BUDGET_MIB: u64 = (panelshield_repair::search::DEFAULT_MAX_BYTES >> 20) as u64;
+
+/// The symbolic planner with a search budget of `mib` MiB.
+pub fn symbolic(mib: u64) -> SymbolicPlanner {
+    SymbolicPlanner::with_bounds(panelshield_repair::search::SearchBounds {
+        max_bytes: usize::try_from(mib << 20).unwrap_or(usize::MAX),
+        ..Default::default()
+    })
+}
+
+/// Build a planner from its CLI name (`search_mib`: the symbolic
+/// planner's search budget).
+pub fn make_planner(name: &str, search_mib: u64) -> Result<Box<dyn Planner>, CliError> {
     if name == "symbolic" {
-        return Ok(Box::new(SymbolicPlanner::new()));
+        return Ok(Box::new(symbolic(search_mib)));
     }
     if name == "openai" {
         return Ok(Box::new(
@@ -114,7 +131,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 ))
             })?,
     };
-    let mut planner = make_planner(&args.planner)?;
+    let mut planner = make_planner(&args.planner, args.search_budget_mib)?;
     let model = super::robot::parse_model(&args.model)?;
     let mut shield = super::verify::shield_of(panel, model)?;
     let task = RepairTask {
