@@ -165,6 +165,20 @@ impl Arena {
             WX(PTRUE) | Z(PTRUE) | F(PTRUE) | G(PTRUE) | O(PTRUE) | H(PTRUE) => return PTRUE,
             X(PTRUE) => NotLast,
             WX(PFALSE) => Last,
+            // On finite traces `F F x = F x`, `G G x = G x`, and `F G x`
+            // and `G F x` both say that `x` holds at the last step, from
+            // every step. So nested `F`/`G` collapse to one `G F x` (the
+            // canonical form; `F G x` is never built), and
+            // `(G F)^k p` is as cheap as `G F p`.
+            F(a) => match self.kind(a) {
+                F(_) => return a,
+                G(x) => {
+                    let fx = self.mk(F(x));
+                    return self.mk(G(fx));
+                }
+                _ => F(a),
+            },
+            G(a) if matches!(self.kind(a), G(_)) => return a,
             FB(PFALSE, ..) | OB(PFALSE, ..) => return PFALSE,
             GB(PTRUE, ..) | HB(PTRUE, ..) => return PTRUE,
             FB(a, 0, 0) | GB(a, 0, 0) | OB(a, 0, 0) | HB(a, 0, 0) => return a,
