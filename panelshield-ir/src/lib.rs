@@ -119,6 +119,6 @@ pub use prop::{
 pub use run::Run;
 pub use spec::{
     Draft, GoalError, Panel, PropCompileError, ReservedSection, RuleSpec, SectionError, Task,
-    compile_prop,
+    TaskMatch, compile_prop,
 };
 pub use state::{Ambiguity, AmbiguityReason, Observation, ObservedValue, Snapshot, Value};

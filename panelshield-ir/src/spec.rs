@@ -133,18 +133,78 @@ impl Panel {
             .map_err(|(span, message)| PropCompileError::Resolve { span, message })
     }
 
-    /// The task template an instruction names: the first task one of whose
-    /// phrases the instruction contains, or that contains the whole
-    /// instruction, case-insensitively (a trailing full stop ignored).
+    /// The task template an instruction names, if exactly one does: the
+    /// tasks whose phrases cover the instruction ([`Panel::match_task`]);
+    /// `None` when none does, when a task covers only part of the
+    /// instruction, or when tasks of different goals fit.
     pub fn task_for(&self, instruction: &str) -> Option<&Task> {
-        let q = instruction.to_lowercase();
-        let q = q.trim().trim_end_matches('.');
-        self.tasks.iter().find(|t| {
-            t.phrases.iter().any(|p| {
-                let p = p.to_lowercase();
-                q.contains(&p) || (!q.is_empty() && p.contains(q))
-            })
-        })
+        match self.match_task(instruction) {
+            TaskMatch::Task(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Match an instruction against the task templates, word by word
+    /// (case-insensitively; words are runs of letters and digits). A task
+    /// *covers* the instruction when its phrases, found as whole-word runs
+    /// in it, leave none of its words uncovered but filler (`please`, `the`,
+    /// `a`, `an`, `now`, `and`, `then`, `kindly`), or when the whole
+    /// instruction is a run of one of its phrases. A task whose phrase is
+    /// found but leaves other words is a partial match: its goal would
+    /// ignore what the rest of the instruction asks ("stop the motor *and
+    /// power the drive off*"), so it is never taken.
+    pub fn match_task(&self, instruction: &str) -> TaskMatch<'_> {
+        let ws = words(instruction);
+        if ws.is_empty() {
+            return TaskMatch::None;
+        }
+        let mut covering: Vec<&Task> = Vec::new();
+        let mut partial: Option<(&Task, Vec<&str>)> = None;
+        for t in &self.tasks {
+            let mut covered = vec![false; ws.len()];
+            let mut inside = false;
+            for p in &t.phrases {
+                let pw = words(p);
+                if pw.is_empty() {
+                    continue;
+                }
+                if find_runs(&pw, &ws).next().is_some() {
+                    inside = true;
+                }
+                for at in find_runs(&ws, &pw) {
+                    covered[at..at + pw.len()]
+                        .iter_mut()
+                        .for_each(|c| *c = true);
+                }
+            }
+            if !inside && !covered.contains(&true) {
+                continue;
+            }
+            let rest: Vec<&str> = ws
+                .iter()
+                .zip(&covered)
+                .filter(|&(w, &c)| !c && !FILLER.contains(&w.as_str()))
+                .map(|(w, _)| w.as_str())
+                .collect();
+            if inside || rest.is_empty() {
+                if !covering.iter().any(|c| c.goal_text == t.goal_text) {
+                    covering.push(t);
+                }
+            } else if partial.is_none() {
+                partial = Some((t, rest));
+            }
+        }
+        match covering.len() {
+            1 => TaskMatch::Task(covering[0]),
+            0 => match partial {
+                Some((task, rest)) => TaskMatch::Partial {
+                    task,
+                    rest: rest.join(" "),
+                },
+                None => TaskMatch::None,
+            },
+            _ => TaskMatch::Ambiguous(covering),
+        }
     }
 
     /// The goal of an instruction, as text and compiled: `goal` when given
@@ -164,13 +224,28 @@ impl Panel {
                     error,
                 });
         }
-        self.task_for(instruction)
-            .map(|t| (t.goal_text.clone(), t.goal.clone()))
-            .ok_or_else(|| GoalError::NoTask {
+        match self.match_task(instruction) {
+            TaskMatch::Task(t) => Ok((t.goal_text.clone(), t.goal.clone())),
+            TaskMatch::Partial { task, rest } => Err(GoalError::PartialTask {
+                panel: self.name().to_string(),
+                instruction: instruction.to_string(),
+                task: task.id.clone(),
+                rest,
+            }),
+            TaskMatch::Ambiguous(ts) => Err(GoalError::AmbiguousTask {
+                panel: self.name().to_string(),
+                instruction: instruction.to_string(),
+                tasks: ts
+                    .iter()
+                    .map(|t| format!("{} ({})", t.id, t.goal_text))
+                    .collect(),
+            }),
+            _ => Err(GoalError::NoTask {
                 panel: self.name().to_string(),
                 instruction: instruction.to_string(),
                 tasks: self.tasks.iter().map(|t| t.id.clone()).collect(),
-            })
+            }),
+        }
     }
 
     /// The snapshot commands start from when none is chosen: the one the
@@ -309,6 +384,43 @@ impl<'p> ReservedSection<'p> {
     }
 }
 
+/// How an instruction matches the task templates ([`Panel::match_task`]).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum TaskMatch<'p> {
+    /// One task covers the instruction (or several with the same goal).
+    Task(&'p Task),
+    /// A task's phrase is in the instruction, but other words are not
+    /// covered by it: the task's goal would not be the instruction's.
+    Partial {
+        /// The first such task.
+        task: &'p Task,
+        /// The words its phrases leave (filler left out).
+        rest: String,
+    },
+    /// Tasks with different goals cover the instruction.
+    Ambiguous(Vec<&'p Task>),
+    /// No task's phrase is in the instruction.
+    None,
+}
+
+/// Words a task match leaves uncovered without changing what is asked.
+const FILLER: [&str; 8] = ["please", "the", "a", "an", "now", "and", "then", "kindly"];
+
+/// The lowercase words of `s`: maximal runs of letters and digits.
+fn words(s: &str) -> Vec<String> {
+    s.split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect()
+}
+
+/// The start of every run of `needle` in `hay`, word for word.
+fn find_runs<'a>(hay: &'a [String], needle: &'a [String]) -> impl Iterator<Item = usize> + 'a {
+    (0..=hay.len().saturating_sub(needle.len()))
+        .filter(move |&i| needle.len() <= hay.len() && hay[i..i + needle.len()] == *needle)
+}
+
 /// Why [`Panel::goal_for`] found no goal.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -320,6 +432,36 @@ pub enum GoalError {
         text: String,
         /// Why it does not compile.
         error: PropCompileError,
+    },
+    /// No goal was given and a task template's phrase is in the
+    /// instruction, but the instruction asks for more than the phrase
+    /// says: the task's goal would leave that out, so it is not taken.
+    #[error(
+        "task `{task}` of panel `{}` names part of \"{}\" but not \"{}\"; its goal would leave that out, so no goal is taken from it; give the goal explicitly",
+        escape(panel),
+        escape(instruction),
+        escape(rest)
+    )]
+    PartialTask {
+        /// The panel.
+        panel: String,
+        /// The instruction.
+        instruction: String,
+        /// The task whose phrase is in the instruction.
+        task: String,
+        /// The words its phrases leave.
+        rest: String,
+    },
+    /// No goal was given and task templates with different goals all fit
+    /// the instruction.
+    #[error("tasks of panel `{}` with different goals all fit \"{}\": {}; give the goal explicitly", escape(panel), escape(instruction), tasks.join("; "))]
+    AmbiguousTask {
+        /// The panel.
+        panel: String,
+        /// The instruction.
+        instruction: String,
+        /// The tasks, each with its goal.
+        tasks: Vec<String>,
     },
     /// No goal was given and no task template matches the instruction.
     #[error("no task template of panel `{}` matches \"{}\"; give the goal explicitly (known tasks: {})", escape(panel), escape(instruction), tasks.join(", "))]
