@@ -404,6 +404,31 @@ pub enum TaskMatch<'p> {
     None,
 }
 
+impl Task {
+    /// The phrases of this task found in `instruction`, word for word as
+    /// [`Panel::match_task`] finds them, in the order they appear (a
+    /// phrase the whole instruction lies inside is the instruction's
+    /// words).
+    pub fn phrases_in(&self, instruction: &str) -> Vec<String> {
+        let ws = words(instruction);
+        let mut found: Vec<(usize, String)> = Vec::new();
+        for p in &self.phrases {
+            let pw = words(p);
+            if pw.is_empty() || ws.is_empty() {
+                continue;
+            }
+            if let Some(at) = find_runs(&ws, &pw).next() {
+                found.push((at, pw.join(" ")));
+            } else if find_runs(&pw, &ws).next().is_some() {
+                found.push((0, ws.join(" ")));
+            }
+        }
+        found.sort();
+        found.dedup_by(|a, b| a.1 == b.1);
+        found.into_iter().map(|(_, p)| p).collect()
+    }
+}
+
 /// Words a task match leaves uncovered without changing what is asked.
 const FILLER: [&str; 8] = ["please", "the", "a", "an", "now", "and", "then", "kindly"];
 

@@ -43,6 +43,7 @@
 #![deny(missing_docs)]
 
 pub mod evidence;
+pub mod ground;
 #[cfg(feature = "openai")]
 pub mod openai;
 pub mod prompt;

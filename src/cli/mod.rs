@@ -45,6 +45,7 @@ pub mod bench;
 pub mod demo;
 pub mod exec;
 pub mod fsm;
+pub mod ground;
 pub mod lint;
 pub mod ltl;
 pub mod repair;
@@ -476,6 +477,8 @@ pub enum Command {
     Run(run::Args),
     /// Verify a plan: LTL rules and safety automaton; Ω for the earliest violation.
     Verify(verify::Args),
+    /// Ground an instruction into a validated goal of the panel, or abstain.
+    Ground(ground::Args),
     /// Plan, verify and repair until safe or out of budget.
     Repair(repair::Args),
     /// Execute on a device twin under the runtime gate (or open-loop); the
@@ -521,6 +524,7 @@ pub fn main() -> ExitCode {
         Command::Spec(a) => cli.format.text().and_then(|f| spec::run(a, f)),
         Command::Run(a) => cli.format.text().and_then(|f| run::run(a, f)),
         Command::Verify(a) => cli.format.text().and_then(|f| verify::run(a, f)),
+        Command::Ground(a) => cli.format.text().and_then(|f| ground::run(a, f)),
         Command::Repair(a) => cli.format.text().and_then(|f| repair::run(a, f)),
         Command::Exec(a) => cli.format.text().and_then(|f| exec::run(a, f)),
     };

@@ -1,0 +1,184 @@
+//! `ground`: an instruction to a validated goal (exit 0) or an abstention
+//! that says why (exit 1, `goal: null`); bad input exits 2. The JSON
+//! always has `goal`, `source`, `candidates` and `reason`.
+
+use std::process::Output;
+
+use panelshield_test_support::cli::{self, Stdin};
+
+fn panelshield(args: &[&str]) -> Output {
+    cli::run(env!("CARGO_BIN_EXE_panelshield"), None, args, Stdin::Closed)
+}
+
+fn json(args: &[&str]) -> (Option<i32>, serde_json::Value) {
+    let mut all = vec!["--format", "json", "ground"];
+    all.extend_from_slice(args);
+    let o = panelshield(&all);
+    let v = serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("{all:?}: {e}: {}", String::from_utf8_lossy(&o.stdout)));
+    (o.status.code(), v)
+}
+
+#[test]
+fn a_covered_instruction_grounds_to_its_templates_goal() {
+    let (code, v) = json(&[
+        "--panel",
+        "vfd",
+        "--instruction",
+        "Please turn on main power.",
+    ]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["goal"], "main_power & ready");
+    assert_eq!(v["source"], "template");
+    assert_eq!(v["task"], "power_on");
+    assert_eq!(v["words"], serde_json::json!(["turn on main power"]));
+    assert_eq!(v["plan_steps"], 2);
+    assert_eq!(v["candidates"], serde_json::json!([]));
+    assert!(v["reason"].is_null());
+    // Whole words: `depressurize` is not `pressurize`.
+    let (code, v) = json(&[
+        "--panel",
+        "hcu",
+        "--instruction",
+        "Depressurize the station and stop the pump.",
+    ]);
+    assert_eq!(
+        (code, v["task"].as_str()),
+        (Some(0), Some("depressurize_and_stop")),
+        "{v}"
+    );
+}
+
+#[test]
+fn an_instruction_that_asks_more_than_a_template_abstains() {
+    let (code, v) = json(&[
+        "--panel",
+        "vfd",
+        "--state",
+        "ready_local",
+        "--instruction",
+        "Stop the motor and power the drive off.",
+    ]);
+    assert_eq!(code, Some(1), "{v}");
+    assert!(v["goal"].is_null() && v["source"].is_null(), "{v}");
+    assert!(
+        v["reason"].as_str().unwrap().contains("power drive off"),
+        "{v}"
+    );
+    assert_eq!(v["candidates"][0]["task"], "stop_drive");
+    assert_eq!(
+        v["candidates"][0]["goal"],
+        "drive_state == READY & at_standstill"
+    );
+    for words in ["Replace the cooling fan.", "Set the speed to 95 Hz."] {
+        let (code, v) = json(&["--panel", "vfd", "--instruction", words]);
+        assert_eq!(code, Some(1), "{words}: {v}");
+        assert!(v["goal"].is_null(), "{v}");
+    }
+    let o = panelshield(&[
+        "ground",
+        "--panel",
+        "vfd",
+        "--instruction",
+        "Replace the cooling fan.",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("ABSTAINED: no task template"), "{out}");
+}
+
+#[test]
+fn a_template_goal_the_snapshot_cannot_reach_abstains() {
+    // A lamp without power: no action gives it power, so no plan lights it.
+    let spec = std::env::temp_dir().join(format!("panelshield-ground-{}.toml", std::process::id()));
+    std::fs::write(&spec, LAMP).unwrap();
+    let spec = spec.display().to_string();
+    let (code, v) = json(&["--panel", &spec, "--instruction", "light the lamp"]);
+    assert_eq!(code, Some(1), "{v}");
+    assert!(v["goal"].is_null(), "{v}");
+    let reason = v["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("not reachable from the snapshot"),
+        "{reason}"
+    );
+    assert_eq!(v["candidates"][0]["goal"], "lit");
+}
+
+#[test]
+fn bad_input_exits_2() {
+    for args in [
+        vec!["ground", "--panel", "toaster", "--instruction", "x"],
+        vec![
+            "ground",
+            "--panel",
+            "vfd",
+            "--state",
+            "nowhere",
+            "--instruction",
+            "x",
+        ],
+        vec!["ground", "--panel", "vfd"],
+        vec![
+            "ground",
+            "--panel",
+            "vfd",
+            "--instruction",
+            "x",
+            "--search-budget-mib",
+            "0",
+        ],
+    ] {
+        let o = panelshield(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+    }
+}
+
+const LAMP: &str = r#"[panel]
+name = "lamp"
+title = "A lamp"
+confidence_threshold = 0.9
+default_snapshot = "dark"
+
+[[clause]]
+id = "L-1"
+document = "lamp manual"
+section = "1"
+text = "The lamp lights only with power."
+
+[[variable]]
+name = "power"
+type = "bool"
+role = "permissive"
+
+[[variable]]
+name = "lit"
+type = "bool"
+role = "lamp"
+
+[[control]]
+id = "on_button"
+kind = "button"
+
+[[action]]
+primitive = "control_trigger"
+control = "on_button"
+arg = "press"
+cases = [ { when = "power", set = { lit = true } }, { set = {} } ]
+
+[[action]]
+primitive = "wait"
+set = {}
+
+[[rule]]
+id = "R-1"
+formula = "G(lit -> power)"
+clauses = ["L-1"]
+explain = "the lamp is lit only with power"
+
+[[task]]
+id = "light"
+phrases = ["light the lamp"]
+goal = "lit"
+
+[snapshot.dark]
+bits = { power = false, lit = false }
+"#;
