@@ -90,7 +90,7 @@ fn an_instruction_that_asks_more_than_a_template_abstains() {
 fn a_template_goal_the_snapshot_cannot_reach_abstains() {
     // A lamp without power: no action gives it power, so no plan lights it.
     let spec = std::env::temp_dir().join(format!("panelshield-ground-{}.toml", std::process::id()));
-    std::fs::write(&spec, LAMP).unwrap();
+    std::fs::write(&spec, panelshield_test_support::specs::lamp(false, "")).unwrap();
     let spec = spec.display().to_string();
     let (code, v) = json(&["--panel", &spec, "--instruction", "light the lamp"]);
     assert_eq!(code, Some(1), "{v}");
@@ -131,54 +131,3 @@ fn bad_input_exits_2() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
-
-const LAMP: &str = r#"[panel]
-name = "lamp"
-title = "A lamp"
-confidence_threshold = 0.9
-default_snapshot = "dark"
-
-[[clause]]
-id = "L-1"
-document = "lamp manual"
-section = "1"
-text = "The lamp lights only with power."
-
-[[variable]]
-name = "power"
-type = "bool"
-role = "permissive"
-
-[[variable]]
-name = "lit"
-type = "bool"
-role = "lamp"
-
-[[control]]
-id = "on_button"
-kind = "button"
-
-[[action]]
-primitive = "control_trigger"
-control = "on_button"
-arg = "press"
-cases = [ { when = "power", set = { lit = true } }, { set = {} } ]
-
-[[action]]
-primitive = "wait"
-set = {}
-
-[[rule]]
-id = "R-1"
-formula = "G(lit -> power)"
-clauses = ["L-1"]
-explain = "the lamp is lit only with power"
-
-[[task]]
-id = "light"
-phrases = ["light the lamp"]
-goal = "lit"
-
-[snapshot.dark]
-bits = { power = false, lit = false }
-"#;

@@ -60,60 +60,9 @@ fn bad_input(o: &Output, needles: &[&str]) -> String {
 const SAFE: &str =
     r#"{"steps": [{"primitive": "selector", "control": "direction_selector", "position": "OFF"}]}"#;
 
-/// A small panel without `[fsm]`; `extra` is appended.
+/// A small panel without `[fsm]`, powered; `extra` is appended.
 fn lamp(extra: &str) -> String {
-    format!(
-        r#"[panel]
-name = "lamp"
-title = "A lamp"
-confidence_threshold = 0.9
-default_snapshot = "on"
-
-[[clause]]
-id = "L-1"
-document = "lamp manual"
-section = "1"
-text = "Switch the lamp on only when power is present."
-
-[[variable]]
-name = "power"
-type = "bool"
-role = "permissive"
-
-[[variable]]
-name = "lit"
-type = "bool"
-role = "lamp"
-
-[[control]]
-id = "on_button"
-kind = "button"
-
-[[action]]
-primitive = "control_trigger"
-control = "on_button"
-arg = "press"
-cases = [ {{ when = "power", set = {{ lit = true }} }}, {{ set = {{}} }} ]
-
-[[action]]
-primitive = "wait"
-set = {{}}
-
-[[rule]]
-id = "R-1"
-formula = "G(lit -> power)"
-clauses = ["L-1"]
-explain = "the lamp is lit only with power"
-
-[[task]]
-id = "light"
-phrases = ["light the lamp"]
-goal = "lit"
-
-[snapshot.on]
-bits = {{ power = true, lit = false }}
-{extra}"#
-    )
+    panelshield_test_support::specs::lamp(true, extra)
 }
 
 const PRESS: &str =

@@ -28,3 +28,63 @@ pub fn buttons(n: usize) -> String {
     );
     s
 }
+
+/// A small panel without `[fsm]`: a lamp `lit` that the button
+/// `on_button` lights only when `power` holds (no action gives power), a
+/// rule `G(lit -> power)`, a task `light` ("light the lamp", goal `lit`),
+/// and one snapshot `on` (the default) with `power` as given; `extra` is
+/// appended.
+pub fn lamp(power: bool, extra: &str) -> String {
+    format!(
+        r#"[panel]
+name = "lamp"
+title = "A lamp"
+confidence_threshold = 0.9
+default_snapshot = "on"
+
+[[clause]]
+id = "L-1"
+document = "lamp manual"
+section = "1"
+text = "Switch the lamp on only when power is present."
+
+[[variable]]
+name = "power"
+type = "bool"
+role = "permissive"
+
+[[variable]]
+name = "lit"
+type = "bool"
+role = "lamp"
+
+[[control]]
+id = "on_button"
+kind = "button"
+
+[[action]]
+primitive = "control_trigger"
+control = "on_button"
+arg = "press"
+cases = [ {{ when = "power", set = {{ lit = true }} }}, {{ set = {{}} }} ]
+
+[[action]]
+primitive = "wait"
+set = {{}}
+
+[[rule]]
+id = "R-1"
+formula = "G(lit -> power)"
+clauses = ["L-1"]
+explain = "the lamp is lit only with power"
+
+[[task]]
+id = "light"
+phrases = ["light the lamp"]
+goal = "lit"
+
+[snapshot.on]
+bits = {{ power = {power}, lit = false }}
+{extra}"#
+    )
+}
