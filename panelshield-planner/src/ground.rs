@@ -77,6 +77,26 @@ pub enum Grounding {
     },
 }
 
+impl Grounding {
+    /// The result as one JSON object, the same for the CLI and the Python
+    /// package: `goal` (a string, or null when it abstains), `source`
+    /// (`template`, or null), `task`, `words`, `plan_steps`, `candidates`
+    /// (each `{goal, source, task, rejected}`) and `reason` (null with a
+    /// goal).
+    pub fn document(&self) -> serde_json::Value {
+        match self {
+            Grounding::Goal(x) => serde_json::json!({
+                "goal": x.goal, "source": x.source, "task": x.task, "words": x.words,
+                "plan_steps": x.plan_steps, "candidates": [], "reason": null,
+            }),
+            Grounding::Abstain { reason, candidates } => serde_json::json!({
+                "goal": null, "source": null, "task": null, "words": [],
+                "plan_steps": null, "candidates": candidates, "reason": reason,
+            }),
+        }
+    }
+}
+
 /// Ground `instruction` on `shield`'s panel from the abstract state `s0`;
 /// the reachability check searches within `bounds`.
 pub fn ground(

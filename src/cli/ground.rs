@@ -49,18 +49,14 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         Grounding::Abstain { .. } => Status::Findings,
     };
     match format {
-        Format::Json => print_json(&match &g {
-            Grounding::Goal(x) => json!({
-                "goal": x.goal, "source": x.source, "task": x.task, "words": x.words,
-                "plan_steps": x.plan_steps, "candidates": [], "reason": null,
-                "state": state, "state_note": state.note,
-            }),
-            Grounding::Abstain { reason, candidates } => json!({
-                "goal": null, "source": null, "task": null, "words": [],
-                "plan_steps": null, "candidates": candidates, "reason": reason,
-                "state": state, "state_note": state.note,
-            }),
-        }),
+        Format::Json => {
+            let mut doc = g.document();
+            if let Some(o) = doc.as_object_mut() {
+                o.insert("state".into(), json!(state));
+                o.insert("state_note".into(), json!(state.note));
+            }
+            print_json(&doc)
+        }
         Format::Human => {
             let mut o = String::new();
             let _ = writeln!(o, "instruction: {}", escape(&args.instruction));

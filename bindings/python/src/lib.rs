@@ -88,6 +88,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<py_repair::Outcome>()?;
     m.add_class::<py_repair::PlanRequest>()?;
     m.add_function(wrap_pyfunction!(py_repair::repair, m)?)?;
+    m.add_function(wrap_pyfunction!(py_repair::ground, m)?)?;
     m.add_class::<py_ltl::LtlResult>()?;
     m.add_class::<py_ltl::Monitor>()?;
     m.add_function(wrap_pyfunction!(py_ltl::check, m)?)?;

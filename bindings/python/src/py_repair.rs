@@ -412,3 +412,20 @@ pub fn repair(
     let json = core::to_value(&out);
     Ok(Outcome { out, json })
 }
+
+/// Ground an operator's instruction into a validated goal of the panel,
+/// or abstain: a dict with `goal` (None when it abstains), `source`,
+/// `task`, `words`, `plan_steps`, `candidates` and `reason`.
+#[pyfunction]
+#[pyo3(signature = (panel, instruction, *, snapshot))]
+pub fn ground<'py>(
+    py: Python<'py>,
+    panel: &Bound<'py, Panel>,
+    instruction: &str,
+    snapshot: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let p = &panel.get().inner;
+    let (_, snap) = snapshot_arg(p, snapshot)?;
+    let doc = core::ground(p, &snap, instruction).py(py)?;
+    to_py(py, &doc)
+}

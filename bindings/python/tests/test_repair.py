@@ -262,3 +262,26 @@ def test_coasting_power_off_is_rejected_and_repaired(vfd, shield):
     off = steps.index(COASTING[1])
     assert any(s["primitive"] == "wait" for s in steps[:check]) and check < off
     assert ps.Shield(vfd).verify(out.plan, "running_fwd").safe
+
+
+def test_ground_gives_a_template_goal_or_abstains(vfd):
+    g = ps.ground(vfd, "Please turn on main power.", snapshot="cold_start")
+    assert g["goal"] == "main_power & ready" and g["source"] == "template"
+    assert g["task"] == "power_on" and g["plan_steps"] == 2 and g["reason"] is None
+    a = ps.ground(vfd, "Stop the motor and power the drive off.", snapshot="ready_local")
+    assert a["goal"] is None and a["source"] is None
+    assert "power drive off" in a["reason"]
+    assert a["candidates"][0]["task"] == "stop_drive"
+    assert ps.ground(vfd, "Replace the cooling fan.", snapshot="cold_start")["goal"] is None
+    with pytest.raises(ps.SnapshotError):
+        ps.ground(vfd, "turn on main power", snapshot="nowhere")
+
+
+def test_ground_agrees_with_the_cli(vfd, cli):
+    for words in ("turn on main power", "Stop the drive and hand control to REMOTE."):
+        code, want, err = run_cli(cli, "ground", "--panel", "vfd", "--state",
+                                  "ready_local", "--instruction", words)
+        assert code in (0, 1), err
+        for k in ("state", "state_note"):
+            want.pop(k, None)
+        assert ps.ground(vfd, words, snapshot="ready_local") == want

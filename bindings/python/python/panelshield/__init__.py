@@ -33,6 +33,7 @@ from ._native import (
     TraceError,
     Violation,
     __version__,
+    ground,
     repair,
 )
 from . import ltl, robot
@@ -56,6 +57,7 @@ __all__ = [
     "TraceError",
     "Violation",
     "__version__",
+    "ground",
     "ltl",
     "repair",
     "robot",

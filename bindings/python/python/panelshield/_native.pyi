@@ -199,6 +199,14 @@ class Outcome:
     def to_dict(self) -> Dict[str, Any]: ...
     def to_json(self, indent: Optional[int] = None) -> str: ...
 
+def ground(panel: Panel, instruction: str, *, snapshot: SnapshotLike) -> Dict[str, Any]:
+    """Ground an instruction into a validated goal of the panel, or abstain.
+
+    Returns ``{"goal", "source", "task", "words", "plan_steps",
+    "candidates", "reason"}``; ``goal`` is None when it abstains.
+    """
+    ...
+
 def repair(
     panel: Panel,
     *,
