@@ -131,3 +131,28 @@ fn bad_input_exits_2() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
+
+/// `repair` and `exec` say where their goal came from before planning.
+#[test]
+fn repair_and_exec_name_the_goals_source() {
+    for cmd in ["repair", "exec"] {
+        let o = panelshield(&[
+            cmd,
+            "--panel",
+            "vfd",
+            "--instruction",
+            "Turn on main power.",
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains("goal: main_power & ready — source: task template `power_on` (from \"turn on main power\")"),
+            "{cmd}: {out}"
+        );
+        let o = panelshield(&[cmd, "--panel", "vfd", "--goal", "main_power"]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains("goal: main_power — source: --goal"),
+            "{cmd}: {out}"
+        );
+    }
+}

@@ -46,7 +46,7 @@ pub fn run(_args: &Args, format: Format) -> Result<Status, CliError> {
                 "The initial plan (as an LLM that skipped clause VFD-M-4.2 writes it) is verified first.\n"
             );
             let state = super::StateChoice::named(case_study::SNAPSHOT.into());
-            out!("{}", super::repair::render(&out, &state));
+            out!("{}", super::repair::render(&out, &state, None));
         }
     }
     Ok(if out.is_safe() {

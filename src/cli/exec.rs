@@ -171,8 +171,14 @@ fn given_plan_human(
     }
 }
 
-fn human(out: &mut String, rec: &ExecRecord, actual: &[truth::ActualViolation], truth_goal: bool) {
-    let _ = writeln!(out, "goal: {}", rec.goal);
+fn human(
+    out: &mut String,
+    rec: &ExecRecord,
+    actual: &[truth::ActualViolation],
+    truth_goal: bool,
+    goal_source: &str,
+) {
+    let _ = writeln!(out, "goal: {} — source: {goal_source}", rec.goal);
     for d in &rec.decisions {
         let what = match &d.action {
             ActionTaken::Actuate { step } => format!("actuate {step}"),
@@ -467,7 +473,18 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 if tasks.len() > 1 {
                     let _ = writeln!(out, "\n== {name}");
                 }
-                human(&mut out, rec, actual, *g);
+                let source = match &rec.task.goal {
+                    Some(_) => "--goal".to_string(),
+                    None => match shield.panel().task_for(&rec.task.instruction) {
+                        Some(t) => format!(
+                            "task template `{}` (from \"{}\")",
+                            t.id,
+                            t.phrases_in(&rec.task.instruction).join("\", \"")
+                        ),
+                        None => "task template".to_string(),
+                    },
+                };
+                human(&mut out, rec, actual, *g, &source);
             }
             if results.len() < tasks.len() {
                 let _ = writeln!(

@@ -116,20 +116,29 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     // The goal: explicit, or from the panel's task templates. Without one
     // the loop cannot tell when the task is done (an empty plan would be
     // "safe"), so it is required whatever the planner.
-    let goal = match &args.goal {
+    let (goal, source) = match &args.goal {
         Some(g) => {
             panel
                 .parse_prop(g)
                 .map_err(|e| CliError::new(format!("--goal: {e}")))?;
-            g.clone()
+            (g.clone(), "--goal".to_string())
         }
-        None => panel.goal_for(&instruction, None)
-            .map(|(g, _)| g)
-            .map_err(|e| {
+        None => {
+            let (g, _) = panel.goal_for(&instruction, None).map_err(|e| {
                 CliError::new(format!(
                     "--instruction: {e}; pass --goal PROP (without a goal the loop cannot tell when the task is done)"
                 ))
-            })?,
+            })?;
+            let source = match panel.task_for(&instruction) {
+                Some(t) => format!(
+                    "task template `{}` (from \"{}\")",
+                    t.id,
+                    t.phrases_in(&instruction).join("\", \"")
+                ),
+                None => "task template".to_string(),
+            };
+            (g, source)
+        }
     };
     let mut planner = make_planner(&args.planner, args.search_budget_mib)?;
     let model = super::robot::parse_model(&args.model)?;
@@ -149,7 +158,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         .map_err(|e| CliError::new(e.to_string()))?;
     match format {
         Format::Json => print_json(&serde_json::to_value(&out).unwrap_or_default()),
-        Format::Human => out!("{}", render(&out, &state_name)),
+        Format::Human => out!("{}", render(&out, &state_name, Some(&source))),
     }
     Ok(if out.is_safe() {
         Status::Ok
@@ -158,8 +167,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     })
 }
 
-/// Each iteration's plan, Ω and edit, then the verdict.
-pub fn render(out: &Outcome, state: &super::StateChoice) -> String {
+/// Each iteration's plan, Ω and edit, then the verdict; `goal_source`
+/// says where the goal came from (`--goal`, a task template).
+pub fn render(out: &Outcome, state: &super::StateChoice, goal_source: Option<&str>) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -170,7 +180,10 @@ pub fn render(out: &Outcome, state: &super::StateChoice) -> String {
         let _ = writeln!(s, "instruction: \"{}\"", escape(&out.task.instruction));
     }
     if let Some(g) = &out.task.goal {
-        let _ = writeln!(s, "goal: {}", escape(g));
+        let _ = match goal_source {
+            Some(from) => writeln!(s, "goal: {} — source: {from}", escape(g)),
+            None => writeln!(s, "goal: {}", escape(g)),
+        };
     }
     let ev: Vec<&str> = out.evidence.iter().map(|e| e.id.as_str()).collect();
     let _ = writeln!(
