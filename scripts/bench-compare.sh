@@ -35,6 +35,8 @@ if [ ! -d "$tree" ]; then
     git -C "$root" worktree add --detach "$tree" "$old_sha" >/dev/null
 fi
 new_target=${CARGO_TARGET_DIR:-$root/target}
+# Baselines named for this run, so the table holds only what it measured.
+run_id=$(date +%Y%m%d%H%M%S)
 
 run() { # DIR TARGET_DIR BENCH REGEX BASELINE
     (cd "$1" && CARGO_TARGET_DIR="$2" cargo bench --quiet --bench "$3" -- "$4" \
@@ -45,14 +47,14 @@ for spec in "$@"; do
     bench=${spec%%=*}
     regex=${spec#*=}
     echo "== $bench: $regex (old $old_rev)" >&2
-    run "$tree" "$dir/target" "$bench" "$regex" compare-old
+    run "$tree" "$dir/target" "$bench" "$regex" "old-$run_id"
     echo "== $bench: $regex (new $new_desc)" >&2
-    run "$root" "$new_target" "$bench" "$regex" compare-new
+    run "$root" "$new_target" "$bench" "$regex" "new-$run_id"
 done
 
-python3 - "$dir/target/criterion" "$new_target/criterion" "$old_rev" "$new_desc" "$dir/compare.md" <<'PY'
+python3 - "$dir/target/criterion" "$new_target/criterion" "$old_rev" "$new_desc" "$dir/compare.md" "$run_id" <<'PY'
 import json, pathlib, platform, subprocess, sys
-old_dir, new_dir, old_rev, new_desc, out = sys.argv[1:]
+old_dir, new_dir, old_rev, new_desc, out, run_id = sys.argv[1:]
 
 def medians(d, baseline):
     found = {}
@@ -68,7 +70,7 @@ def fmt(ns):
             return f"{ns / scale:.3g} {unit}"
     return f"{ns:.3g} ns"
 
-old, new = medians(old_dir, "compare-old"), medians(new_dir, "compare-new")
+old, new = medians(old_dir, f"old-{run_id}"), medians(new_dir, f"new-{run_id}")
 cpu = "unknown CPU"
 try:
     for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():

@@ -263,6 +263,22 @@ impl Automaton {
         }
     }
 
+    /// The state after `code` from `from`, and its verdict: one dispatch
+    /// on the cache's shape for both (the monitor's warm step).
+    #[inline]
+    fn step_code(&self, cache: &mut Cache, from: u32, code: Code) -> (u32, PrefixVerdict) {
+        match self.view(cache) {
+            View::One(a, c) => {
+                let next = c.next_code(a, from, code);
+                (next, c.verdict_of(a, next))
+            }
+            View::Many(mut p) => {
+                let next = p.next_code(from, code);
+                (next, p.verdict_of(next))
+            }
+        }
+    }
+
     #[inline]
     fn next_code(&self, cache: &mut Cache, from: u32, code: Code) -> u32 {
         match self.view(cache) {
@@ -527,10 +543,9 @@ impl<'a> Monitor<'a> {
 
     #[inline]
     fn advance(&mut self, code: Code) -> PrefixVerdict {
-        let next = self.aut.next_code(self.cache, self.st.state.0, code);
+        let (next, v) = self.aut.step_code(self.cache, self.st.state.0, code);
         self.st.state = StateId(next);
         self.st.steps += 1;
-        let v = self.aut.verdict_of(self.cache, next);
         if v == PrefixVerdict::ViolatedForGood && self.st.first_dead.is_none() {
             self.st.first_dead = Some(self.st.steps - 1);
         }
