@@ -332,6 +332,7 @@ pub fn py_err(py: Python<'_>, e: Error) -> PyErr {
         Error::Robot(m) => RobotError::new_err(m),
         Error::Planner(m) => PlannerError::new_err(m),
         Error::Usage(m) => PanelShieldError::new_err(m),
+        Error::Goal(m) => crate::GoalError::new_err(m),
     }
 }
 

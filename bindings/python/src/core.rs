@@ -48,6 +48,9 @@ pub enum Error {
     Robot(String),
     /// A planner that cannot be built (`PlannerError`).
     Planner(String),
+    /// No goal: the instruction matches no task template, only part of
+    /// one, or several with different goals (`GoalError`).
+    Goal(String),
     /// Any other bad argument (`PanelShieldError`).
     Usage(String),
 }
@@ -400,8 +403,6 @@ pub struct RepairArgs {
     pub repair: String,
     /// The arm of the reach stage (when the panel has a `[layout]`).
     pub reach: Option<robot::ArmModel>,
-    /// Whether the planner is the symbolic one (which needs a goal).
-    pub symbolic: bool,
 }
 
 /// Check the arguments of `repair` before any planner runs: the goal
@@ -433,13 +434,20 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
                 .map_err(|e| Error::Usage(format!("goal: {e}")))?;
             Some(g.clone())
         }
-        None => panel.goal_for(&a.instruction, None).ok().map(|(g, _)| g),
+        // Without a goal the loop cannot tell when the task is done (any
+        // safe plan would pass), so an instruction no template covers is
+        // an error whatever the planner, as on the command line.
+        None => Some(
+            panel
+                .goal_for(&a.instruction, None)
+                .map(|(g, _)| g)
+                .map_err(|e| {
+                    Error::Goal(format!(
+                        "instruction: {e}; pass goal=... (without a goal the loop cannot tell when the task is done)"
+                    ))
+                })?,
+        ),
     };
-    if goal.is_none() && a.symbolic {
-        panel
-            .goal_for(&a.instruction, None)
-            .map_err(|e| Error::Usage(e.to_string()))?;
-    }
     Ok((
         goal,
         LoopConfig {

@@ -62,6 +62,12 @@ pyo3::create_exception!(
 );
 pyo3::create_exception!(
     panelshield,
+    GoalError,
+    PanelShieldError,
+    "No goal for the instruction: it matches no task template, only part of one, or several with different goals."
+);
+pyo3::create_exception!(
+    panelshield,
     PlannerError,
     PanelShieldError,
     "A planner that cannot be used (unknown name, missing configuration)."
@@ -78,6 +84,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TraceError", py.get_type::<TraceError>())?;
     m.add("RobotError", py.get_type::<RobotError>())?;
     m.add("PlannerError", py.get_type::<PlannerError>())?;
+    m.add("GoalError", py.get_type::<GoalError>())?;
     m.add_class::<py_panel::Panel>()?;
     m.add_class::<py_panel::Plan>()?;
     m.add_class::<py_panel::Snapshot>()?;

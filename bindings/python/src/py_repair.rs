@@ -348,17 +348,11 @@ pub fn repair(
         Builtin(Box<dyn Planner + Send>),
         Python(PyPlanner),
     }
-    let (which, symbolic) = match planner {
-        None => (
-            Which::Builtin(core::builtin_planner("symbolic").py(py)?),
-            true,
-        ),
+    let which = match planner {
+        None => Which::Builtin(core::builtin_planner("symbolic").py(py)?),
         Some(obj) if obj.cast::<PyString>().is_ok() => {
             let name: String = obj.extract()?;
-            (
-                Which::Builtin(core::builtin_planner(&name).py(py)?),
-                name == "symbolic",
-            )
+            Which::Builtin(core::builtin_planner(&name).py(py)?)
         }
         Some(obj) if obj.is_callable() => {
             let name = obj
@@ -366,15 +360,12 @@ pub fn repair(
                 .or_else(|_| obj.getattr("__name__"))
                 .and_then(|n| n.extract::<String>())
                 .unwrap_or_else(|_| crate::convert::type_name(obj));
-            (
-                Which::Python(PyPlanner {
-                    f: obj.clone().unbind(),
-                    name: format!("python:{name}"),
-                    panel: panel.clone().unbind(),
-                    fatal: None,
-                }),
-                false,
-            )
+            Which::Python(PyPlanner {
+                f: obj.clone().unbind(),
+                name: format!("python:{name}"),
+                panel: panel.clone().unbind(),
+                fatal: None,
+            })
         }
         Some(obj) => {
             return Err(crate::PlannerError::new_err(format!(
@@ -392,7 +383,6 @@ pub fn repair(
         feedback: feedback.to_string(),
         repair: repair.to_string(),
         reach,
-        symbolic,
     };
     let (goal, config) = core::repair_config(&p, &args).py(py)?;
     let (out, fatal) = match which {

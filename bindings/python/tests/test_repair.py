@@ -179,9 +179,21 @@ def test_bad_repair_arguments_raise(vfd):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner=3)
     with pytest.raises(ps.SnapshotError):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="nowhere")
-    with pytest.raises(ps.PanelShieldError):
-        # the symbolic planner needs a goal, and this instruction matches no task
+    with pytest.raises(ps.GoalError, match="no task template"):
+        # every planner needs a goal, and this instruction matches no task
         ps.repair(vfd, instruction="make coffee", snapshot="cold_start")
+
+
+def test_every_planner_needs_a_goal(vfd):
+    """Without a goal any safe plan would pass: an instruction no template
+    covers is a GoalError for a Python planner too, as on the command line,
+    and so is one a template covers only in part."""
+    wait = lambda req: [{"primitive": "wait", "seconds": 1}]  # noqa: E731
+    for words, match in (("Replace the cooling fan.", "no task template"),
+                         ("Stop the motor and power the drive off.", "power drive off")):
+        with pytest.raises(ps.GoalError, match=match):
+            ps.repair(vfd, instruction=words, snapshot="ready_local", planner=wait)
+    assert issubclass(ps.GoalError, ps.PanelShieldError)
 
 
 def test_openai_planner_without_configuration_is_a_planner_error(vfd, monkeypatch):

@@ -16,6 +16,7 @@ results, not exceptions.
 
 from ._native import (
     Diagnostic,
+    GoalError,
     LtlError,
     Outcome,
     Panel,
@@ -40,6 +41,7 @@ from . import ltl, robot
 
 __all__ = [
     "Diagnostic",
+    "GoalError",
     "LtlError",
     "Outcome",
     "Panel",
