@@ -651,29 +651,22 @@ fn hazard_search(args: &Args, format: Format) -> Result<Status, CliError> {
     if let Some(m) = &args.machine {
         command += &format!(" --machine {m:?}");
     }
-    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let prov = Provenance {
         command,
         revision: rev,
-        machine: match &args.machine {
-            Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
-            None => format!("{cpus} logical CPUs reported"),
-        },
+        machine: super::machine_label(args.machine.as_deref()),
         threads,
         wall_s: secs,
     };
     let md = hs::markdown(&res, &prov);
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
-        let write = |name: &str, text: String| {
-            std::fs::write(dir.join(name), text)
-                .map_err(|e| CliError::new(format!("--out {}: {e}", dir.join(name).display())))
-        };
-        write("hazard-search.md", md.clone())?;
-        write(
-            "hazard-search.json",
-            serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?,
+        let json = serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?;
+        super::write_report_files(
+            dir,
+            &[
+                ("hazard-search.md", md.clone()),
+                ("hazard-search.json", json),
+            ],
         )?;
     }
     match format {

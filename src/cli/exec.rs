@@ -473,17 +473,11 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 if tasks.len() > 1 {
                     let _ = writeln!(out, "\n== {name}");
                 }
-                let source = match &rec.task.goal {
-                    Some(_) => "--goal".to_string(),
-                    None => match shield.panel().task_for(&rec.task.instruction) {
-                        Some(t) => format!(
-                            "task template `{}` (from \"{}\")",
-                            t.id,
-                            t.phrases_in(&rec.task.instruction).join("\", \"")
-                        ),
-                        None => "task template".to_string(),
-                    },
-                };
+                let source = super::goal_source(
+                    shield.panel(),
+                    &rec.task.instruction,
+                    rec.task.goal.is_some(),
+                );
                 human(&mut out, rec, actual, *g, &source);
             }
             if results.len() < tasks.len() {
@@ -581,31 +575,24 @@ fn run_bench(args: &Args, format: Format) -> Result<Status, CliError> {
         .machine
         .as_ref()
         .map_or(String::new(), |m| format!(" --machine {m:?}"));
-    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let prov = exec_bench::Provenance {
         command,
         revision: rev,
-        machine: match &args.machine {
-            Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
-            None => format!("{cpus} logical CPUs reported"),
-        },
+        machine: super::machine_label(args.machine.as_deref()),
         threads: args.threads,
         wall_s: secs,
     };
     let md = exec_bench::markdown(&res, &prov);
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
-        let write = |name: &str, text: String| {
-            std::fs::write(dir.join(name), text)
-                .map_err(|e| CliError::new(format!("--out {}: {e}", dir.join(name).display())))
-        };
-        write("exec.md", md.clone())?;
-        write(
-            "exec.json",
-            serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?,
+        let json = serde_json::to_string_pretty(&res).map_err(|e| CliError::new(e.to_string()))?;
+        super::write_report_files(
+            dir,
+            &[
+                ("exec.md", md.clone()),
+                ("exec.json", json),
+                ("exec.svg", exec_bench::chart(&res).render()),
+            ],
         )?;
-        write("exec.svg", exec_bench::chart(&res).render())?;
     }
     match format {
         Format::Json => print_json(

@@ -104,7 +104,7 @@ fn check(a: &CheckArgs, format: Format) -> Result<Status, CliError> {
     } else {
         ExtraNames::Reject
     };
-    let (trace, warnings) = parse_trace(&f, &text, extra).map_err(|e| e.in_input(&a.trace))?;
+    let (trace, warnings) = parse_trace(&f, &text, &a.trace, extra)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
@@ -282,7 +282,8 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
 }
 
 /// Parse the JSON trace into one valuation per step, and the warnings:
-/// formula atoms that no step mentions.
+/// formula atoms that no step mentions. `file` is the trace's path (`-`
+/// for standard input), for the location of a JSON error.
 ///
 /// Names map to atoms by [`TraceColumns`]: a name the formula does not use
 /// is an error unless `extra` ignores it; within a step every atom is given
@@ -291,6 +292,7 @@ impl<'de> serde::de::Visitor<'de> for StepSeed {
 fn parse_trace(
     f: &Formula,
     text: &str,
+    file: &str,
     extra: ExtraNames,
 ) -> Result<(Vec<Vec<Tri>>, Vec<String>), CliError> {
     use serde::de::DeserializeSeed;
@@ -307,7 +309,7 @@ fn parse_trace(
             } else {
                 format!("trace: {msg}")
             };
-            CliError::in_file(msg, "", e.line(), e.column())
+            CliError::in_file(msg, file, e.line(), e.column())
         })?;
     let mut columns = TraceColumns::new(f, extra);
     let mut out = Vec::with_capacity(steps.len());

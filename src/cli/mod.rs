@@ -156,17 +156,6 @@ impl CliError {
             },
         )
     }
-
-    /// The same error with its location's file set to `input` (a path, or
-    /// `-` for standard input), when it has a location without one.
-    pub fn in_input(mut self, input: &str) -> CliError {
-        if let Some(l) = self.location.as_mut()
-            && l.file.as_deref().is_none_or(str::is_empty)
-        {
-            l.file = Some(input.to_string());
-        }
-        self
-    }
 }
 
 impl fmt::Display for CliError {
@@ -411,6 +400,45 @@ pub fn abstract_state(
         .model
         .abstract_snapshot(snap)
         .map_err(|e| CliError::new(format!("malformed snapshot:\n{e}")))
+}
+
+/// Where a command's goal came from, as printed before planning: `--goal`
+/// when one was given, else the task template the instruction names and
+/// the phrases of it found there.
+pub fn goal_source(panel: &panelshield_ir::Panel, instruction: &str, given: bool) -> String {
+    if given {
+        return "--goal".to_string();
+    }
+    match panel.task_for(instruction) {
+        Some(t) => format!(
+            "task template `{}` (from \"{}\")",
+            t.id,
+            t.phrases_in(instruction).join("\", \"")
+        ),
+        None => "task template".to_string(),
+    }
+}
+
+/// The machine a report was produced on: `--machine`'s description, if
+/// given, and the number of logical CPUs the OS reports.
+pub fn machine_label(machine: Option<&str>) -> String {
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    match machine {
+        Some(m) => format!("{m} ({cpus} logical CPUs reported)"),
+        None => format!("{cpus} logical CPUs reported"),
+    }
+}
+
+/// Write a report's files into the `--out` directory `dir` (created if
+/// missing); an error names the file.
+pub fn write_report_files(dir: &std::path::Path, files: &[(&str, String)]) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::new(format!("--out {}: {e}", dir.display())))?;
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text)
+            .map_err(|e| CliError::new(format!("--out {}: {e}", dir.join(name).display())))?;
+    }
+    Ok(())
 }
 
 /// Print a JSON value on stdout.

@@ -67,10 +67,15 @@ pub const SEARCH_BUDGET_MIB: u64 = (panelshield_repair::search::DEFAULT_MAX_BYTE
 
 /// The symbolic planner with a search budget of `mib` MiB.
 pub fn symbolic(mib: u64) -> SymbolicPlanner {
-    SymbolicPlanner::with_bounds(panelshield_repair::search::SearchBounds {
+    SymbolicPlanner::with_bounds(search_bounds(mib))
+}
+
+/// The default search bounds with a byte budget of `mib` MiB.
+pub fn search_bounds(mib: u64) -> panelshield_repair::search::SearchBounds {
+    panelshield_repair::search::SearchBounds {
         max_bytes: usize::try_from(mib << 20).unwrap_or(usize::MAX),
         ..Default::default()
-    })
+    }
 }
 
 /// Build a planner from its CLI name (`search_mib`: the symbolic
@@ -121,7 +126,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             panel
                 .parse_prop(g)
                 .map_err(|e| CliError::new(format!("--goal: {e}")))?;
-            (g.clone(), "--goal".to_string())
+            (g.clone(), super::goal_source(&panel, &instruction, true))
         }
         None => {
             let (g, _) = panel.goal_for(&instruction, None).map_err(|e| {
@@ -129,15 +134,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                     "--instruction: {e}; pass --goal PROP (without a goal the loop cannot tell when the task is done)"
                 ))
             })?;
-            let source = match panel.task_for(&instruction) {
-                Some(t) => format!(
-                    "task template `{}` (from \"{}\")",
-                    t.id,
-                    t.phrases_in(&instruction).join("\", \"")
-                ),
-                None => "task template".to_string(),
-            };
-            (g, source)
+            (g, super::goal_source(&panel, &instruction, false))
         }
     };
     let mut planner = make_planner(&args.planner, args.search_budget_mib)?;
