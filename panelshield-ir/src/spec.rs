@@ -163,16 +163,10 @@ impl Panel {
         for t in &self.tasks {
             let mut covered = vec![false; ws.len()];
             let mut inside = false;
-            for p in &t.phrases {
-                let pw = words(p);
-                if pw.is_empty() {
-                    continue;
-                }
-                if find_runs(&pw, &ws).next().is_some() {
-                    inside = true;
-                }
-                for at in find_runs(&ws, &pw) {
-                    covered[at..at + pw.len()]
+            for hit in t.phrase_hits(&ws) {
+                inside |= hit.inside;
+                for &at in &hit.at {
+                    covered[at..at + hit.words.len()]
                         .iter_mut()
                         .for_each(|c| *c = true);
                 }
@@ -412,14 +406,10 @@ impl Task {
     pub fn phrases_in(&self, instruction: &str) -> Vec<String> {
         let ws = words(instruction);
         let mut found: Vec<(usize, String)> = Vec::new();
-        for p in &self.phrases {
-            let pw = words(p);
-            if pw.is_empty() || ws.is_empty() {
-                continue;
-            }
-            if let Some(at) = find_runs(&ws, &pw).next() {
-                found.push((at, pw.join(" ")));
-            } else if find_runs(&pw, &ws).next().is_some() {
+        for hit in self.phrase_hits(&ws) {
+            if let Some(&at) = hit.at.first() {
+                found.push((at, hit.words.join(" ")));
+            } else if hit.inside {
                 found.push((0, ws.join(" ")));
             }
         }
@@ -427,6 +417,35 @@ impl Task {
         found.dedup_by(|a, b| a.1 == b.1);
         found.into_iter().map(|(_, p)| p).collect()
     }
+
+    /// Where each of this task's phrases occurs in the instruction's words
+    /// `ws` (phrases and instructions without words left out): the one
+    /// lookup [`Panel::match_task`] and [`Task::phrases_in`] share.
+    fn phrase_hits<'a>(&'a self, ws: &'a [String]) -> impl Iterator<Item = PhraseHit> + 'a {
+        self.phrases
+            .iter()
+            .map(|p| words(p))
+            .filter(move |pw| !pw.is_empty() && !ws.is_empty())
+            .map(move |pw| {
+                let at = find_runs(ws, &pw).collect();
+                let inside = find_runs(&pw, ws).next().is_some();
+                PhraseHit {
+                    words: pw,
+                    at,
+                    inside,
+                }
+            })
+    }
+}
+
+/// One phrase of a task against an instruction ([`Task::phrase_hits`]).
+struct PhraseHit {
+    /// The phrase's words.
+    words: Vec<String>,
+    /// Where the phrase starts in the instruction, every occurrence.
+    at: Vec<usize>,
+    /// Whether the whole instruction lies inside the phrase.
+    inside: bool,
 }
 
 /// Words a task match leaves uncovered without changing what is asked.

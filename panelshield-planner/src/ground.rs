@@ -16,7 +16,7 @@
 //! returned; the stage abstains with the reason and the goal as a
 //! rejected candidate.
 
-use panelshield_ir::{Panel, Prop, TaskMatch, Value};
+use panelshield_ir::{Prop, Snapshot, SnapshotErrors, TaskMatch, Value};
 use panelshield_repair::Shield;
 use panelshield_repair::search::{SearchBounds, search};
 use serde::Serialize;
@@ -97,6 +97,37 @@ impl Grounding {
     }
 }
 
+/// Why grounding cannot start from a snapshot.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SnapshotRefused {
+    /// The snapshot does not abstract against the panel.
+    #[error("malformed snapshot:\n{0}")]
+    Malformed(SnapshotErrors),
+    /// Observations are ambiguous: no goal is grounded on a guess.
+    #[error("the snapshot is ambiguous ({0} observation(s)); grounding needs a confirmed state")]
+    Ambiguous(usize),
+}
+
+/// [`ground`] from a concrete snapshot, which must abstract without
+/// ambiguity (the CLI's `ground` and the Python package's `ground`).
+pub fn ground_snapshot(
+    shield: &mut Shield,
+    snapshot: &Snapshot,
+    instruction: &str,
+    bounds: SearchBounds,
+) -> Result<Grounding, SnapshotRefused> {
+    let (s0, ambiguous) = shield
+        .panel()
+        .model
+        .abstract_snapshot(snapshot)
+        .map_err(SnapshotRefused::Malformed)?;
+    if !ambiguous.is_empty() {
+        return Err(SnapshotRefused::Ambiguous(ambiguous.len()));
+    }
+    Ok(ground(shield, &s0, instruction, bounds))
+}
+
 /// Ground `instruction` on `shield`'s panel from the abstract state `s0`;
 /// the reachability check searches within `bounds`.
 pub fn ground(
@@ -105,7 +136,6 @@ pub fn ground(
     instruction: &str,
     bounds: SearchBounds,
 ) -> Grounding {
-    let panel: Panel = shield.panel().clone();
     let abstain =
         |reason: String, candidates: Vec<Candidate>| Grounding::Abstain { reason, candidates };
     let candidate = |t: &panelshield_ir::Task, why: String| Candidate {
@@ -114,49 +144,54 @@ pub fn ground(
         task: Some(t.id.clone()),
         rejected: why,
     };
-    match panel.match_task(instruction) {
-        TaskMatch::Task(t) => {
-            let words = t.phrases_in(instruction);
-            match search(shield, s0, &t.goal, bounds) {
-                Ok(plan) => Grounding::Goal(Grounded {
-                    goal: t.goal_text.clone(),
-                    prop: t.goal.clone(),
-                    source: Source::Template,
-                    task: Some(t.id.clone()),
-                    words,
-                    plan_steps: plan.steps.len(),
-                }),
-                Err(e) => {
-                    let why = format!("not reachable from the snapshot: {e}");
-                    abstain(
-                        format!("the goal of task `{}` is {why}", t.id),
-                        vec![candidate(t, why)],
-                    )
-                }
-            }
-        }
+    let panel = shield.panel();
+    // Only a matched task is searched for (which needs the shield
+    // mutably): take that one task out of the panel's borrow.
+    let t = match panel.match_task(instruction) {
+        TaskMatch::Task(t) => t.clone(),
         TaskMatch::Partial { task, rest } => {
             let why = format!("its phrases do not cover \"{rest}\"");
-            abstain(
+            return abstain(
                 format!(
                     "task `{}` names part of the instruction, but {why}: its goal would leave that out",
                     task.id
                 ),
                 vec![candidate(task, why)],
+            );
+        }
+        TaskMatch::Ambiguous(ts) => {
+            return abstain(
+                "task templates with different goals all fit the instruction".to_string(),
+                ts.iter()
+                    .map(|t| candidate(t, "another template with another goal fits too".into()))
+                    .collect(),
+            );
+        }
+        _ => {
+            return abstain(
+                format!(
+                    "no task template of panel `{}` matches the instruction, and no other grounder is built yet; give the goal explicitly",
+                    panel.name()
+                ),
+                Vec::new(),
+            );
+        }
+    };
+    match search(shield, s0, &t.goal, bounds) {
+        Ok(plan) => Grounding::Goal(Grounded {
+            words: t.phrases_in(instruction),
+            goal: t.goal_text,
+            prop: t.goal,
+            source: Source::Template,
+            task: Some(t.id),
+            plan_steps: plan.steps.len(),
+        }),
+        Err(e) => {
+            let why = format!("not reachable from the snapshot: {e}");
+            abstain(
+                format!("the goal of task `{}` is {why}", t.id),
+                vec![candidate(&t, why)],
             )
         }
-        TaskMatch::Ambiguous(ts) => abstain(
-            "task templates with different goals all fit the instruction".to_string(),
-            ts.iter()
-                .map(|t| candidate(t, "another template with another goal fits too".into()))
-                .collect(),
-        ),
-        _ => abstain(
-            format!(
-                "no task template of panel `{}` matches the instruction, and no other grounder is built yet; give the goal explicitly",
-                panel.name()
-            ),
-            Vec::new(),
-        ),
     }
 }

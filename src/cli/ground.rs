@@ -32,18 +32,17 @@ pub struct Args {
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let panel = load_panel(&args.panel)?;
     let (state, snap) = load_snapshot(&panel, args.state.as_deref())?;
-    let (s0, ambiguous) = super::abstract_state(&panel, &snap)?;
-    if !ambiguous.is_empty() {
-        return Err(CliError::new(format!(
-            "--state `{}`: the snapshot is ambiguous ({} observation(s)); grounding needs a confirmed state",
-            state.name,
-            ambiguous.len()
-        )));
-    }
     let mut shield =
         panelshield_repair::Shield::new(panel).map_err(|e| CliError::new(e.to_string()))?;
-    let bounds = super::repair::symbolic(args.search_budget_mib).bounds();
-    let g = ground::ground(&mut shield, &s0, &args.instruction, bounds);
+    let bounds = super::repair::search_bounds(args.search_budget_mib);
+    let g = ground::ground_snapshot(&mut shield, &snap, &args.instruction, bounds).map_err(
+        |e| match e {
+            ground::SnapshotRefused::Ambiguous(_) => {
+                CliError::new(format!("--state `{}`: {e}", state.name))
+            }
+            e => CliError::new(e.to_string()),
+        },
+    )?;
     let status = match g {
         Grounding::Goal(_) => Status::Ok,
         Grounding::Abstain { .. } => Status::Findings,

@@ -764,22 +764,12 @@ pub fn ik(model: &str, pose: [f64; 6], seed: [f64; 6], tcp: Option<[f64; 6]>) ->
 /// [`panelshield_planner::ground::Grounding::document`], the same as
 /// `panelshield ground --format json` (without its `state` fields).
 pub fn ground(panel: &Panel, snapshot: &Snapshot, instruction: &str) -> Result<serde_json::Value> {
-    let (s0, ambiguous) = panel
-        .model
-        .abstract_snapshot(snapshot)
-        .map_err(|e| Error::Snapshot(e.0))?;
-    if !ambiguous.is_empty() {
-        return Err(Error::Snapshot(vec![format!(
-            "the snapshot is ambiguous ({} observation(s)); grounding needs a confirmed state",
-            ambiguous.len()
-        )]));
-    }
+    use panelshield_planner::ground::{self, SnapshotRefused};
     let mut shield = Shield::new(panel.clone()).map_err(Error::Spec)?;
-    let g = panelshield_planner::ground::ground(
-        &mut shield,
-        &s0,
-        instruction,
-        panelshield_repair::search::SearchBounds::default(),
-    );
-    Ok(g.document())
+    let bounds = panelshield_repair::search::SearchBounds::default();
+    match ground::ground_snapshot(&mut shield, snapshot, instruction, bounds) {
+        Ok(g) => Ok(g.document()),
+        Err(SnapshotRefused::Malformed(e)) => Err(Error::Snapshot(e.0)),
+        Err(e) => Err(Error::Snapshot(vec![e.to_string()])),
+    }
 }
