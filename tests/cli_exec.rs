@@ -175,7 +175,7 @@ fn bad_input_exits_2_with_a_located_message() {
     let o = panelshield(&["exec", "--panel", "vfd", "--instruction", "make coffee"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("no task template"),
+        text(&o.stderr).contains("no goal grounded"),
         "{}",
         text(&o.stderr)
     );

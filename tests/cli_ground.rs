@@ -50,30 +50,73 @@ fn a_covered_instruction_grounds_to_its_templates_goal() {
 }
 
 #[test]
-fn an_instruction_that_asks_more_than_a_template_abstains() {
+fn words_no_template_covers_ground_from_the_panels_phrases() {
+    // The `stop_drive` template names only the first half; the panel's
+    // words read both, and the stage says which words gave each conjunct.
     let (code, v) = json(&[
+        "--panel",
+        "vfd",
+        "--state",
+        "running_fwd",
+        "--instruction",
+        "Stop the motor and power the drive off.",
+    ]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["source"], "spec");
+    assert_eq!(v["goal"], "!moving & at_standstill & !main_power");
+    assert_eq!(v["conjuncts"][2]["words"], "power off");
+    assert!(v["task"].is_null() && v["reason"].is_null(), "{v}");
+    assert!(v["plan_steps"].as_u64().unwrap() >= 3, "{v}");
+    // Number words, units, and the human output.
+    let o = panelshield(&[
+        "ground",
         "--panel",
         "vfd",
         "--state",
         "ready_local",
         "--instruction",
-        "Stop the motor and power the drive off.",
+        "Start the drive in reverse at twenty-two hertz.",
     ]);
-    assert_eq!(code, Some(1), "{v}");
-    assert!(v["goal"].is_null() && v["source"].is_null(), "{v}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
     assert!(
-        v["reason"].as_str().unwrap().contains("power drive off"),
-        "{v}"
+        out.contains(
+            "goal: drive_state == RUN & motor == TURNING & direction == REV & speed_ref == 22 Hz"
+        ),
+        "{out}"
     );
-    assert_eq!(v["candidates"][0]["task"], "stop_drive");
-    assert_eq!(
-        v["candidates"][0]["goal"],
-        "drive_state == READY & at_standstill"
+    assert!(out.contains("source: the panel's words"), "{out}");
+    assert!(
+        out.contains("speed_ref == 22 Hz  ← twenty-two hertz"),
+        "{out}"
     );
-    for words in ["Replace the cooling fan.", "Set the speed to 95 Hz."] {
-        let (code, v) = json(&["--panel", "vfd", "--instruction", words]);
+}
+
+#[test]
+fn out_of_scope_out_of_range_and_contradictory_words_abstain() {
+    for (words, why) in [
+        ("Replace the cooling fan.", "no words of the instruction"),
+        (
+            "Set the speed to 95 Hz.",
+            "outside the range of `speed_ref`",
+        ),
+        ("Set the speed to 20 Hz and to 30 Hz.", "different values"),
+        (
+            "Start the drive forward, then set it at minus five hertz.",
+            "",
+        ),
+    ] {
+        let (code, v) = json(&[
+            "--panel",
+            "vfd",
+            "--state",
+            "ready_local",
+            "--instruction",
+            words,
+        ]);
         assert_eq!(code, Some(1), "{words}: {v}");
-        assert!(v["goal"].is_null(), "{v}");
+        assert!(v["goal"].is_null() && v["source"].is_null(), "{v}");
+        assert!(v["reason"].as_str().unwrap().contains(why), "{words}: {v}");
     }
     let o = panelshield(&[
         "ground",
@@ -83,7 +126,10 @@ fn an_instruction_that_asks_more_than_a_template_abstains() {
         "Replace the cooling fan.",
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("ABSTAINED: no task template"), "{out}");
+    assert!(
+        out.contains("ABSTAINED: no words of the instruction"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -129,6 +175,40 @@ fn bad_input_exits_2() {
     ] {
         let o = panelshield(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
+    }
+}
+
+/// `repair` and `exec` work from words alone: the grounding stage gives
+/// the goal, and an instruction it cannot ground is refused (exit 2) with
+/// the reason.
+#[test]
+fn repair_and_exec_ground_words_alone() {
+    for cmd in ["repair", "exec"] {
+        let o = panelshield(&[
+            cmd,
+            "--panel",
+            "vfd",
+            "--state",
+            "ready_local",
+            "--instruction",
+            "Run the motor backwards at 18 Hz.",
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{cmd}: {out}");
+        assert!(
+            out.contains("— source: the panel's words (from \"Run\", \"backwards\", \"18 Hz\")"),
+            "{cmd}: {out}"
+        );
+        let o = panelshield(&[
+            cmd,
+            "--panel",
+            "vfd",
+            "--instruction",
+            "Replace the cooling fan.",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("no goal grounded"), "{cmd}: {err}");
     }
 }
 

@@ -236,7 +236,7 @@ fn repair_without_a_goal_is_refused_for_every_planner() {
         ],
         None,
     );
-    bad_input(&o, &["--instruction", "no task template", "pass --goal"]);
+    bad_input(&o, &["--instruction", "no goal grounded", "pass --goal"]);
     // The empty plan is safe when the given goal already holds…
     let o = panelshield(
         &[

@@ -191,7 +191,7 @@ fn repair_from_a_goal_and_from_an_instruction() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("no task template"),
+        text(&o.stderr).contains("no goal grounded"),
         "{}",
         text(&o.stderr)
     );

@@ -269,12 +269,14 @@ fn random_plans_map_as_recorded() {
     );
     check_digest("random plans", h.digest(), 0x67f0_76ef_d211_8607);
     // The shield's checks depend on the rule base as well as the robot
-    // stage: recorded anew when the VFD's power-off rule was strengthened
-    // to need standstill and the PMS gained R-AUT-DELOADED (the mapping
-    // digests above did not change).
+    // stage, and on the spec's text through the verified plan's spec hash:
+    // recorded anew when the VFD's power-off rule was strengthened to need
+    // standstill and the PMS gained R-AUT-DELOADED, and when the specs
+    // gained their `[[phrase]]` words and `[grounding]` (no rule, action or
+    // layout changed; the mapping digests above did not change).
     check_digest(
         "random plans, shield checks",
         checks.digest(),
-        0x89e0_d369_a0a7_d0c0,
+        0x1dd6_109f_e3cd_4cc3,
     );
 }

@@ -38,6 +38,7 @@
 pub mod case_study;
 pub mod dataset;
 pub mod exec_bench;
+pub mod grounding;
 pub mod harness;
 pub mod hazard_search;
 pub mod mutation;

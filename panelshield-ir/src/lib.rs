@@ -86,6 +86,7 @@ pub mod builtin;
 pub mod diag;
 pub mod ids;
 pub mod json;
+pub mod lexicon;
 pub mod model;
 pub mod plan;
 pub mod prop;

@@ -12,6 +12,8 @@
 //! | `[[action]]` | Trans: `primitive`, `control`, optional `arg`, and either `set` (unconditional) or `cases = [{ when, set }, …, { set }]` |
 //! | `[[rule]]` | LTL rules: `id`, `formula`, `clauses`, `explain` |
 //! | `[[task]]` | task templates: `id`, `phrases`, `goal`, `description` |
+//! | `[grounding]` (table) | `keep`: states (propositions) the grounder keeps when they hold and the words do not change them, such as a running machine |
+//! | `[[phrase]]` | the panel's words for the grounder: `says` (phrases), `goal` (a conjunction), `number` (a numeric variable a number in the words sets); see [`crate::lexicon::Phrase`] |
 //! | `[snapshot.NAME]` | named initial snapshots (the snapshot JSON shape; names match `[A-Za-z0-9_-]+`) |
 //! | `[fsm]`, `[layout]` | reserved for the FSM and robot crates, which read them through [`Panel::reserved_section`] |
 //!
@@ -92,6 +94,12 @@ pub struct Panel {
     pub rules: Vec<RuleSpec>,
     /// Task templates.
     pub tasks: Vec<Task>,
+    /// The panel's words (`[[phrase]]`), for grounding instructions.
+    pub phrases: Vec<crate::lexicon::Phrase>,
+    /// `[grounding] keep`: states the grounder keeps when they hold in the
+    /// snapshot and the instruction's words do not change them; each as
+    /// text and compiled.
+    pub keep: Vec<(String, Prop)>,
     /// Named initial snapshots, by name.
     pub snapshots: Vec<(String, Snapshot)>,
     /// `[panel] default_snapshot`: the snapshot to start from when none is
@@ -745,6 +753,21 @@ struct RawRule {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+struct RawGrounding {
+    #[serde(default)]
+    keep: Vec<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPhrase {
+    says: Option<Spanned<Vec<Spanned<String>>>>,
+    goal: Option<Spanned<String>>,
+    number: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawTask {
     id: Spanned<String>,
     phrases: Vec<String>,
@@ -754,7 +777,18 @@ struct RawTask {
 }
 
 const SECTIONS: &[&str] = &[
-    "panel", "clause", "variable", "control", "atom", "action", "rule", "task", "snapshot", "fsm",
+    "panel",
+    "clause",
+    "variable",
+    "control",
+    "atom",
+    "action",
+    "rule",
+    "task",
+    "phrase",
+    "grounding",
+    "snapshot",
+    "fsm",
     "layout",
 ];
 
@@ -903,6 +937,8 @@ impl Loader {
         let model_ok = self.diags.is_empty();
         let rules = self.load_rules(&doc, &model);
         let tasks = self.load_tasks(&doc, &model);
+        let phrases = self.load_phrases(&doc, &model);
+        let keep = self.load_keep(&doc, &model);
         let snapshots = self.load_snapshots(&doc, &model);
         if let Some(d) = &default_snapshot
             && !snapshots.iter().any(|(n, _)| n == d.get_ref())
@@ -923,6 +959,8 @@ impl Loader {
             model,
             rules,
             tasks,
+            phrases,
+            keep,
             snapshots,
             default_snapshot: default_snapshot.map(Spanned::into_inner),
             source: self.src,
@@ -1616,6 +1654,124 @@ impl Loader {
         out
     }
 
+    fn load_keep(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<(String, Prop)> {
+        let Some(v) = doc.get("grounding") else {
+            return Vec::new();
+        };
+        let Some(g) = self.de::<RawGrounding>(v, "[grounding]") else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for k in g.keep {
+            if let Some(p) = self.prop_at(model, &k) {
+                out.push((k.into_inner(), p));
+            }
+        }
+        out
+    }
+
+    fn load_phrases(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<crate::lexicon::Phrase> {
+        use crate::lexicon::{Phrase, conjunct_texts, phrase_stems};
+        let mut out = Vec::new();
+        for e in self.entries(doc, "phrase") {
+            let Some(p) = self.de::<RawPhrase>(&e, "[[phrase]]") else {
+                continue;
+            };
+            let offset = e.span().start;
+            let mut ok = true;
+            let mut stems = Vec::new();
+            let says: Vec<Spanned<String>> =
+                p.says.clone().map(Spanned::into_inner).unwrap_or_default();
+            for s in &says {
+                let st = phrase_stems(s.get_ref());
+                if st.is_empty() {
+                    self.err(s.span(), "a phrase needs at least one word");
+                    ok = false;
+                }
+                stems.push(st);
+            }
+            let number = match &p.number {
+                None => None,
+                Some(n) => match model.var_id(n.get_ref()) {
+                    Some(v) if matches!(model.var(v).ty, VarType::Number { .. }) => Some(v),
+                    Some(_) => {
+                        self.err(
+                            n.span(),
+                            format!(
+                                "`number` names `{}`, which is not a numeric variable",
+                                escape(n.get_ref())
+                            ),
+                        );
+                        ok = false;
+                        None
+                    }
+                    None => {
+                        self.err(
+                            n.span(),
+                            format!(
+                                "`number` names `{}`, which is not a variable of this panel",
+                                escape(n.get_ref())
+                            ),
+                        );
+                        ok = false;
+                        None
+                    }
+                },
+            };
+            if says.is_empty() && number.is_none() {
+                self.err(
+                    p.says.as_ref().map_or(e.span(), |s| s.span()),
+                    "a phrase needs `says` (only an entry with `number` may match a number alone)",
+                );
+                ok = false;
+            }
+            let mut goal = Vec::new();
+            match &p.goal {
+                None if number.is_none() => {
+                    self.err(e.span(), "a phrase needs a `goal`, a `number`, or both");
+                    ok = false;
+                }
+                None => {}
+                Some(g) => {
+                    let base = self.src.string_content_start(&g.span());
+                    for c in conjunct_texts(g.get_ref()) {
+                        let at = g.get_ref().find(c.as_str()).unwrap_or(0);
+                        match parse_prop(&c) {
+                            Err(er) => {
+                                self.err(
+                                    base + at + er.span.start..base + at + er.span.end,
+                                    er.message,
+                                );
+                                ok = false;
+                            }
+                            Ok(ast) => match compile_prop(model, &ast) {
+                                Ok(prop) => goal.push((c, prop)),
+                                Err((s, m)) => {
+                                    self.err(base + at + s.start..base + at + s.end, m);
+                                    ok = false;
+                                }
+                            },
+                        }
+                    }
+                    if goal.is_empty() && ok {
+                        self.err(g.span(), "a phrase's goal needs at least one conjunct");
+                        ok = false;
+                    }
+                }
+            }
+            if ok {
+                out.push(Phrase {
+                    says: says.into_iter().map(Spanned::into_inner).collect(),
+                    stems,
+                    goal,
+                    number,
+                    offset,
+                });
+            }
+        }
+        out
+    }
+
     fn load_snapshots(&mut self, doc: &DeTable<'_>, model: &Model) -> Vec<(String, Snapshot)> {
         let mut out = Vec::new();
         let Some(v) = doc.get("snapshot") else {
@@ -1851,6 +2007,40 @@ mod tests {
         let p = panel("[[fsm]]\nx = 1\n");
         let d = p.reserved_section("fsm").unwrap_err().into_diagnostic();
         assert_eq!((d.line, d.column), (5, 1));
+    }
+
+    #[test]
+    fn phrases_and_keep_are_validated_with_locations() {
+        let vars = "[[variable]]\nname = \"on\"\ntype = \"bool\"\nrole = \"lamp\"\n\n[[variable]]\nname = \"v\"\ntype = \"number\"\nunit = \"Hz\"\nrange = [0.0, 10.0]\nrole = \"setpoint\"\n";
+        let ok = panel(&format!(
+            "{vars}[[phrase]]\nsays = [\"switch on\", \"light\"]\ngoal = \"on & v >= 1 Hz\"\n\n[[phrase]]\nnumber = \"v\"\n\n[grounding]\nkeep = [\"on\"]\n"
+        ));
+        assert_eq!(ok.phrases.len(), 2);
+        assert_eq!(ok.phrases[0].stems, [vec!["switch", "on"], vec!["light"]]);
+        assert_eq!(ok.phrases[0].goal.len(), 2);
+        assert_eq!(ok.phrases[0].goal[1].0, "v >= 1 Hz");
+        assert!(ok.phrases[1].number.is_some() && ok.phrases[1].goal.is_empty());
+        assert_eq!(ok.keep.len(), 1);
+        let bad = |rest: &str| -> String {
+            let text = format!("{HEAD}{vars}{rest}");
+            Panel::from_toml("p.toml", &text).unwrap_err().to_string()
+        };
+        let e = bad("[[phrase]]\nsays = [\"x\"]\ngoal = \"on & nope\"\n");
+        assert!(e.starts_with("p.toml:18:14:") && e.contains("nope"), "{e}");
+        let e = bad("[[phrase]]\nsays = [\"x\"]\nnumber = \"on\"\n");
+        assert!(e.contains("not a numeric variable"), "{e}");
+        let e = bad("[[phrase]]\nsays = [\"x\"]\nnumber = \"w\"\n");
+        assert!(e.contains("not a variable of this panel"), "{e}");
+        let e = bad("[[phrase]]\nsays = [\"x\"]\n");
+        assert!(e.contains("needs a `goal`, a `number`, or both"), "{e}");
+        let e = bad("[[phrase]]\ngoal = \"on\"\n");
+        assert!(e.contains("a phrase needs `says`"), "{e}");
+        let e = bad("[[phrase]]\nsays = [\"the\"]\ngoal = \"on\"\n");
+        assert!(e.contains("at least one word"), "{e}");
+        let e = bad("[[phrase]]\nsays = [\"x\"]\ngoal = \"on\"\nwords = 1\n");
+        assert!(e.contains("unknown field `words`"), "{e}");
+        let e = bad("[grounding]\nkeep = [\"missing\"]\n");
+        assert!(e.contains("missing"), "{e}");
     }
 
     #[test]

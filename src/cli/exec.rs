@@ -304,6 +304,9 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         )));
     }
     let (state_name, snap) = load_snapshot(&panel, state)?;
+    // The goal grounded from the instruction, and its source, when the
+    // instruction came without --goal.
+    let mut grounded: Option<(String, String)> = None;
     let tasks: Vec<SessionTask> = match args.session.as_deref() {
         Some("paper") => exec_bench::paper_session(),
         Some(other) => {
@@ -321,6 +324,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                     "give --instruction TEXT or --goal PROP (with --plan, one of them names the goal the executor checks)",
                 ));
             }
+            // Words alone: the grounding stage gives the goal, validated
+            // from the snapshot, and the output says where it came from.
+            if let (Some(words), None) = (&args.instruction, &args.goal) {
+                let (g, source) = super::ground_goal(&panel, &snap, words, args.search_budget_mib)?;
+                grounded = Some((g, source));
+            }
             vec![SessionTask {
                 name: "task".into(),
                 task: ExecTask {
@@ -329,7 +338,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                         .clone()
                         .or_else(|| args.goal.clone())
                         .unwrap_or_default(),
-                    goal: args.goal.clone(),
+                    goal: args
+                        .goal
+                        .clone()
+                        .or_else(|| grounded.as_ref().map(|(g, _)| g.clone())),
                     plan,
                 },
             }]
@@ -473,11 +485,14 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 if tasks.len() > 1 {
                     let _ = writeln!(out, "\n== {name}");
                 }
-                let source = super::goal_source(
-                    shield.panel(),
-                    &rec.task.instruction,
-                    rec.task.goal.is_some(),
-                );
+                let source = match &grounded {
+                    Some((_, source)) => source.clone(),
+                    None => super::goal_source(
+                        shield.panel(),
+                        &rec.task.instruction,
+                        rec.task.goal.is_some(),
+                    ),
+                };
                 human(&mut out, rec, actual, *g, &source);
             }
             if results.len() < tasks.len() {

@@ -63,12 +63,10 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
             match &g {
                 Grounding::Goal(x) => {
                     let _ = writeln!(o, "goal: {}", x.goal);
-                    let _ = writeln!(
-                        o,
-                        "source: task template `{}` (from \"{}\")",
-                        x.task.as_deref().unwrap_or("?"),
-                        x.words.join("\", \"")
-                    );
+                    let _ = writeln!(o, "source: {}", super::grounded_source(x));
+                    for (goal, words) in &x.conjuncts {
+                        let _ = writeln!(o, "  {goal}  ← {}", escape(words));
+                    }
                     let _ = writeln!(
                         o,
                         "reachable: a safe plan of {} step(s) reaches it",

@@ -402,6 +402,61 @@ pub fn abstract_state(
         .map_err(|e| CliError::new(format!("malformed snapshot:\n{e}")))
 }
 
+/// How a grounded goal's source reads in the CLI's output.
+pub fn grounded_source(g: &panelshield_planner::ground::Grounded) -> String {
+    use panelshield_planner::ground::Source;
+    match g.source {
+        Source::Template => format!(
+            "task template `{}` (from \"{}\")",
+            g.task.as_deref().unwrap_or("?"),
+            g.words.join("\", \"")
+        ),
+        _ => {
+            let mut words: Vec<&str> = g.conjuncts.iter().map(|(_, w)| w.as_str()).collect();
+            words.dedup();
+            format!("the panel's words (from \"{}\")", words.join("\", \""))
+        }
+    }
+}
+
+/// The goal of `instruction` from the grounding stage (templates, then the
+/// panel's words), validated from `snapshot`, and its source as the output
+/// names it; an abstention is an error that says why (the command cannot
+/// tell when the task is done without a goal).
+pub fn ground_goal(
+    panel: &panelshield_ir::Panel,
+    snapshot: &panelshield_ir::Snapshot,
+    instruction: &str,
+    budget_mib: u64,
+) -> Result<(String, String), CliError> {
+    use panelshield_planner::ground::{self, Grounding};
+    let mut shield =
+        panelshield_repair::Shield::new(panel.clone()).map_err(|e| CliError::new(e.to_string()))?;
+    let bounds = repair::search_bounds(budget_mib);
+    match ground::ground_snapshot(&mut shield, snapshot, instruction, bounds) {
+        Ok(Grounding::Goal(g)) => Ok((g.goal.clone(), grounded_source(&g))),
+        Ok(Grounding::Abstain { reason, candidates }) => {
+            let mut m = format!("--instruction: no goal grounded: {reason}");
+            for c in candidates {
+                m.push_str(&format!("\n  candidate `{}`: {}", c.goal, c.rejected));
+            }
+            m.push_str(
+                "\npass --goal PROP (without a goal the loop cannot tell when the task is done)",
+            );
+            Err(CliError::at(
+                m,
+                Location {
+                    file: None,
+                    argument: Some("--instruction".into()),
+                    line: None,
+                    column: None,
+                },
+            ))
+        }
+        Err(e) => Err(CliError::new(format!("--instruction: {e}"))),
+    }
+}
+
 /// Where a command's goal came from, as printed before planning: `--goal`
 /// when one was given, else the task template the instruction names and
 /// the phrases of it found there.

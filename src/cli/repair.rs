@@ -118,7 +118,8 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     let (state_name, snapshot) = load_snapshot(&panel, args.state.as_deref())?;
     let initial_plan = args.plan.as_deref().map(load_plan).transpose()?;
     let instruction = args.instruction.clone().unwrap_or_default();
-    // The goal: explicit, or from the panel's task templates. Without one
+    // The goal: explicit, or grounded from the instruction (the task
+    // templates, then the panel's words; validated). Without one
     // the loop cannot tell when the task is done (an empty plan would be
     // "safe"), so it is required whatever the planner.
     let (goal, source) = match &args.goal {
@@ -128,14 +129,7 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 .map_err(|e| CliError::new(format!("--goal: {e}")))?;
             (g.clone(), super::goal_source(&panel, &instruction, true))
         }
-        None => {
-            let (g, _) = panel.goal_for(&instruction, None).map_err(|e| {
-                CliError::new(format!(
-                    "--instruction: {e}; pass --goal PROP (without a goal the loop cannot tell when the task is done)"
-                ))
-            })?;
-            (g, super::goal_source(&panel, &instruction, false))
-        }
+        None => super::ground_goal(&panel, &snapshot, &instruction, args.search_budget_mib)?,
     };
     let mut planner = make_planner(&args.planner, args.search_budget_mib)?;
     let model = super::robot::parse_model(&args.model)?;

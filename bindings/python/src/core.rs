@@ -406,7 +406,7 @@ pub struct RepairArgs {
 }
 
 /// Check the arguments of `repair` before any planner runs: the goal
-/// (explicit, or from the panel's task templates, as the CLI does), the
+/// (explicit, or grounded from the instruction, as the CLI does), the
 /// budget, the feedback mode.
 pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, LoopConfig)> {
     if a.max_iters == 0 {
@@ -435,18 +435,10 @@ pub fn repair_config(panel: &Panel, a: &RepairArgs) -> Result<(Option<String>, L
             Some(g.clone())
         }
         // Without a goal the loop cannot tell when the task is done (any
-        // safe plan would pass), so an instruction no template covers is
-        // an error whatever the planner, as on the command line.
-        None => Some(
-            panel
-                .goal_for(&a.instruction, None)
-                .map(|(g, _)| g)
-                .map_err(|e| {
-                    Error::Goal(format!(
-                        "instruction: {e}; pass goal=... (without a goal the loop cannot tell when the task is done)"
-                    ))
-                })?,
-        ),
+        // safe plan would pass), so an instruction the grounding stage
+        // cannot ground is an error whatever the planner, as on the
+        // command line.
+        None => Some(grounded_goal(panel, &a.snapshot, &a.instruction)?),
     };
     Ok((
         goal,
@@ -757,6 +749,23 @@ pub fn ik(model: &str, pose: [f64; 6], seed: [f64; 6], tcp: Option<[f64; 6]>) ->
             unreachable: Some(reason.to_string()),
         }),
         Err(e) => Err(Error::Robot(e.to_string())),
+    }
+}
+
+/// The goal the grounding stage gives `instruction` from `snapshot` (the
+/// task templates, then the panel's words; validated), or a `GoalError`
+/// with the reason it abstained.
+fn grounded_goal(panel: &Panel, snapshot: &Snapshot, instruction: &str) -> Result<String> {
+    use panelshield_planner::ground::{self, Grounding, SnapshotRefused};
+    let mut shield = Shield::new(panel.clone()).map_err(Error::Spec)?;
+    let bounds = panelshield_repair::search::SearchBounds::default();
+    match ground::ground_snapshot(&mut shield, snapshot, instruction, bounds) {
+        Ok(Grounding::Goal(g)) => Ok(g.goal),
+        Ok(Grounding::Abstain { reason, .. }) => Err(Error::Goal(format!(
+            "instruction: no goal grounded: {reason}; pass goal=... (without a goal the loop cannot tell when the task is done)"
+        ))),
+        Err(SnapshotRefused::Malformed(e)) => Err(Error::Snapshot(e.0)),
+        Err(e) => Err(Error::Snapshot(vec![e.to_string()])),
     }
 }
 

@@ -179,21 +179,23 @@ def test_bad_repair_arguments_raise(vfd):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="cold_start", planner=3)
     with pytest.raises(ps.SnapshotError):
         ps.repair(vfd, goal=CASE_STUDY_GOAL, snapshot="nowhere")
-    with pytest.raises(ps.GoalError, match="no task template"):
-        # every planner needs a goal, and this instruction matches no task
+    with pytest.raises(ps.GoalError, match="no goal grounded"):
+        # every planner needs a goal, and nothing grounds this instruction
         ps.repair(vfd, instruction="make coffee", snapshot="cold_start")
 
 
 def test_every_planner_needs_a_goal(vfd):
-    """Without a goal any safe plan would pass: an instruction no template
-    covers is a GoalError for a Python planner too, as on the command line,
-    and so is one a template covers only in part."""
+    """Without a goal any safe plan would pass: an instruction the grounding
+    stage cannot ground is a GoalError for a Python planner too, as on the
+    command line; one it grounds from the panel's words runs."""
     wait = lambda req: [{"primitive": "wait", "seconds": 1}]  # noqa: E731
-    for words, match in (("Replace the cooling fan.", "no task template"),
-                         ("Stop the motor and power the drive off.", "power drive off")):
+    for words, match in (("Replace the cooling fan.", "no goal grounded"),
+                         ("Set the speed to 95 Hz.", "outside the range")):
         with pytest.raises(ps.GoalError, match=match):
             ps.repair(vfd, instruction=words, snapshot="ready_local", planner=wait)
     assert issubclass(ps.GoalError, ps.PanelShieldError)
+    out = ps.repair(vfd, instruction="Run the motor backwards at 18 Hz.", snapshot="ready_local")
+    assert out.safe
 
 
 def test_openai_planner_without_configuration_is_a_planner_error(vfd, monkeypatch):
@@ -280,17 +282,20 @@ def test_ground_gives_a_template_goal_or_abstains(vfd):
     g = ps.ground(vfd, "Please turn on main power.", snapshot="cold_start")
     assert g["goal"] == "main_power & ready" and g["source"] == "template"
     assert g["task"] == "power_on" and g["plan_steps"] == 2 and g["reason"] is None
-    a = ps.ground(vfd, "Stop the motor and power the drive off.", snapshot="ready_local")
+    w = ps.ground(vfd, "Stop the motor and power the drive off.", snapshot="running_fwd")
+    assert w["goal"] == "!moving & at_standstill & !main_power" and w["source"] == "spec"
+    assert [c["words"] for c in w["conjuncts"]] == ["Stop", "Stop", "power off"]
+    a = ps.ground(vfd, "Set the speed to 95 Hz.", snapshot="ready_local")
     assert a["goal"] is None and a["source"] is None
-    assert "power drive off" in a["reason"]
-    assert a["candidates"][0]["task"] == "stop_drive"
+    assert "outside the range of `speed_ref`" in a["reason"]
     assert ps.ground(vfd, "Replace the cooling fan.", snapshot="cold_start")["goal"] is None
     with pytest.raises(ps.SnapshotError):
         ps.ground(vfd, "turn on main power", snapshot="nowhere")
 
 
 def test_ground_agrees_with_the_cli(vfd, cli):
-    for words in ("turn on main power", "Stop the drive and hand control to REMOTE."):
+    for words in ("turn on main power", "Stop the drive and hand control to REMOTE.",
+                  "Set the speed to 95 Hz."):
         code, want, err = run_cli(cli, "ground", "--panel", "vfd", "--state",
                                   "ready_local", "--instruction", words)
         assert code in (0, 1), err
