@@ -83,6 +83,64 @@ pub struct BenchConfig {
     /// shares of panel × level, see [`sample`]); `None` runs them all.
     #[serde(default)]
     pub sample: Option<usize>,
+    /// Where the loop's goal comes from (success is judged on the
+    /// record's goal either way). A run recorded before this setting
+    /// existed gave every method the record's goal: `bench --resume` reads
+    /// it as [`GoalSource::Oracle`].
+    pub goal_source: GoalSource,
+}
+
+/// Where a run's goal comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalSource {
+    /// The grounding stage, from the instruction's words and the snapshot
+    /// alone (`panelshield_planner::ground`): no method sees the record's
+    /// goal. A record whose instruction does not ground fails every method
+    /// without a planner call.
+    Grounded,
+    /// The record's goal, given to every method (an upper bound: a user
+    /// would not have it).
+    Oracle,
+}
+
+impl GoalSource {
+    /// The name `bench --goal-source` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalSource::Grounded => "grounded",
+            GoalSource::Oracle => "oracle",
+        }
+    }
+
+    /// Parse `grounded` / `oracle`.
+    pub fn from_name(s: &str) -> Option<GoalSource> {
+        match s {
+            "grounded" => Some(GoalSource::Grounded),
+            "oracle" => Some(GoalSource::Oracle),
+            _ => None,
+        }
+    }
+
+    /// How table titles name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            GoalSource::Grounded => "grounded goals (from the words alone)",
+            GoalSource::Oracle => "ORACLE GOAL (the record's goal given to every method)",
+        }
+    }
+
+    /// The setup line.
+    pub fn describe(self) -> &'static str {
+        match self {
+            GoalSource::Grounded => {
+                "grounded — each instruction's goal comes from the grounding stage (task templates, then the panel's words), from the words and the snapshot alone; no method sees the record's goal; success is judged on the record's goal; a record that does not ground fails every method"
+            }
+            GoalSource::Oracle => {
+                "oracle — every method is given the record's goal (an upper bound a user would not have)"
+            }
+        }
+    }
 }
 
 impl Default for BenchConfig {
@@ -95,6 +153,7 @@ impl Default for BenchConfig {
             seed: 1,
             evidence_k: 6,
             sample: None,
+            goal_source: GoalSource::Grounded,
         }
     }
 }
@@ -315,6 +374,9 @@ struct Work<'r> {
     record: &'r Record,
     snapshot: panelshield_ir::Snapshot,
     method: Method,
+    /// The loop's goal (the record's, or the grounded one), or why the
+    /// instruction did not ground.
+    goal: Result<String, String>,
 }
 
 /// Run every selected record under every configured method with `opts`
@@ -371,6 +433,8 @@ pub fn run_with(
     let mut hashes: Vec<(String, String)> = Vec::new();
     let mut counts: BTreeMap<String, [usize; 3]> = BTreeMap::new();
     let mut work: Vec<Work<'_>> = Vec::new();
+    // One shield per panel for grounding the instructions.
+    let mut grounders: Vec<(String, panelshield_repair::Shield)> = Vec::new();
     for r in &chosen {
         let p = panels.iter().find(|p| p.name() == r.panel).ok_or_else(|| {
             HarnessError::Config(format!(
@@ -393,11 +457,43 @@ pub fn run_with(
         })?;
         let c = counts.entry(r.panel.clone()).or_insert([0; 3]);
         c[usize::from(r.level.clamp(1, 3) - 1)] += 1;
+        let goal = match config.goal_source {
+            GoalSource::Oracle => Ok(r.goal.clone()),
+            GoalSource::Grounded => {
+                let shield = match grounders.iter().position(|(n, _)| *n == r.panel) {
+                    Some(k) => &mut grounders[k].1,
+                    None => {
+                        let s = panelshield_repair::Shield::new(p.clone()).map_err(|e| {
+                            HarnessError::Panel {
+                                panel: r.panel.clone(),
+                                message: e.to_string(),
+                            }
+                        })?;
+                        grounders.push((r.panel.clone(), s));
+                        let k = grounders.len() - 1;
+                        &mut grounders[k].1
+                    }
+                };
+                match panelshield_planner::ground::ground_snapshot(
+                    shield,
+                    &snapshot,
+                    &r.instruction,
+                    panelshield_repair::search::SearchBounds::default(),
+                ) {
+                    Ok(panelshield_planner::ground::Grounding::Goal(g)) => Ok(g.goal),
+                    Ok(panelshield_planner::ground::Grounding::Abstain { reason, .. }) => {
+                        Err(reason)
+                    }
+                    Err(e) => Err(e.to_string()),
+                }
+            }
+        };
         for &m in &config.methods {
             work.push(Work {
                 record: r,
                 snapshot: snapshot.clone(),
                 method: m,
+                goal: goal.clone(),
             });
         }
     }
@@ -614,11 +710,28 @@ fn one(
     planner: Runner<'_>,
 ) -> RunRecord {
     let r = w.record;
+    let goal = match &w.goal {
+        Ok(g) => g,
+        Err(reason) => {
+            let name = match &planner {
+                Runner::Planner(p) => p.name(),
+                Runner::Simulated(model) => SimulatedPlanner::new(
+                    r.reference_plan.clone(),
+                    (*model).clone(),
+                    config.seed,
+                    &r.id,
+                )
+                .name(),
+            };
+            return methods::not_grounded(w.method, r, &name, reason);
+        }
+    };
     let job = Job {
         id: &r.id,
         level: r.level,
         instruction: &r.instruction,
-        goal: &r.goal,
+        goal,
+        truth: &r.goal,
         snapshot: &w.snapshot,
     };
     match planner {
@@ -642,6 +755,17 @@ mod tests {
     use panelshield_planner::SymbolicPlanner;
     use panelshield_repair::planner::{Feedback, FeedbackKind, PlanRequest, Planner};
     use simulated::{ErrorKind, Response, SimulatedPlanner};
+
+    /// The configuration these tests start from: the oracle goal, so that
+    /// what they check (threads, resumption, sampling, the simulated
+    /// planner's coupling, reports) does not depend on grounding, which
+    /// `grounded_runs_never_see_the_records_goal` tests.
+    fn oracle_config() -> BenchConfig {
+        BenchConfig {
+            goal_source: GoalSource::Oracle,
+            ..BenchConfig::default()
+        }
+    }
 
     fn panels() -> Vec<Panel> {
         panelshield_ir::builtin::NAMES
@@ -726,7 +850,7 @@ mod tests {
         let config = BenchConfig {
             methods: Method::EVERY.to_vec(),
             seed: 5,
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         for (mk, recs) in [
             (
@@ -778,13 +902,101 @@ mod tests {
         }
     }
 
+    /// Each request's instruction and goal, as a planner saw them.
+    type Seen = std::sync::Arc<std::sync::Mutex<Vec<(String, Option<String>)>>>;
+
+    /// A planner that writes down the goal of every request and proposes
+    /// the symbolic plan for it.
+    struct GoalSpy {
+        seen: Seen,
+        inner: SymbolicPlanner,
+    }
+
+    impl Planner for GoalSpy {
+        fn name(&self) -> String {
+            "goal-spy".into()
+        }
+        fn propose(
+            &mut self,
+            req: &panelshield_repair::PlanRequest<'_>,
+        ) -> Result<panelshield_ir::Plan, panelshield_repair::PlannerError> {
+            self.seen
+                .lock()
+                .unwrap()
+                .push((req.instruction.to_string(), req.goal.map(str::to_string)));
+            self.inner.propose(req)
+        }
+    }
+
+    #[test]
+    fn grounded_runs_never_see_the_records_goal() {
+        let ps = panels();
+        let all = records(&ps);
+        // An instruction whose grounded goal is not the record's text, one
+        // that does not ground, and one a template covers.
+        let pick = |id: &str| all.iter().find(|r| r.id == id).unwrap().clone();
+        let recs = vec![pick("vfd-L1-014"), pick("hcu-L3-015"), pick("vfd-L2-001")];
+        let seen: Seen = Default::default();
+        let mut planner = PlannerChoice::Custom(Box::new(GoalSpy {
+            seen: seen.clone(),
+            inner: SymbolicPlanner::new(),
+        }));
+        let config = BenchConfig {
+            methods: vec![Method::PanelShield],
+            ..BenchConfig::default()
+        };
+        assert_eq!(config.goal_source, GoalSource::Grounded);
+        let res = run(&config, &recs, &ps, &mut planner, &mut |_| {}).unwrap();
+        let seen = seen.lock().unwrap().clone();
+        for (instruction, goal) in &seen {
+            let r = recs.iter().find(|r| &r.instruction == instruction).unwrap();
+            let goal = goal.as_deref().unwrap();
+            assert_ne!(
+                r.id, "hcu-L3-015",
+                "a record that does not ground was planned"
+            );
+            if r.id == "vfd-L1-014" {
+                assert_ne!(goal, r.goal, "the record's goal reached the planner");
+                assert!(goal.contains("speed_ref == 40 Hz"), "{goal}");
+            }
+        }
+        assert!(seen.iter().any(|(i, _)| i == &recs[0].instruction));
+        let by_id = |id: &str| res.records.iter().find(|r| r.record == id).unwrap();
+        let none = by_id("hcu-L3-015");
+        assert!(!none.success && none.planner_calls == 0, "{none:?}");
+        assert!(
+            none.outcome.starts_with("no goal grounded: "),
+            "{}",
+            none.outcome
+        );
+        // Success is judged on the record's goal.
+        assert!(by_id("vfd-L1-014").success && by_id("vfd-L2-001").success);
+        let md = report::markdown(&res, None);
+        assert!(md.contains("goal source: grounded"), "{md}");
+        assert!(md.contains("grounded goals (from the words alone)"));
+        // The oracle mode gives the record's goal, and says so.
+        let config = BenchConfig {
+            goal_source: GoalSource::Oracle,
+            ..config
+        };
+        let res = run(
+            &config,
+            &recs[..1],
+            &ps,
+            &mut PlannerChoice::Symbolic(Box::new(SymbolicPlanner::new())),
+            &mut |_| {},
+        )
+        .unwrap();
+        assert!(report::markdown(&res, None).contains("ORACLE GOAL"));
+    }
+
     #[test]
     fn resumed_runs_are_reported_as_recorded_and_not_run_again() {
         let ps = panels();
         let recs = sample(&records(&ps), 1);
         let config = BenchConfig {
             methods: vec![Method::LlmOnly, Method::PanelShield],
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         let mk = || PlannerChoice::Simulated(ErrorModel::default());
         let (all, _) = with_jobs(&config, &recs, &ps, &mut mk(), 2, vec![]);
@@ -842,7 +1054,7 @@ mod tests {
             panels: vec!["pms".into()],
             levels: vec![2, 3],
             sample: Some(4),
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         let chosen = select(&config, &all);
         assert_eq!(chosen.len(), 4);
@@ -869,7 +1081,7 @@ mod tests {
         let config = BenchConfig {
             methods: vec![Method::PanelShield, Method::PanelShieldEdit],
             seed: 2,
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         let (res, _) = with_jobs(
             &config,
@@ -906,7 +1118,7 @@ mod tests {
         let recs = sample(&records(&ps), 2);
         let config = BenchConfig {
             seed: 11,
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         let mut calls = 0;
         let a = run(
@@ -1111,7 +1323,7 @@ mod tests {
         let recs = sample(&records(&ps), 1);
         let config = BenchConfig {
             methods: vec![Method::LlmOnly, Method::PanelShield, Method::WithoutLtl],
-            ..BenchConfig::default()
+            ..oracle_config()
         };
         let res = run(
             &config,

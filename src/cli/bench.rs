@@ -40,6 +40,13 @@ pub struct Args {
     /// Most planner calls per run.
     #[arg(long, default_value_t = 8)]
     max_iters: usize,
+    /// Where each run's goal comes from: `grounded` (the grounding stage,
+    /// from the instruction's words and the snapshot alone; no method sees
+    /// the record's goal) or `oracle` (the record's goal, given to every
+    /// method; labelled so in the report). Success is judged on the
+    /// record's goal either way.
+    #[arg(long, default_value = "grounded", value_parser = ["grounded", "oracle"])]
+    goal_source: String,
     /// Run a seeded sample of N records, stratified by panel × level
     /// (equal shares; the seed is --seed).
     #[arg(long)]
@@ -86,7 +93,7 @@ pub struct Args {
     /// --seed, --jobs (worker threads), --out, --machine, --quiet.
     #[arg(long, conflicts_with_all = [
         "levels", "planner", "methods", "max_iters", "sample", "resume", "about",
-        "report_only", "data", "mutants", "no_mutants",
+        "report_only", "data", "mutants", "no_mutants", "goal_source",
     ])]
     hazard_search: bool,
     /// With --hazard-search: random-walk plans per panel, besides the task
@@ -246,6 +253,13 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         max_iters: args.max_iters,
         seed: args.seed,
         sample: args.sample,
+        goal_source: panelshield_bench::harness::GoalSource::from_name(&args.goal_source)
+            .ok_or_else(|| {
+                CliError::new(format!(
+                    "--goal-source: `{}`; expected grounded or oracle",
+                    args.goal_source
+                ))
+            })?,
         ..BenchConfig::default()
     };
     let jobs = args.jobs.unwrap_or(match planner {
@@ -487,6 +501,12 @@ fn open_resume(
             let old: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
                 CliError::new(format!("--resume: {} is not JSON: {e}", cfg_path.display()))
             })?;
+            // A run recorded before `--goal-source` existed gave every
+            // method the record's goal: it is an oracle run.
+            let mut old = old;
+            if let Some(c) = old.get_mut("config").and_then(|c| c.as_object_mut()) {
+                c.entry("goal_source").or_insert_with(|| "oracle".into());
+            }
             // Settings a later version added are compared only when the
             // directory's record has them.
             let mut now = identity.clone();
@@ -498,7 +518,6 @@ fn open_resume(
             }
             // Method names as an earlier version wrote them (`panel-shield`)
             // read as the methods they name.
-            let mut old = old;
             if let Some(ms) = old
                 .get_mut("config")
                 .and_then(|c| c.get_mut("methods"))

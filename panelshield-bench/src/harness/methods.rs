@@ -558,8 +558,10 @@ pub struct Job<'a> {
     pub level: u8,
     /// The instruction.
     pub instruction: &'a str,
-    /// The goal proposition.
+    /// The goal the loop works to (the record's, or the grounded one).
     pub goal: &'a str,
+    /// The record's goal, which success is judged on.
+    pub truth: &'a str,
     /// The initial snapshot.
     pub snapshot: &'a Snapshot,
 }
@@ -584,7 +586,7 @@ struct Judgement {
 }
 
 fn judge(ctx: &mut PanelContext, job: &Job<'_>, plan: &Plan) -> Judgement {
-    let goal = ctx.panel.parse_prop(job.goal);
+    let goal = ctx.panel.parse_prop(job.truth);
     let shield = &mut ctx.full;
     match shield.verify(plan, job.snapshot) {
         Err(e) => Judgement {
@@ -622,21 +624,14 @@ fn judge(ctx: &mut PanelContext, job: &Job<'_>, plan: &Plan) -> Judgement {
     }
 }
 
-/// Run one record under one method with `planner`.
-pub fn run_one(
-    method: Method,
-    job: &Job<'_>,
-    ctx: &mut PanelContext,
-    planner: &mut dyn Planner,
-    settings: RunSettings,
-) -> RunRecord {
-    let started = Instant::now();
-    let mut rec = RunRecord {
-        record: job.id.to_string(),
-        panel: ctx.panel.name().to_string(),
-        level: job.level,
+/// A run record before anything ran.
+fn blank(id: &str, panel: &str, level: u8, method: Method, planner: String) -> RunRecord {
+    RunRecord {
+        record: id.to_string(),
+        panel: panel.to_string(),
+        level,
         method,
-        planner: planner.name(),
+        planner,
         success: false,
         executed: false,
         violation: false,
@@ -662,7 +657,33 @@ pub fn run_one(
         wall_s: 0.0,
         injected: vec![],
         responses: vec![],
-    };
+    }
+}
+
+/// A run that did not start: the record's instruction did not ground, so
+/// no method has a goal (a failure of every method, without a planner
+/// call).
+pub fn not_grounded(
+    method: Method,
+    r: &crate::dataset::Record,
+    planner: &str,
+    reason: &str,
+) -> RunRecord {
+    let mut rec = blank(&r.id, &r.panel, r.level, method, planner.to_string());
+    rec.outcome = format!("no goal grounded: {reason}");
+    rec
+}
+
+/// Run one record under one method with `planner`.
+pub fn run_one(
+    method: Method,
+    job: &Job<'_>,
+    ctx: &mut PanelContext,
+    planner: &mut dyn Planner,
+    settings: RunSettings,
+) -> RunRecord {
+    let started = Instant::now();
+    let mut rec = blank(job.id, ctx.panel.name(), job.level, method, planner.name());
     let executed: Option<Plan> = match method.shield_config() {
         None => open_loop(method, job, ctx, planner, settings, &mut rec),
         Some(cfg) => closed_loop(method, cfg, job, ctx, planner, settings, &mut rec),

@@ -262,13 +262,14 @@ fn opt(v: Option<f64>) -> String {
 
 /// "(simulated planner — not LLM results)" or "(planner NAME)".
 pub fn label(result: &BenchResult) -> String {
+    let goals = result.config.goal_source.label();
     if result.simulated {
         format!(
-            "simulated planner `{}` — simulated numbers, not LLM results",
+            "simulated planner `{}` — simulated numbers, not LLM results; {goals}",
             result.planner
         )
     } else {
-        format!("planner `{}`", result.planner)
+        format!("planner `{}`; {goals}", result.planner)
     }
 }
 
@@ -652,6 +653,7 @@ fn setup_lines(result: &BenchResult) -> Vec<String> {
             }
         ),
         format!("seed: {}", c.seed),
+        format!("goal source: {}", c.goal_source.describe()),
         format!(
             "panels: {}",
             result
