@@ -185,10 +185,10 @@ pub fn ground(
     // (b) The spec's words: always read, so that a template whose goal the
     // words contradict is not taken on its own.
     let spec = words::ground_words(panel, instruction);
-    let spec_goal = match spec {
-        words::SpecGrounding::Goal(cs) => Some(cs),
-        words::SpecGrounding::Abstain { reason, candidate } => {
-            if template.is_none() {
+    let Some(t) = template else {
+        return match spec {
+            words::SpecGrounding::Goal(cs) => from_words(shield, s0, cs, rejected, bounds),
+            words::SpecGrounding::Abstain { reason, candidate } => {
                 let mut candidates = rejected;
                 if let Some(g) = candidate {
                     candidates.push(Candidate {
@@ -198,15 +198,20 @@ pub fn ground(
                         rejected: reason.clone(),
                     });
                 }
-                return Grounding::Abstain { reason, candidates };
+                Grounding::Abstain { reason, candidates }
             }
-            None
-        }
+        };
     };
-    if let Some(t) = template {
-        if let Some(cs) = &spec_goal
-            && !same_goal(shield, s0, &t.goal, cs, bounds)
-        {
+    // One search for the template's goal: its plan shows the goal
+    // reachable and, when the words give a goal too, whether it reaches
+    // theirs as well (so the words ask for nothing the template leaves
+    // out).
+    let found = search(shield, s0, &t.goal, bounds);
+    if let words::SpecGrounding::Goal(cs) = &spec {
+        let agree = found
+            .as_ref()
+            .is_ok_and(|plan| reaches_words(shield, s0, plan, cs));
+        if !agree {
             let spec_text = join(cs);
             return Grounding::Abstain {
                 reason: format!(
@@ -224,33 +229,36 @@ pub fn ground(
                 ],
             };
         }
-        return match search(shield, s0, &t.goal, bounds) {
-            Ok(plan) => Grounding::Goal(Grounded {
-                words: t.phrases_in(instruction),
-                conjuncts: Vec::new(),
-                goal: t.goal_text,
-                prop: t.goal,
-                source: Source::Template,
-                task: Some(t.id),
-                plan_steps: plan.steps.len(),
-            }),
-            Err(e) => {
-                let why = format!("not reachable from the snapshot: {e}");
-                Grounding::Abstain {
-                    reason: format!("the goal of task `{}` is {why}", t.id),
-                    candidates: vec![template_candidate(&t, why)],
-                }
-            }
-        };
     }
-    let Some(cs) = spec_goal else {
-        // Not reached: without a template, the words' abstention returned
-        // above. Abstaining is the answer that can never approve anything.
-        return Grounding::Abstain {
-            reason: "no goal".into(),
-            candidates: rejected,
-        };
-    };
+    match found {
+        Ok(plan) => Grounding::Goal(Grounded {
+            words: t.phrases_in(instruction),
+            conjuncts: Vec::new(),
+            goal: t.goal_text,
+            prop: t.goal,
+            source: Source::Template,
+            task: Some(t.id),
+            plan_steps: plan.steps.len(),
+        }),
+        Err(e) => {
+            let why = format!("not reachable from the snapshot: {e}");
+            Grounding::Abstain {
+                reason: format!("the goal of task `{}` is {why}", t.id),
+                candidates: vec![template_candidate(&t, why)],
+            }
+        }
+    }
+}
+
+/// The goal of the words' conjuncts `cs`, validated by search; the
+/// candidates `rejected` so far are kept for an abstention.
+fn from_words(
+    shield: &mut Shield,
+    s0: &[Value],
+    cs: Vec<words::Conjunct>,
+    mut rejected: Vec<Candidate>,
+    bounds: SearchBounds,
+) -> Grounding {
     // The goal the words ask for; when it is not reachable with
     // what they only describe (`the running motor`), without that; then
     // also without the steps they say come first (`unload first`), whose
@@ -388,22 +396,17 @@ fn join(cs: &[words::Conjunct]) -> String {
         .join(" & ")
 }
 
-/// Whether a template's goal and the words' goal agree: the plan for the
-/// template's goal also reaches the words' goal from `s0` (so the words ask
-/// for nothing the template leaves out).
-fn same_goal(
-    shield: &mut Shield,
+/// Whether `plan` (the template's, from `s0`) ends where the words'
+/// conjuncts `cs` hold.
+fn reaches_words(
+    shield: &Shield,
     s0: &[Value],
-    template: &Prop,
+    plan: &panelshield_ir::Plan,
     cs: &[words::Conjunct],
-    bounds: SearchBounds,
 ) -> bool {
     let words = Prop::And(cs.iter().map(|c| c.prop.clone()).collect());
-    let Ok(plan) = search(shield, s0, template, bounds) else {
-        return false;
-    };
     let model = &shield.panel().model;
-    match model.simulate(s0, &plan) {
+    match model.simulate(s0, plan) {
         Ok(run) => model.eval_in_run(&words, &run, run.len()) == panelshield_ir::Tri::True,
         Err(_) => false,
     }
