@@ -169,6 +169,15 @@ fn main() {
     }
     case("G(F[4096,4096] p), p 1/2", "G (F[4096,4096] p)", &t);
     case("G(G[4096,4096] p), p 1/2", "G (G[4096,4096] p)", &t);
+    // The same windows under a trigger: one pending window per `p`.
+    let tr = random(&mut rng, 200, &[(1, 2), (1, 2)]);
+    for op in ["F", "G"] {
+        case(
+            &format!("G(p -> {op}[4096,4096] q), 200 steps"),
+            &format!("G (p -> {op}[4096,4096] q)"),
+            &tr,
+        );
+    }
     // Nested G F alternation up to the depth limit.
     for k in [40, 80, 100] {
         let src = format!("{}p", "G F ".repeat(k));

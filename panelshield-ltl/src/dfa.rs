@@ -51,8 +51,9 @@
 //!
 //! **Invariant:** a state is marked dead only after the search from it
 //! explored its whole reachable closure; a state is marked live only on a
-//! path to a `t`-accepting state. So the first dead state is the smallest
-//! bad prefix, exactly.
+//! path to a `t`-accepting state (found by the search, or a constant
+//! continuation evaluated on the residual, [`CoreCache::constant_live`]).
+//! So the first dead state is the smallest bad prefix, exactly.
 
 use std::collections::HashMap;
 
@@ -176,6 +177,9 @@ impl Graph for CoreGraph<'_> {
     }
     fn goal_letter(&mut self, q: u32) -> Option<Code> {
         self.c.goal_letter(self.aut, q)
+    }
+    fn constant_live(&mut self, q: u32) -> bool {
+        self.c.constant_live(self.aut, q)
     }
     fn next(&mut self, q: u32, code: Code) -> u32 {
         self.c.next_code(self.aut, q, code)
@@ -520,6 +524,189 @@ impl LastValue<'_> {
         self.memo.insert(n, v);
         v
     }
+}
+
+/// Node evaluations one [`CoreCache::constant_live`] may spend, over all
+/// its DPLL calls.
+const CONST_WORK: u32 = 1 << 18;
+
+/// The longest constant continuation [`CoreCache::constant_live`] tries.
+const CONST_MAX_LEN: u32 = 1 << 14;
+
+/// The value of residuals and nodes at the first step of a continuation
+/// that repeats one letter `r` times and then ends (`r >= 1`), under a
+/// partial assignment of that letter (`Unknown` = not assigned), in
+/// Kleene logic: sound for every completion. A past node is `Unknown`
+/// (its value is some Boolean: sound too). The two-valued meanings are
+/// those of [`PK`]; a step `j` later has `r - j` steps left.
+struct ConstValue<'a> {
+    arena: &'a Arena,
+    res: &'a Residuals,
+    asg: Vec<Tri>,
+    memo: FxMap<(P, u32), Tri>,
+    /// Atoms read so far (bit `k`: atom `k`).
+    reads: u64,
+    /// Evaluations left; at 0 every value is `Unknown`.
+    work: u32,
+}
+
+impl ConstValue<'_> {
+    fn res(&mut self, r: ResId, len: u32) -> Tri {
+        let mut acc = Tri::False;
+        for term in self.res.terms(r) {
+            let mut t = Tri::True;
+            for &o in term.iter() {
+                t = t & self.node(o, len);
+                if t == Tri::False {
+                    break;
+                }
+            }
+            acc = acc | t;
+            if acc == Tri::True {
+                break;
+            }
+        }
+        acc
+    }
+
+    /// `b` at some step `j` in `lo ..= min(hi, r - 1)` with `a` at every
+    /// step before it (`a = None`: no condition).
+    fn until(&mut self, a: Option<P>, b: P, lo: u32, hi: u32, r: u32) -> Tri {
+        let (mut acc, mut pre) = (Tri::False, Tri::True);
+        // Without a condition the steps before the window do not matter.
+        let from = if a.is_some() { 0 } else { lo };
+        for j in from..=hi.min(r - 1) {
+            if j >= lo {
+                acc = acc | (pre & self.node(b, r - j));
+            }
+            if let Some(a) = a {
+                pre = pre & self.node(a, r - j);
+            }
+            if acc == Tri::True || pre == Tri::False {
+                break;
+            }
+        }
+        acc
+    }
+
+    /// `b` at every step `j` in `lo ..= min(hi, r - 1)` unless `a` at a
+    /// step before it (`a = None`: no release).
+    fn release(&mut self, a: Option<P>, b: P, lo: u32, hi: u32, r: u32) -> Tri {
+        let (mut acc, mut pre) = (Tri::True, Tri::False);
+        let from = if a.is_some() { 0 } else { lo };
+        for j in from..=hi.min(r - 1) {
+            if j >= lo {
+                acc = acc & (pre | self.node(b, r - j));
+            }
+            if let Some(a) = a {
+                pre = pre | self.node(a, r - j);
+            }
+            if acc == Tri::False || pre == Tri::True {
+                break;
+            }
+        }
+        acc
+    }
+
+    fn node(&mut self, n: P, r: u32) -> Tri {
+        if let Some(&v) = self.memo.get(&(n, r)) {
+            return v;
+        }
+        if self.work == 0 {
+            return Tri::Unknown;
+        }
+        self.work -= 1;
+        use PK::*;
+        const ALL: u32 = u32::MAX;
+        let v = match self.arena.kind(n) {
+            False => Tri::False,
+            True => Tri::True,
+            Last => Tri::from(r == 1),
+            NotLast => Tri::from(r > 1),
+            Lit(l) => {
+                self.reads |= 1u64.checked_shl(l / 2).unwrap_or(0);
+                let v = self
+                    .asg
+                    .get((l / 2) as usize)
+                    .copied()
+                    .unwrap_or(Tri::Unknown);
+                if l % 2 == 0 { v } else { !v }
+            }
+            And(a, b) => self.node(a, r) & self.node(b, r),
+            Or(a, b) => self.node(a, r) | self.node(b, r),
+            X(a) => {
+                if r > 1 {
+                    self.node(a, r - 1)
+                } else {
+                    Tri::False
+                }
+            }
+            WX(a) => {
+                if r > 1 {
+                    self.node(a, r - 1)
+                } else {
+                    Tri::True
+                }
+            }
+            F(a) => self.until(None, a, 0, ALL, r),
+            G(a) => self.release(None, a, 0, ALL, r),
+            U(a, b) => self.until(Some(a), b, 0, ALL, r),
+            R(a, b) => self.release(Some(a), b, 0, ALL, r),
+            FB(a, lo, hi) => self.until(None, a, lo, hi, r),
+            GB(a, lo, hi) => self.release(None, a, lo, hi, r),
+            UB(a, b, lo, hi) => self.until(Some(a), b, lo, hi, r),
+            RB(a, b, lo, hi) => self.release(Some(a), b, lo, hi, r),
+            Y(_) | Z(_) | O(_) | H(_) | S(..) | T(..) | OB(..) | HB(..) => Tri::Unknown,
+        };
+        self.memo.insert((n, r), v);
+        v
+    }
+}
+
+/// [`dpll`] over a [`ConstValue`] at one length.
+fn dpll_const(ev: &mut ConstValue<'_>, r: ResId, len: u32, bits: &[usize], i: usize) -> bool {
+    if ev.work == 0 {
+        return false;
+    }
+    ev.memo.clear();
+    match ev.res(r, len) {
+        Tri::True => return ev.work > 0,
+        Tri::False => return false,
+        Tri::Unknown => {}
+    }
+    let Some(&k) = bits.get(i) else {
+        return false;
+    };
+    for v in [Tri::True, Tri::False] {
+        ev.asg[k] = v;
+        if dpll_const(ev, r, len, bits, i + 1) {
+            return true;
+        }
+    }
+    ev.asg[k] = Tri::Unknown;
+    false
+}
+
+/// The steps a node looks ahead at most along one path of its operands:
+/// a window's `lo` plus its operand's, a next's 1 plus its operand's
+/// (saturating).
+fn horizon(arena: &Arena, n: P, memo: &mut FxMap<P, u32>) -> u32 {
+    if let Some(&h) = memo.get(&n) {
+        return h;
+    }
+    use PK::*;
+    let (a, b) = arena.kind(n).children();
+    let below = a
+        .map_or(0, |a| horizon(arena, a, memo))
+        .max(b.map_or(0, |b| horizon(arena, b, memo)));
+    let own = match arena.kind(n) {
+        X(_) | WX(_) => 1,
+        FB(_, lo, _) | GB(_, lo, _) | UB(_, _, lo, _) | RB(_, _, lo, _) => lo,
+        _ => 0,
+    };
+    let h = below.saturating_add(own);
+    memo.insert(n, h);
+    h
 }
 
 /// Evaluation of one transition.
@@ -1119,6 +1306,87 @@ impl CoreCache {
         })
     }
 
+    /// Whether the all-unknown continuation from `q` surely reaches a
+    /// state that is not `t`-accepting, seen from `q`'s `t` residual
+    /// alone: it is one conjunction, and one of its nodes is a window
+    /// `G[lo,hi] x` (or `a R[lo,hi] b`) over present-time propositions.
+    /// Unknown letters make every literal false, so `x` fails when the
+    /// window opens, after `lo + 1` letters; every term the conjunction
+    /// becomes on the way keeps that node or a stronger one (`G x`, a
+    /// wider window), which fails no later. So [`ensure_sfg`]'s walk would
+    /// end `false` there, and need not build the `lo` states on the way,
+    /// each as large as the pending windows (`G(p -> G[B,B] q)` has one
+    /// per trigger: the walk was quadratic in `B`).
+    fn closes_unknown(&self, q: u32) -> bool {
+        let Some(&t) = self.states.get(q).and_then(|k| k.get(1)) else {
+            return false;
+        };
+        let [term] = self.res.terms(t) else {
+            return false;
+        };
+        term.iter().any(|&n| match self.arena.kind(n) {
+            PK::GB(x, ..) => self.propositional(x),
+            PK::RB(a, b, ..) => self.propositional(a) && self.propositional(b),
+            _ => false,
+        })
+    }
+
+    /// Whether `p` is built of literals, `and` and `or` only (so it is
+    /// false under the all-unknown letter).
+    fn propositional(&self, p: P) -> bool {
+        let mut stack = vec![p];
+        while let Some(n) = stack.pop() {
+            match self.arena.kind(n) {
+                PK::Lit(_) => {}
+                PK::And(a, b) | PK::Or(a, b) => {
+                    stack.push(a);
+                    stack.push(b);
+                }
+                _ => return false,
+            }
+        }
+        true
+    }
+
+    /// Whether some two-valued letter, repeated `L` times, leads from `q`
+    /// to a `t`-accepting state, where `L` is one more than the farthest
+    /// look-ahead of `q`'s `t` residual (so every pending window has
+    /// opened). Found by DPLL over the letter, each candidate evaluated
+    /// on the residual's nodes directly ([`ConstValue`]), so no state on
+    /// the way is built: a state of `G(p -> F[B,B] q)` carries one window
+    /// per trigger, and reaching acceptance by search built up to `B`
+    /// states of that size for every state of the trace. `true` is a
+    /// proof (the continuation); `false` only means "not found within the
+    /// work bound", and the search decides.
+    pub(crate) fn constant_live(&mut self, aut: &Core, q: u32) -> bool {
+        let key: &[u32] = self.states.get(q).map_or(&[], |k| &k[..]);
+        let root = key.get(1).copied().unwrap_or(RFALSE);
+        if root == RFALSE || aut.atoms == 0 {
+            return false;
+        }
+        let mut memo = FxMap::default();
+        let mut far = 0u32;
+        for term in self.res.terms(root) {
+            for &o in term.iter() {
+                far = far.max(horizon(&self.arena, o, &mut memo));
+            }
+        }
+        let Some(len) = far.checked_add(1).filter(|&l| l <= CONST_MAX_LEN) else {
+            return false;
+        };
+        let mut ev = ConstValue {
+            arena: &self.arena,
+            res: &self.res,
+            asg: vec![Tri::Unknown; aut.atoms],
+            memo: FxMap::default(),
+            reads: 0,
+            work: CONST_WORK,
+        };
+        ev.res(root, len);
+        let bits: Vec<usize> = bits_of(ev.reads, aut.atoms);
+        dpll_const(&mut ev, root, len, &bits, 0)
+    }
+
     /// Whether every continuation keeps `t` accepting. By monotonicity of
     /// Kleene logic in the information order it suffices to follow the
     /// all-unknown letter: every letter refines it.
@@ -1130,7 +1398,7 @@ impl CoreCache {
             if info.sfg != 0 {
                 break info.sfg == 1;
             }
-            if info.acc & (ACC_T | START) != ACC_T {
+            if info.acc & (ACC_T | START) != ACC_T || self.closes_unknown(cur) {
                 break false;
             }
             if path.contains(&cur) {

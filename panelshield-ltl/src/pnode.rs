@@ -170,15 +170,43 @@ impl Arena {
             // every step. So nested `F`/`G` collapse to one `G F x` (the
             // canonical form; `F G x` is never built), and
             // `(G F)^k p` is as cheap as `G F p`.
+            //
+            // The same reading of the last step settles `F`/`G` over a
+            // window that starts later (`lo > 0`) or over a next:
+            // * `G x` needs `x` at the last step, where `X a`,
+            //   `F[lo,hi] a` and `a U[lo,hi] b` with `lo > 0` are false
+            //   (no step is left): so `G` of them is false, and dually
+            //   `F` of `WX a`, `G[lo,hi] a`, `a R[lo,hi] b` (vacuously
+            //   true there) is true;
+            // * `G G[lo,hi] x`: every step from `lo` on is in some
+            //   window, so it is `G[lo,lo] G x`; dually
+            //   `F F[lo,hi] x = F[lo,lo] F x`.
+            // So `G F[B,B] p` is `false` and `G G[B,B] p` one deadline,
+            // not `B` pending windows.
             F(a) => match self.kind(a) {
                 F(_) => return a,
                 G(x) => {
                     let fx = self.mk(F(x));
                     return self.mk(G(fx));
                 }
+                WX(_) | Last => return PTRUE,
+                GB(_, lo, _) | RB(_, _, lo, _) if lo > 0 => return PTRUE,
+                FB(x, lo, _) => {
+                    let fx = self.mk(F(x));
+                    return self.mk(FB(fx, lo, lo));
+                }
                 _ => F(a),
             },
-            G(a) if matches!(self.kind(a), G(_)) => return a,
+            G(a) => match self.kind(a) {
+                G(_) => return a,
+                X(_) | NotLast => return PFALSE,
+                FB(_, lo, _) | UB(_, _, lo, _) if lo > 0 => return PFALSE,
+                GB(x, lo, _) => {
+                    let gx = self.mk(G(x));
+                    return self.mk(GB(gx, lo, lo));
+                }
+                _ => G(a),
+            },
             FB(PFALSE, ..) | OB(PFALSE, ..) => return PFALSE,
             GB(PTRUE, ..) | HB(PTRUE, ..) => return PTRUE,
             FB(a, 0, 0) | GB(a, 0, 0) | OB(a, 0, 0) | HB(a, 0, 0) => return a,

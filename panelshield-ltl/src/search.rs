@@ -20,6 +20,12 @@ pub(crate) trait Graph {
     /// trace ended there, when one is found cheaply; `None` otherwise (the
     /// search then enumerates letters).
     fn goal_letter(&mut self, q: u32) -> Option<Code>;
+    /// Whether a continuation that repeats one two-valued letter is found
+    /// cheaply after which the formula would be true (without building
+    /// the states on the way); `false` when none is found.
+    fn constant_live(&mut self, _q: u32) -> bool {
+        false
+    }
     /// The successor of `q` on `code`.
     fn next(&mut self, q: u32, code: Code) -> u32;
     /// Liveness of `q` when known without a search: `Some(true)` only with
@@ -109,7 +115,7 @@ pub(crate) fn ensure_live<G: Graph>(g: &mut G, q: u32) {
     }
     // A goal letter leads to a `t`-accepting state: live, with nothing
     // built.
-    if g.goal_letter(q).is_some() {
+    if g.goal_letter(q).is_some() || g.constant_live(q) {
         g.mark_live(q, true);
         return;
     }

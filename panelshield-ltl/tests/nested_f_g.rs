@@ -83,3 +83,55 @@ fn nested_eventually_and_always_agree_with_the_reference() {
         formulas.len() * all.len()
     );
 }
+
+/// `F` and `G` over a window that starts later, over a next, and over a
+/// window nested in its own kind fold at the last step too (`G F[2,3] a`
+/// is false, `G G[1,3] a` is `G[1,1] G a`, `F N a` is true, …): chains of
+/// up to three of `F`, `G`, `!` over those bases, against the reference
+/// on every trace of up to four two-valued steps and two three-valued ones
+/// (one operator and one step fewer in the debug run).
+#[test]
+fn windows_under_eventually_and_always_agree_with_the_reference() {
+    let short = usize::from(!common::full());
+    let two = [Tri::False, Tri::True];
+    let three = [Tri::False, Tri::True, Tri::Unknown];
+    let mut all = Vec::new();
+    for len in 1..=4 - short {
+        all.extend(traces(len, &two));
+    }
+    for len in 1..=2 - short {
+        all.extend(traces(len, &three));
+    }
+    let bases = [
+        "F[2,3] a",
+        "F[1,1] a",
+        "F[0,2] a",
+        "G[1,3] a",
+        "G[2,2] a",
+        "G[0,1] a",
+        "a U[1,2] b",
+        "a U[0,1] b",
+        "!(a U[1,3] b)",
+        "X a",
+        "N a",
+        "F[1,2] G[2,3] a",
+        "G[1,2] F[1,1] b",
+    ];
+    let mut formulas = Vec::new();
+    for chain in chains(&["F ", "G ", "! "], 3 - short) {
+        for base in bases {
+            formulas.push(format!("{chain}({base}) | (b & !b)"));
+        }
+    }
+    common::par_for_each(&formulas, |src| {
+        let f = parse(src).unwrap();
+        for t in &all {
+            selfcheck::check_monitor(&f, t, 3).unwrap_or_else(|e| panic!("{src}: {e}"));
+        }
+    });
+    assert!(
+        formulas.len() * all.len() > 10_000,
+        "{}",
+        formulas.len() * all.len()
+    );
+}
