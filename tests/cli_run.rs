@@ -194,6 +194,20 @@ fn plan_schema_is_json() {
     assert_eq!(o.status.code(), Some(0));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.to_string().contains("set_point"));
+    // The panel's own schema: its controls as consts, no free strings.
+    let o = panelshield(&["spec", "plan-schema", "--panel", "vfd"], None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let alts = v["properties"]["steps"]["items"]["anyOf"]
+        .as_array()
+        .unwrap();
+    assert!(
+        alts.iter()
+            .any(|a| a["properties"]["control"]["const"] == "speed_knob")
+    );
+    assert!(!v.to_string().contains("main_power"));
+    let o = panelshield(&["spec", "plan-schema", "--panel", "no-such-panel"], None);
+    assert_eq!(o.status.code(), Some(2));
 }
 
 #[test]

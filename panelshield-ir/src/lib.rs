@@ -89,6 +89,7 @@ pub mod json;
 pub mod lexicon;
 pub mod model;
 pub mod plan;
+pub mod plan_schema;
 pub mod prop;
 pub mod rand;
 pub mod run;

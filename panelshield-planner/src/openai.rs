@@ -42,7 +42,11 @@
 //! # Response formats and their fallback
 //!
 //! The request asks for the plan schema in the configured form
-//! ([`ResponseFormat`]). When a server rejects that form — an HTTP 4xx/5xx
+//! ([`ResponseFormat`]): the panel's own schema
+//! ([`panelshield_ir::Model::plan_schema`]: its controls, positions,
+//! actions, conditions, units and ranges as enums, consts and bounds), so a
+//! server that turns the schema into a grammar (llama.cpp,
+//! llama-cpp-python) can only decode steps the panel has. When a server rejects that form — an HTTP 4xx/5xx
 //! whose body names `response_format` or the form's type, as
 //! llama-cpp-python's server does for `json_schema` — the planner moves to
 //! the next form (`json_schema` → `json_object_schema` → `json_object` →
@@ -182,16 +186,24 @@ impl ResponseFormat {
         }
     }
 
-    /// The request's `response_format` value, if any.
+    /// The request's `response_format` value, if any, with the generic
+    /// [`plan_json_schema`].
     pub fn to_json(self) -> Option<serde_json::Value> {
+        self.to_json_with(&plan_json_schema())
+    }
+
+    /// The request's `response_format` value, if any, with `schema` (a
+    /// panel's own, [`panelshield_ir::Model::plan_schema`]) in both
+    /// schema-carrying forms.
+    pub fn to_json_with(self, schema: &serde_json::Value) -> Option<serde_json::Value> {
         match self {
             ResponseFormat::JsonSchema => Some(serde_json::json!({
                 "type": "json_schema",
-                "json_schema": {"name": "plan", "schema": plan_json_schema(), "strict": false},
+                "json_schema": {"name": "plan", "schema": schema, "strict": false},
             })),
             ResponseFormat::JsonObjectSchema => Some(serde_json::json!({
                 "type": "json_object",
-                "schema": plan_json_schema(),
+                "schema": schema,
             })),
             ResponseFormat::JsonObject => Some(serde_json::json!({"type": "json_object"})),
             ResponseFormat::None => None,
@@ -578,6 +590,11 @@ pub struct OpenAiPlanner {
     last_usage: Option<Usage>,
     last_latency: Option<Duration>,
     last_call: Option<CallStats>,
+    /// The plan schema sent with the request: the panel's own
+    /// ([`panelshield_ir::Model::plan_schema`]) once a proposal for a panel
+    /// is asked for, keyed by the spec's hash; the generic
+    /// [`plan_json_schema`] before.
+    schema: Option<(u64, Arc<serde_json::Value>)>,
 }
 
 impl Clone for OpenAiPlanner {
@@ -590,6 +607,7 @@ impl Clone for OpenAiPlanner {
             last_usage: None,
             last_latency: None,
             last_call: None,
+            schema: self.schema.clone(),
         }
     }
 }
@@ -648,6 +666,7 @@ impl OpenAiPlanner {
             last_usage: None,
             last_latency: None,
             last_call: None,
+            schema: None,
         })
     }
 
@@ -692,6 +711,14 @@ impl OpenAiPlanner {
         }
     }
 
+    /// Send `panel`'s own plan schema from now on (built once per spec).
+    pub fn use_panel_schema(&mut self, panel: &Panel) {
+        let key = panelshield_ir::rand::fnv1a(panel.source().text().as_bytes());
+        if self.schema.as_ref().is_none_or(|(k, _)| *k != key) {
+            self.schema = Some((key, Arc::new(panel.model.plan_schema())));
+        }
+    }
+
     /// The JSON body of a chat-completions request for these messages, in
     /// the response format in force ([`OpenAiPlanner::response_format`]).
     pub fn request_body(&self, messages: &[Message]) -> serde_json::Value {
@@ -705,7 +732,11 @@ impl OpenAiPlanner {
             "stream": false,
         });
         if let Some(obj) = body.as_object_mut() {
-            if let Some(f) = format.to_json() {
+            let f = match &self.schema {
+                Some((_, schema)) => format.to_json_with(schema),
+                None => format.to_json(),
+            };
+            if let Some(f) = f {
                 obj.insert("response_format".into(), f);
             }
             if let Some(t) = self.config.temperature {
@@ -935,6 +966,7 @@ impl Planner for OpenAiPlanner {
 
     fn propose(&mut self, req: &PlanRequest<'_>) -> Result<Plan, PlannerError> {
         self.last_call = None;
+        self.use_panel_schema(req.panel);
         let messages = build_messages(req);
         let (content, finish) = self.complete_with_reason(&messages)?;
         let parsed = plan_from_reply(&content);
@@ -1266,6 +1298,23 @@ mod tests {
         let b = mk(ResponseFormat::None).request_body(&msgs);
         assert!(b.get("response_format").is_none());
         assert_eq!(mk(ResponseFormat::None).name(), "openai:m");
+        // Once a panel is known, both schema-carrying forms send its own
+        // schema: its controls are consts, a control it lacks is absent.
+        let vfd = Panel::load("vfd").expect("vfd");
+        let own = vfd.model.plan_schema();
+        for (f, at) in [
+            (
+                ResponseFormat::JsonSchema,
+                "/response_format/json_schema/schema",
+            ),
+            (ResponseFormat::JsonObjectSchema, "/response_format/schema"),
+        ] {
+            let mut p = mk(f);
+            p.use_panel_schema(&vfd);
+            let b = p.request_body(&msgs);
+            assert_eq!(b.pointer(at), Some(&own), "{f:?}");
+        }
+        assert!(own.to_string().contains("\"speed_knob\""));
     }
 
     #[test]

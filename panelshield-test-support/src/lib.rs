@@ -7,6 +7,8 @@
 //!   standard input and working directory, and capturing its output;
 //! - [`specs`]: generated panel specs for tests of scale;
 //! - [`http`]: a minimal HTTP/1.1 server on 127.0.0.1 for client tests;
+//! - [`schema`]: a validator for the JSON Schema subset of the panel plan
+//!   schemas;
 //! - `soundness` (feature `shield`): the shield's differential soundness
 //!   check, a random panel, plan and snapshot from bytes against a naive
 //!   reference, shared by the repair crate's property test and the
@@ -25,6 +27,7 @@
 pub mod cli;
 pub mod http;
 pub mod scaled;
+pub mod schema;
 #[cfg(feature = "shield")]
 pub mod soundness;
 pub mod specs;

@@ -31,15 +31,29 @@ enum Cmd {
         #[arg(long)]
         panel: String,
     },
-    /// Print the JSON Schema of the plan format (for structured LLM output).
-    PlanSchema,
+    /// Print the JSON Schema of the plan format (for structured LLM
+    /// output). With `--panel`, the panel's own schema: its controls,
+    /// positions, actions, conditions, units and ranges as enums, consts
+    /// and bounds, so a constrained decoder can only write steps the panel
+    /// gives semantics to.
+    PlanSchema {
+        /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec;
+        /// without it, the generic schema of the format.
+        #[arg(long)]
+        panel: Option<String>,
+    },
 }
 
 /// Run `spec ...`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     match &args.cmd {
-        Cmd::PlanSchema => {
+        Cmd::PlanSchema { panel: None } => {
             print_json(&panelshield_ir::plan_json_schema());
+            Ok(Status::Ok)
+        }
+        Cmd::PlanSchema { panel: Some(panel) } => {
+            let p = panelshield_repair::load_checked(panel).map_err(|e| super::load_error(&e))?;
+            print_json(&p.model.plan_schema());
             Ok(Status::Ok)
         }
         Cmd::Describe { panel } => {

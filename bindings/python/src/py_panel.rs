@@ -107,6 +107,14 @@ impl Panel {
         self.inner.source_hash()
     }
 
+    /// The panel's own plan schema (JSON Schema): its controls, positions,
+    /// actions, conditions, units and ranges as enums, consts and bounds,
+    /// so that a schema-constrained decoder writes only steps the panel
+    /// gives semantics to. `Plan.json_schema()` is the generic format.
+    fn plan_schema<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.model.plan_schema())
+    }
+
     /// The declared snapshots: name → snapshot dict.
     #[getter]
     fn snapshots<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
