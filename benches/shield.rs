@@ -1,5 +1,6 @@
 //! Criterion bench `shield`: the dual check on a 50-step VFD plan, edit
-//! synthesis for one counterexample, and a full symbolic repair.
+//! synthesis for one counterexample, the next-step sets along the case
+//! study's safe plan, and a full symbolic repair.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use panelshield::bench::case_study;
@@ -41,6 +42,33 @@ fn bench(c: &mut Criterion) {
                 &flawed,
                 &rep,
             ))
+        })
+    });
+    // Next-step sets: every step the shield offers after each prefix of
+    // the case study's safe plan (what a step-wise decoder asks at every
+    // step), from the prefixes' monitor positions.
+    let goal = panel.parse_prop(case_study::GOAL).unwrap();
+    let safe = panelshield::repair::search::search(
+        &mut shield,
+        &c0,
+        &goal,
+        panelshield::repair::search::SearchBounds::default(),
+    )
+    .unwrap();
+    let catalog = shield.step_catalog(Some(&goal));
+    let mut prefixes = vec![shield.start(&c0).unwrap()];
+    for st in &safe.steps {
+        let rs = panel.model.resolve_step(st).unwrap();
+        let next = shield.extend(prefixes.last().unwrap(), &rs).unwrap();
+        prefixes.push(next);
+    }
+    c.bench_function("shield/safe_next_steps_case_study_run", |b| {
+        b.iter(|| {
+            let mut n = 0;
+            for p in &prefixes {
+                n += shield.safe_next_steps(black_box(p), &catalog).len();
+            }
+            black_box(n)
         })
     });
     let task = RepairTask {

@@ -153,7 +153,8 @@ pub use repair_loop::{
 #[cfg(feature = "reach")]
 pub use shield::BuildError;
 pub use shield::{
-    Report, Shield, Tag, VerifyError, Violation, check_spec, check_spec_text, load_checked,
+    NextStep, Report, Shield, Tag, VerifyError, Violation, check_spec, check_spec_text,
+    load_checked,
 };
 pub use verified::{Checked, ContinuationError, VerifiedPlan};
 

@@ -22,7 +22,7 @@
 
 use std::collections::{HashSet, VecDeque};
 
-use panelshield_ir::{Plan, Prop, ResolvedStep, Step, Tri};
+use panelshield_ir::{Plan, Prop, ResolvedStep, Tri};
 
 use crate::shield::Shield;
 
@@ -82,35 +82,6 @@ pub enum SearchError {
     },
 }
 
-/// Numbers worth trying as set-points and waits when planning for `goal`:
-/// the rule base's and model's constants, and for each pair of neighbours a
-/// midpoint (a value strictly inside a band such as `5 <= x <= 15`).
-fn planning_numbers(shield: &Shield, goal: &Prop) -> Vec<f64> {
-    fn walk(p: &Prop, out: &mut Vec<f64>) {
-        match p {
-            Prop::Atom(
-                panelshield_ir::Atom::NumCmp { rhs, .. } | panelshield_ir::Atom::ArgNum { rhs, .. },
-            ) => out.push(*rhs),
-            Prop::Not(q) => walk(q, out),
-            Prop::And(qs) | Prop::Or(qs) => qs.iter().for_each(|q| walk(q, out)),
-            _ => {}
-        }
-    }
-    let mut goal_nums = Vec::new();
-    walk(goal, &mut goal_nums);
-    goal_nums.sort_by(f64::total_cmp);
-    goal_nums.dedup();
-    let mut out = shield.panel().model.arg_constants();
-    out.extend(shield.constants());
-    out.extend(goal_nums.iter().copied());
-    for w in goal_nums.windows(2) {
-        out.push((w[0] + w[1]) / 2.0);
-    }
-    out.sort_by(f64::total_cmp);
-    out.dedup();
-    out
-}
-
 /// Shortest safe plan from `snapshot`'s abstract state to `goal`.
 pub fn search(
     shield: &mut Shield,
@@ -118,14 +89,7 @@ pub fn search(
     goal: &Prop,
     bounds: SearchBounds,
 ) -> Result<Plan, SearchError> {
-    let model = shield.panel().model.clone();
-    let numbers = planning_numbers(shield, goal);
-    let steps: Vec<ResolvedStep> = model
-        .step_catalog(&numbers)
-        .into_iter()
-        .filter(|s| !matches!(s, Step::Observe { .. }))
-        .filter_map(|s| model.resolve_step(&s).ok())
-        .collect();
+    let steps = shield.step_catalog(Some(goal));
     let start = shield.start(s0).ok_or(SearchError::BadStart)?;
     search_steps(shield, start, goal, &steps, bounds)
 }
@@ -140,14 +104,7 @@ pub fn search_extension(
     goal: &Prop,
     bounds: SearchBounds,
 ) -> Result<Plan, SearchError> {
-    let model = shield.panel().model.clone();
-    let numbers = planning_numbers(shield, goal);
-    let steps: Vec<ResolvedStep> = model
-        .step_catalog(&numbers)
-        .into_iter()
-        .filter(|s| !matches!(s, Step::Observe { .. }))
-        .filter_map(|s| model.resolve_step(&s).ok())
-        .collect();
+    let steps = shield.step_catalog(Some(goal));
     search_steps(shield, start, goal, &steps, bounds)
 }
 

@@ -11,8 +11,8 @@ use std::ops::Range;
 
 use panelshield_fsm as fsm;
 use panelshield_ir::{
-    Ambiguity, Clause, Diagnostic, Diagnostics, LoadError, Panel, Plan, PlanErrors, RuleSpec, Run,
-    Snapshot, SnapshotErrors, Step, Value,
+    Ambiguity, Clause, Diagnostic, Diagnostics, LoadError, Panel, Plan, PlanErrors, ResolvedStep,
+    RuleSpec, Run, Snapshot, SnapshotErrors, Step, Value,
 };
 use panelshield_ltl as ltl;
 use serde::{Deserialize, Serialize};
@@ -383,6 +383,16 @@ impl Prefix {
         self.monitors.hash(&mut h);
         h.finish()
     }
+}
+
+/// A step [`Shield::safe_next_steps`] offers: its index in the catalog and
+/// the prefix it leads to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NextStep {
+    /// Index of the step in the catalog given.
+    pub index: usize,
+    /// The checked prefix after the step.
+    pub prefix: Prefix,
 }
 
 /// An observed trajectory's prefix and the rules its last state broke
@@ -993,6 +1003,70 @@ impl Shield {
             }
         }
         Some(q)
+    }
+
+    /// The steps worth offering a planner: every step of
+    /// [`Model::step_catalog`](panelshield_ir::Model::step_catalog) that the
+    /// model resolves, except `observe`, with the rule base's and the
+    /// model's constants as set-points and waits, and, given a goal, its
+    /// numbers and the midpoint of each pair of neighbours (a value
+    /// strictly inside a band such as `5 <= x <= 15`). The catalog the
+    /// symbolic planner searches, and [`Shield::safe_next_steps`] filters.
+    pub fn step_catalog(&self, goal: Option<&panelshield_ir::Prop>) -> Vec<ResolvedStep> {
+        fn walk(p: &panelshield_ir::Prop, out: &mut Vec<f64>) {
+            use panelshield_ir::{Atom, Prop};
+            match p {
+                Prop::Atom(Atom::NumCmp { rhs, .. } | Atom::ArgNum { rhs, .. }) => out.push(*rhs),
+                Prop::Not(q) => walk(q, out),
+                Prop::And(qs) | Prop::Or(qs) => qs.iter().for_each(|q| walk(q, out)),
+                _ => {}
+            }
+        }
+        let mut goal_nums = Vec::new();
+        if let Some(g) = goal {
+            walk(g, &mut goal_nums);
+        }
+        goal_nums.sort_by(f64::total_cmp);
+        goal_nums.dedup();
+        let model = &self.panel.model;
+        let mut numbers = model.arg_constants();
+        numbers.extend(self.constants());
+        numbers.extend(goal_nums.iter().copied());
+        for w in goal_nums.windows(2) {
+            numbers.push((w[0] + w[1]) / 2.0);
+        }
+        numbers.sort_by(f64::total_cmp);
+        numbers.dedup();
+        model
+            .step_catalog(&numbers)
+            .into_iter()
+            .filter(|s| !matches!(s, Step::Observe { .. }))
+            .filter_map(|s| model.resolve_step(&s).ok())
+            .collect()
+    }
+
+    /// Every step of `catalog` (say [`Shield::step_catalog`]) that may come
+    /// next after the checked prefix `p`: the safety automaton allows it,
+    /// and no rule's monitor reaches a bad prefix with it, so each rule can
+    /// still be satisfied by some continuation. Incremental: one
+    /// [`Shield::extend`] per step from `p`'s monitor positions and the
+    /// rules' cached automata, nothing verified from scratch. Each step
+    /// comes with its prefix, to extend further (a step-wise decoder offers
+    /// these, and extends with the one chosen).
+    ///
+    /// A step offered here is not approved: whether all rules can be
+    /// satisfied *together*, and the goal reached, is the search's and the
+    /// full verification's, which a plan built from these steps still
+    /// passes through.
+    pub fn safe_next_steps(&mut self, p: &Prefix, catalog: &[ResolvedStep]) -> Vec<NextStep> {
+        catalog
+            .iter()
+            .enumerate()
+            .filter_map(|(index, step)| {
+                self.extend(p, step)
+                    .map(|prefix| NextStep { index, prefix })
+            })
+            .collect()
     }
 
     /// `true` when every rule is satisfied if the plan ended at this prefix.
