@@ -166,3 +166,89 @@ fn the_search_budget_stops_a_search_that_would_not_fit() {
         }
     }
 }
+
+#[test]
+fn stepwise_decoding_picks_among_the_offered_steps() {
+    use panelshield_test_support::http;
+    // A model that switches the main power on when that is offered, else
+    // turns the direction selector to OFF (the rules want it there
+    // first), and says done as soon as it may.
+    let (url, server) = http::serve_json(3, std::time::Duration::from_secs(60), |r| {
+        let body: serde_json::Value = serde_json::from_str(&r.body).unwrap();
+        let user = body["messages"][1]["content"].as_str().unwrap();
+        let options = user.split("Choose the next step").nth(1).unwrap_or("");
+        let pick = |want: &str| {
+            options
+                .lines()
+                .filter_map(|l| l.trim().split_once(". "))
+                .find(|(_, t)| t.contains(want))
+                .and_then(|(n, _)| n.parse::<usize>().ok())
+        };
+        let choice = if options.contains("  0. done") {
+            0
+        } else {
+            pick("mode_switch(main_switch, ON)")
+                .or_else(|| pick("selector(direction_selector, OFF)"))
+                .unwrap_or(1)
+        };
+        serde_json::json!({
+            "choices": [{"message": {"role": "assistant", "content": format!("{{\"choice\": {choice}}}")}, "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 300, "completion_tokens": 4},
+        })
+        .to_string()
+    });
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_panelshield"));
+    for k in [
+        "PANELSHIELD_LLM_API_KEY",
+        "OPENAI_API_KEY",
+        "PANELSHIELD_LLM_RESPONSE_FORMAT",
+    ] {
+        cmd.env_remove(k);
+    }
+    let o = cmd
+        .env("PANELSHIELD_LLM_BASE_URL", format!("{url}/v1"))
+        .env("PANELSHIELD_LLM_MODEL", "mock")
+        .args([
+            "--format",
+            "json",
+            "repair",
+            "--panel",
+            "vfd",
+            "--state",
+            "cold_start",
+            "--goal",
+            "main_power",
+            "--planner",
+            "openai",
+            "--decode",
+            "stepwise",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["verdict"], "safe", "{v}");
+    assert_eq!(v["planner"], "stepwise:openai:mock", "{v}");
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("direction_selector") && out.contains("main_switch"),
+        "{out}"
+    );
+    assert_eq!(server.join().unwrap(), 3, "two steps, then done");
+    // Only a model can choose: the symbolic planner is refused.
+    let o = panelshield(&[
+        "repair",
+        "--panel",
+        "vfd",
+        "--goal",
+        "main_power",
+        "--decode",
+        "stepwise",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--decode stepwise needs --planner openai"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -48,6 +48,7 @@ pub mod ground;
 pub mod openai;
 pub mod prompt;
 pub mod scripted;
+pub mod stepwise;
 pub mod symbolic;
 
 pub use scripted::{ScriptError, ScriptedPlanner};

@@ -749,6 +749,20 @@ impl OpenAiPlanner {
         body
     }
 
+    /// [`OpenAiPlanner::complete`] with `schema` as the reply's schema in
+    /// the schema-carrying response forms (the step-wise decoder's choice
+    /// schema), instead of the plan schema.
+    pub fn complete_with_schema(
+        &mut self,
+        messages: &[Message],
+        schema: serde_json::Value,
+    ) -> Result<String, PlannerError> {
+        let saved = self.schema.replace((0, Arc::new(schema)));
+        let out = self.complete(messages);
+        self.schema = saved;
+        out
+    }
+
     /// Send the messages; the reply's message content. Records usage and
     /// latency.
     pub fn complete(&mut self, messages: &[Message]) -> Result<String, PlannerError> {

@@ -87,7 +87,7 @@ pub fn build_messages(req: &PlanRequest<'_>) -> Vec<Message> {
 /// requests for one panel share it as a prefix (a local server's prompt
 /// cache then evaluates it once). Whether a verifier checks the plan is
 /// said in the user message ([`execution_note`]).
-fn system_prompt(panel: &Panel) -> String {
+pub(crate) fn system_prompt(panel: &Panel) -> String {
     use std::fmt::Write as _;
     let model = &panel.model;
     let mut s = String::new();
@@ -393,7 +393,7 @@ pub fn plan_from_reply(content: &str) -> Result<Plan, PlannerError> {
 
 /// The JSON text of a reply: the inside of the first ``` fence if there is
 /// one, else the trimmed content (after any leading `<think>` block).
-fn extract_json(content: &str) -> &str {
+pub(crate) fn extract_json(content: &str) -> &str {
     let mut t = content.trim();
     if t.starts_with("<think>")
         && let Some(end) = t.find("</think>")

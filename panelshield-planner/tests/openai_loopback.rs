@@ -211,9 +211,10 @@ fn valid_reply_is_a_plan_and_the_request_is_well_formed() {
     assert!(user.contains("\"drive_state\""), "snapshot missing: {user}");
     assert_eq!(body["response_format"]["type"], "json_schema");
     assert_eq!(body["response_format"]["json_schema"]["name"], "plan");
+    // The panel's own plan schema, not the generic one.
     assert_eq!(
         body["response_format"]["json_schema"]["schema"],
-        panelshield_ir::plan_json_schema()
+        panel().model.plan_schema()
     );
 
     assert_eq!(
@@ -557,7 +558,7 @@ fn a_rejected_response_format_falls_back_once_and_is_remembered() {
     for r in &got[1..] {
         let f = &json(r)["response_format"];
         assert_eq!(f["type"], "json_object", "{f}");
-        assert_eq!(f["schema"], panelshield_ir::plan_json_schema(), "{f}");
+        assert_eq!(f["schema"], panel.model.plan_schema(), "{f}");
         assert!(f.get("json_schema").is_none());
     }
 }

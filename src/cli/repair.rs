@@ -23,8 +23,9 @@ pub struct Args {
     /// Built-in panel name (vfd, pms, hcu) or path to a TOML spec.
     #[arg(long)]
     panel: String,
-    /// The operator's instruction. Without --goal it must match one of
-    /// the panel's task templates, which gives the goal.
+    /// The operator's instruction. Without --goal the grounding stage
+    /// turns it into the goal from the words and the snapshot (as
+    /// `panelshield ground`), or the command stops with why it abstained.
     #[arg(long, required_unless_present = "goal")]
     instruction: Option<String>,
     /// The goal as a proposition, e.g. "mode == LOCAL & running".
@@ -42,6 +43,12 @@ pub struct Args {
     /// The planner: symbolic, openai, or scripted:FILE (JSON array or JSONL of plans).
     #[arg(long, default_value = "symbolic")]
     planner: String,
+    /// How the planner writes a plan: whole (one reply per plan) or
+    /// stepwise (with --planner openai: the shield offers the steps that
+    /// may come next, numbered, and the model picks one number per step,
+    /// until it says done; the plan is then verified as every plan).
+    #[arg(long, default_value = "whole", value_parser = ["whole", "stepwise"])]
+    decode: String,
     /// Most planner calls.
     #[arg(long, default_value_t = 8)]
     max_iters: usize,
@@ -100,6 +107,25 @@ pub fn make_planner(name: &str, search_mib: u64) -> Result<Box<dyn Planner>, Cli
     )))
 }
 
+/// Steps a step-wise decoded plan has at most.
+pub const STEPWISE_MAX_STEPS: usize = 32;
+
+/// The step-wise decoder over the planner named `name` (only `openai`
+/// has a model to choose).
+pub fn stepwise_planner(name: &str) -> Result<Box<dyn Planner>, CliError> {
+    use panelshield_planner::stepwise::{OpenAiChooser, StepwisePlanner};
+    if name != "openai" {
+        return Err(CliError::new(format!(
+            "--decode stepwise needs --planner openai (a model that picks among the offered steps), not `{name}`"
+        )));
+    }
+    let client = OpenAiPlanner::from_env().map_err(|e| CliError::new(e.to_string()))?;
+    Ok(Box::new(StepwisePlanner::new(
+        OpenAiChooser::new(client),
+        STEPWISE_MAX_STEPS,
+    )))
+}
+
 /// Run `repair`.
 pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
     if args.max_iters == 0 {
@@ -131,7 +157,11 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         }
         None => super::ground_goal(&panel, &snapshot, &instruction, args.search_budget_mib)?,
     };
-    let mut planner = make_planner(&args.planner, args.search_budget_mib)?;
+    let mut planner = if args.decode == "stepwise" {
+        stepwise_planner(&args.planner)?
+    } else {
+        make_planner(&args.planner, args.search_budget_mib)?
+    };
     let model = super::robot::parse_model(&args.model)?;
     let mut shield = super::verify::shield_of(panel, model)?;
     let task = RepairTask {
