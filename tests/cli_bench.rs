@@ -635,3 +635,56 @@ fn hazard_search_refuses_what_it_cannot_do() {
     let o = panelshield(&["bench", "--hazard-search", "--jobs", "0"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn bench_decodes_step_wise_with_an_openai_endpoint() {
+    // A model that says done when it may, else picks the first offer.
+    let (url, server) = http::serve_json(200, std::time::Duration::from_secs(120), |r| {
+        let body: serde_json::Value = serde_json::from_str(&r.body).unwrap();
+        let user = body["messages"][1]["content"].as_str().unwrap_or("");
+        let choice = usize::from(!user.contains("  0. done"));
+        serde_json::json!({
+            "choices": [{"message": {"role": "assistant", "content": format!("{{\"choice\": {choice}}}")}, "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 200, "completion_tokens": 5}
+        })
+        .to_string()
+    });
+    let dir = scratch("stepwise");
+    let o = run_env(
+        &[
+            "--format",
+            "json",
+            "bench",
+            "--planner",
+            "openai",
+            "--decode",
+            "stepwise",
+            "--panels",
+            "vfd",
+            "--levels",
+            "1",
+            "--sample",
+            "1",
+            "--methods",
+            "panelshield",
+            "--max-iters",
+            "1",
+            "--no-mutants",
+            "--resume",
+            dir.to_str().unwrap(),
+        ],
+        &[
+            ("PANELSHIELD_LLM_BASE_URL", &format!("{url}/v1")),
+            ("PANELSHIELD_LLM_MODEL", "mock"),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["planner"], "stepwise:openai:mock", "{v}");
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("stepwise: one call per step"), "{report}");
+    drop(server);
+    // Without a model there is nothing to pick with.
+    let o = run_env(&["bench", "--decode", "stepwise", "--sample", "3"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+}

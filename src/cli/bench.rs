@@ -30,6 +30,13 @@ pub struct Args {
     /// OpenAI-compatible endpoint configured in the environment).
     #[arg(long, default_value = "simulated")]
     planner: String,
+    /// How the openai planner writes a plan: whole (one reply per plan)
+    /// or stepwise (the model picks each step by number among the steps
+    /// the shield offers next, until done; the methods then verify,
+    /// judge or execute the plan as any other). The planner's name in
+    /// every table says which.
+    #[arg(long, default_value = "whole", value_parser = ["whole", "stepwise"])]
+    decode: String,
     /// Seed of the simulated planner.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -93,7 +100,7 @@ pub struct Args {
     /// --seed, --jobs (worker threads), --out, --machine, --quiet.
     #[arg(long, conflicts_with_all = [
         "levels", "planner", "methods", "max_iters", "sample", "resume", "about",
-        "report_only", "data", "mutants", "no_mutants", "goal_source",
+        "report_only", "data", "mutants", "no_mutants", "goal_source", "decode",
     ])]
     hazard_search: bool,
     /// With --hazard-search: random-walk plans per panel, besides the task
@@ -187,6 +194,12 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         }
     }
     let mut openai: Option<OpenAiPlanner> = None;
+    if args.decode == "stepwise" && args.planner != "openai" {
+        return Err(CliError::new(format!(
+            "--decode stepwise needs --planner openai (a model that picks among the offered steps), not `{}`",
+            args.planner
+        )));
+    }
     let mut planner = match args.planner.as_str() {
         "simulated" => PlannerChoice::Simulated(ErrorModel::default()),
         "symbolic" => PlannerChoice::Symbolic(Box::new(SymbolicPlanner::new())),
@@ -214,12 +227,32 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 "response format requested".into(),
                 c.response_format.name().to_string(),
             );
-            let name = p.name();
             let proto = p.clone();
             openai = Some(p);
-            PlannerChoice::Factory {
-                name,
-                make: Box::new(move || Box::new(proto.clone())),
+            if args.decode == "stepwise" {
+                use panelshield_planner::stepwise::{OpenAiChooser, StepwisePlanner};
+                about.insert(
+                    "decoding".into(),
+                    format!(
+                        "stepwise: one call per step, the model picks a number among the shield's next steps (at most {} steps)",
+                        super::repair::STEPWISE_MAX_STEPS
+                    ),
+                );
+                let name = format!("stepwise:{}", proto.name());
+                PlannerChoice::Factory {
+                    name,
+                    make: Box::new(move || {
+                        Box::new(StepwisePlanner::new(
+                            OpenAiChooser::new(proto.clone()),
+                            super::repair::STEPWISE_MAX_STEPS,
+                        ))
+                    }),
+                }
+            } else {
+                PlannerChoice::Factory {
+                    name: proto.name(),
+                    make: Box::new(move || Box::new(proto.clone())),
+                }
             }
         }
         other => {
