@@ -4,7 +4,10 @@
 //! A [`StepwisePlanner`] builds a plan one step at a time. Before each
 //! step the shield computes, from the checked prefix, the steps that may
 //! come next ([`Shield::safe_next_steps`]: the safety automaton allows
-//! them and no rule's monitor reaches a bad prefix), plus **done** once the
+//! them and no rule's monitor reaches a bad prefix), less those that
+//! change nothing (the state and every monitor stay where they were, so
+//! no continuation is won or lost: a small model otherwise repeats
+//! them), plus **done** once the
 //! goal holds and every rule accepts the prefix as a whole plan. A
 //! [`Chooser`] (a model) sees them as a numbered list and answers with one
 //! number; nothing else can be said. The loop ends at **done**, when no
@@ -198,7 +201,12 @@ impl<C: Chooser> Planner for StepwisePlanner<C> {
                 .shield
                 .as_mut()
                 .ok_or_else(|| PlannerError::Config("no shield".into()))?;
-            let next = shield.safe_next_steps(&prefix, &catalog);
+            // A step after which the state and every monitor are where
+            // they were changes no future (equal keys accept the same
+            // continuations): never worth offering.
+            let here = prefix.key();
+            let mut next = shield.safe_next_steps(&prefix, &catalog);
+            next.retain(|n| n.prefix.key() != here);
             let last = steps
                 .last()
                 .and_then(|st| req.panel.model.resolve_step(st).ok());

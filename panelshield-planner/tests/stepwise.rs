@@ -30,6 +30,16 @@ impl Chooser for Follow {
     }
     fn choose(&mut self, r: &ChoiceRequest<'_>) -> Result<Choice, PlannerError> {
         self.done_seen_at.push(r.done_offered);
+        // A step that changes nothing is never offered: at the cold start
+        // the main switch is already OFF.
+        if r.so_far.is_empty() {
+            assert!(
+                r.options
+                    .iter()
+                    .all(|o| o.to_string() != "mode_switch(main_switch, OFF)"),
+                "a no-op is offered"
+            );
+        }
         match self.plan.get(r.so_far.len()) {
             None => Ok(Choice::Done),
             Some(want) => r
