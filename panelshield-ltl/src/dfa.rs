@@ -569,39 +569,35 @@ impl ConstValue<'_> {
         acc
     }
 
-    /// `b` at some step `j` in `lo ..= min(hi, r - 1)` with `a` at every
-    /// step before it (`a = None`: no condition).
-    fn until(&mut self, a: Option<P>, b: P, lo: u32, hi: u32, r: u32) -> Tri {
-        let (mut acc, mut pre) = (Tri::False, Tri::True);
+    /// `until` true: `b` at some step `j` in `lo ..= min(hi, r - 1)` with
+    /// `a` at every step before it (`a = None`: no condition). `until`
+    /// false, the dual: `b` at every such step unless `a` at a step before
+    /// it (`a = None`: no release).
+    fn window(&mut self, until: bool, a: Option<P>, b: P, lo: u32, hi: u32, r: u32) -> Tri {
+        // For `U`: acc = acc ∨ (pre ∧ b), pre = pre ∧ a; for `R` the dual.
+        let (join, meet) = if until {
+            (
+                Tri::or as fn(Tri, Tri) -> Tri,
+                Tri::and as fn(Tri, Tri) -> Tri,
+            )
+        } else {
+            (
+                Tri::and as fn(Tri, Tri) -> Tri,
+                Tri::or as fn(Tri, Tri) -> Tri,
+            )
+        };
+        let (unit, zero) = (Tri::from(!until), Tri::from(until));
+        let (mut acc, mut pre) = (unit, Tri::from(until));
         // Without a condition the steps before the window do not matter.
         let from = if a.is_some() { 0 } else { lo };
         for j in from..=hi.min(r - 1) {
             if j >= lo {
-                acc = acc | (pre & self.node(b, r - j));
+                acc = join(acc, meet(pre, self.node(b, r - j)));
             }
             if let Some(a) = a {
-                pre = pre & self.node(a, r - j);
+                pre = meet(pre, self.node(a, r - j));
             }
-            if acc == Tri::True || pre == Tri::False {
-                break;
-            }
-        }
-        acc
-    }
-
-    /// `b` at every step `j` in `lo ..= min(hi, r - 1)` unless `a` at a
-    /// step before it (`a = None`: no release).
-    fn release(&mut self, a: Option<P>, b: P, lo: u32, hi: u32, r: u32) -> Tri {
-        let (mut acc, mut pre) = (Tri::True, Tri::False);
-        let from = if a.is_some() { 0 } else { lo };
-        for j in from..=hi.min(r - 1) {
-            if j >= lo {
-                acc = acc & (pre | self.node(b, r - j));
-            }
-            if let Some(a) = a {
-                pre = pre | self.node(a, r - j);
-            }
-            if acc == Tri::False || pre == Tri::True {
+            if acc == zero || pre == unit {
                 break;
             }
         }
@@ -648,14 +644,14 @@ impl ConstValue<'_> {
                     Tri::True
                 }
             }
-            F(a) => self.until(None, a, 0, ALL, r),
-            G(a) => self.release(None, a, 0, ALL, r),
-            U(a, b) => self.until(Some(a), b, 0, ALL, r),
-            R(a, b) => self.release(Some(a), b, 0, ALL, r),
-            FB(a, lo, hi) => self.until(None, a, lo, hi, r),
-            GB(a, lo, hi) => self.release(None, a, lo, hi, r),
-            UB(a, b, lo, hi) => self.until(Some(a), b, lo, hi, r),
-            RB(a, b, lo, hi) => self.release(Some(a), b, lo, hi, r),
+            F(a) => self.window(true, None, a, 0, ALL, r),
+            G(a) => self.window(false, None, a, 0, ALL, r),
+            U(a, b) => self.window(true, Some(a), b, 0, ALL, r),
+            R(a, b) => self.window(false, Some(a), b, 0, ALL, r),
+            FB(a, lo, hi) => self.window(true, None, a, lo, hi, r),
+            GB(a, lo, hi) => self.window(false, None, a, lo, hi, r),
+            UB(a, b, lo, hi) => self.window(true, Some(a), b, lo, hi, r),
+            RB(a, b, lo, hi) => self.window(false, Some(a), b, lo, hi, r),
             Y(_) | Z(_) | O(_) | H(_) | S(..) | T(..) | OB(..) | HB(..) => Tri::Unknown,
         };
         self.memo.insert((n, r), v);

@@ -53,3 +53,22 @@ pub mod symbolic;
 
 pub use scripted::{ScriptError, ScriptedPlanner};
 pub use symbolic::SymbolicPlanner;
+
+/// The shield in `slot`, compiled again when `panel`'s spec is not the one
+/// it was built for (the symbolic and the step-wise planner keep one).
+pub(crate) fn shield_for<'a>(
+    slot: &'a mut Option<panelshield_repair::Shield>,
+    panel: &panelshield_ir::Panel,
+) -> Result<&'a mut panelshield_repair::Shield, panelshield_repair::PlannerError> {
+    let stale = slot
+        .as_ref()
+        .is_none_or(|s| s.panel().source_hash() != panel.source_hash());
+    if stale {
+        *slot = Some(
+            panelshield_repair::Shield::new(panel.clone())
+                .map_err(|d| panelshield_repair::PlannerError::Config(d.to_string()))?,
+        );
+    }
+    slot.as_mut()
+        .ok_or_else(|| panelshield_repair::PlannerError::Config("no shield".into()))
+}

@@ -147,17 +147,7 @@ impl<C: Chooser> StepwisePlanner<C> {
     }
 
     fn shield_for(&mut self, panel: &Panel) -> Result<&mut Shield, PlannerError> {
-        let stale = self
-            .shield
-            .as_ref()
-            .is_none_or(|s| s.panel().source_hash() != panel.source_hash());
-        if stale {
-            self.shield =
-                Some(Shield::new(panel.clone()).map_err(|d| PlannerError::Config(d.to_string()))?);
-        }
-        self.shield
-            .as_mut()
-            .ok_or_else(|| PlannerError::Config("no shield".into()))
+        crate::shield_for(&mut self.shield, panel)
     }
 }
 
