@@ -83,7 +83,8 @@ pub struct ChoiceRequest<'a> {
     pub goal: &'a str,
     /// The steps chosen so far.
     pub so_far: &'a [Step],
-    /// The steps that may come next, in catalog order (never empty).
+    /// The steps that may come next, in catalog order (never empty: with
+    /// nothing to offer the plan ends without a question).
     pub options: Vec<&'a Step>,
     /// Whether "done" may be chosen: the goal holds after `so_far` and
     /// every rule accepts it as a whole plan.
@@ -206,7 +207,9 @@ impl<C: Chooser> Planner for StepwisePlanner<C> {
                 req.panel.model.derived(),
             ) == Tri::True
                 && shield.accepts(&prefix);
-            if next.is_empty() && !done_offered {
+            if next.is_empty() {
+                // Nothing may follow: the plan ends here (done or not;
+                // the loop's verification says which).
                 break;
             }
             let options: Vec<&Step> = next.iter().map(|n| &catalog[n.index].step).collect();
@@ -225,6 +228,9 @@ impl<C: Chooser> Planner for StepwisePlanner<C> {
                 total = Some(add_calls(total, c));
             }
             stats.push(StepStats { offered, call });
+            // The costs so far stay on record whatever the answer was.
+            self.stats.clone_from(&stats);
+            self.last_call.clone_from(&total);
             match choice? {
                 Choice::Done if done_offered => break,
                 Choice::Step(i) if i < next.len() => {
