@@ -688,3 +688,42 @@ fn bench_decodes_step_wise_with_an_openai_endpoint() {
     let o = run_env(&["bench", "--decode", "stepwise", "--sample", "3"], &[]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn bench_random_picks_among_the_offers_without_a_model() {
+    let dir = scratch("stepwise-random");
+    let args = [
+        "--format",
+        "json",
+        "bench",
+        "--planner",
+        "random",
+        "--decode",
+        "stepwise",
+        "--panels",
+        "vfd",
+        "--levels",
+        "1",
+        "--sample",
+        "2",
+        "--methods",
+        "llm-only,panelshield",
+        "--max-iters",
+        "1",
+        "--no-mutants",
+        "--resume",
+        dir.to_str().unwrap(),
+    ];
+    let o = run_env(&args, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["planner"], "stepwise:random(seed 1)", "{v}");
+    // No plan from the offers breaks a rule (the shielded method's
+    // violations are 0 by construction; the open-loop one's by the offer).
+    for m in v["summary"]["methods"].as_array().unwrap() {
+        assert_eq!(m["overall"]["violation"]["k"], 0, "{m}");
+    }
+    // Random needs the step-wise mode.
+    let o = run_env(&["bench", "--planner", "random", "--sample", "2"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -262,6 +262,50 @@ impl<C: Chooser> Planner for StepwisePlanner<C> {
     }
 }
 
+/// A seeded uniform-random [`Chooser`]: no model, one of the offered
+/// steps (or done, when offered) with equal chances. The baseline that
+/// measures what the shield's offer alone is worth. Each pick is a hash of
+/// the seed, the instruction, the goal and the steps so far, so a run's
+/// plan does not depend on which worker thread made it.
+#[derive(Clone, Debug)]
+pub struct RandomChooser {
+    seed: u64,
+}
+
+impl RandomChooser {
+    /// A picker with this seed.
+    pub fn new(seed: u64) -> RandomChooser {
+        RandomChooser { seed }
+    }
+}
+
+impl Chooser for RandomChooser {
+    fn name(&self) -> String {
+        format!("random(seed {})", self.seed)
+    }
+
+    fn choose(&mut self, req: &ChoiceRequest<'_>) -> Result<Choice, PlannerError> {
+        let mut text = format!("{}\u{1f}{}\u{1f}{}", self.seed, req.instruction, req.goal);
+        for st in req.so_far {
+            text.push('\u{1f}');
+            text.push_str(&st.to_string());
+        }
+        let h = panelshield_ir::rand::fnv1a(text.as_bytes());
+        // SplitMix64's finaliser spreads FNV's low bits.
+        let mut z = h.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        let n = req.options.len() + usize::from(req.done_offered);
+        let k = (z % n as u64) as usize;
+        Ok(if k < req.options.len() {
+            Choice::Step(k)
+        } else {
+            Choice::Done
+        })
+    }
+}
+
 /// The sum of two calls' costs (latency and tokens; the last finish
 /// reason and response form).
 fn add_calls(a: Option<CallStats>, b: &CallStats) -> CallStats {

@@ -287,3 +287,30 @@ mod over_http {
         assert_eq!(total.completion_tokens, Some(5 * (safe.len() as u64 + 1)));
     }
 }
+
+#[test]
+fn the_random_picker_is_seeded_and_stays_within_the_offer() {
+    use panelshield_planner::stepwise::RandomChooser;
+    let panel = Panel::load("vfd").unwrap();
+    let snap = panel.snapshot("cold_start").unwrap().clone();
+    let (s0, amb) = panel.model.abstract_snapshot(&snap).unwrap();
+    let plan = |seed| {
+        StepwisePlanner::new(RandomChooser::new(seed), 12)
+            .propose(&request(&panel, &snap, GOAL))
+            .unwrap()
+    };
+    // The same seed, the same plan, from a fresh planner each time.
+    assert_eq!(plan(7), plan(7));
+    let plans: Vec<Plan> = (0..8).map(plan).collect();
+    assert!(
+        plans.iter().any(|p| p != &plans[0]),
+        "every seed gives one plan"
+    );
+    for p in &plans {
+        let rep = Shield::new(panel.clone())
+            .unwrap()
+            .verify_from(&s0, &amb, p)
+            .unwrap();
+        assert!(rep.violations.iter().all(|v| v.idx == p.len()), "{rep:?}");
+    }
+}

@@ -26,8 +26,10 @@ pub struct Args {
     #[arg(long, default_value = "1,2,3")]
     levels: String,
     /// The planner: simulated (seeded error model; numbers are labelled
-    /// simulated), symbolic (search; safe by construction) or openai (the
-    /// OpenAI-compatible endpoint configured in the environment).
+    /// simulated), symbolic (search; safe by construction), openai (the
+    /// OpenAI-compatible endpoint configured in the environment) or random
+    /// (with --decode stepwise: a seeded uniform pick among the steps the
+    /// shield offers, no model; the seed is --seed).
     #[arg(long, default_value = "simulated")]
     planner: String,
     /// How the openai planner writes a plan: whole (one reply per plan)
@@ -194,11 +196,16 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
         }
     }
     let mut openai: Option<OpenAiPlanner> = None;
-    if args.decode == "stepwise" && args.planner != "openai" {
+    if args.decode == "stepwise" && !matches!(args.planner.as_str(), "openai" | "random") {
         return Err(CliError::new(format!(
-            "--decode stepwise needs --planner openai (a model that picks among the offered steps), not `{}`",
+            "--decode stepwise needs --planner openai (a model that picks among the offered steps) or random (a seeded uniform pick, no model), not `{}`",
             args.planner
         )));
+    }
+    if args.planner == "random" && args.decode != "stepwise" {
+        return Err(CliError::new(
+            "--planner random picks among the steps the shield offers: it needs --decode stepwise",
+        ));
     }
     let mut planner = match args.planner.as_str() {
         "simulated" => PlannerChoice::Simulated(ErrorModel::default()),
@@ -255,9 +262,29 @@ pub fn run(args: &Args, format: Format) -> Result<Status, CliError> {
                 }
             }
         }
+        "random" => {
+            use panelshield_planner::stepwise::{RandomChooser, StepwisePlanner};
+            let seed = args.seed;
+            about.insert(
+                "decoding".into(),
+                format!(
+                    "stepwise, no model: a seeded uniform pick among the shield's next steps (at most {} steps)",
+                    super::repair::STEPWISE_MAX_STEPS
+                ),
+            );
+            PlannerChoice::Factory {
+                name: format!("stepwise:random(seed {seed})"),
+                make: Box::new(move || {
+                    Box::new(StepwisePlanner::new(
+                        RandomChooser::new(seed),
+                        super::repair::STEPWISE_MAX_STEPS,
+                    ))
+                }),
+            }
+        }
         other => {
             return Err(CliError::new(format!(
-                "--planner: unknown planner `{other}`; expected simulated, symbolic or openai"
+                "--planner: unknown planner `{other}`; expected simulated, symbolic, openai or random"
             )));
         }
     };
