@@ -11,9 +11,12 @@
 //! goal holds and every rule accepts the prefix as a whole plan. A
 //! [`Chooser`] (a model) sees them as a numbered list and answers with one
 //! number; nothing else can be said. The loop ends at **done**, when no
-//! step is offered, or at the step budget.
+//! step is offered, or at the step budget; a plan that ends where the
+//! rules would not accept it as a whole (a rule about the plan's end still
+//! open) is not returned ([`PlannerError::Exhausted`]).
 //!
-//! The plan is safe by construction with respect to each rule separately;
+//! The plan is safe by construction with respect to each rule separately
+//! (no prefix is bad, and the whole plan is accepted);
 //! it is still a proposal: the repair loop's shield verifies it from
 //! scratch, as every plan (whether all rules hold *together* and the goal
 //! is reached is that check's).
@@ -254,6 +257,19 @@ impl<C: Chooser> Planner for StepwisePlanner<C> {
         }
         self.stats = stats;
         self.last_call = total;
+        // Cut by the step budget (or by an empty offer) where the rules
+        // would not accept the plan as a whole (an end-of-plan rule still
+        // open): no plan, rather than one that breaks a rule at its end.
+        let shield = self
+            .shield
+            .as_mut()
+            .ok_or_else(|| PlannerError::Config("no shield".into()))?;
+        if !shield.accepts(&prefix) {
+            return Err(PlannerError::Exhausted(format!(
+                "step-wise decoding stopped after {} step(s) where the rules do not accept the plan as a whole (a rule about the plan's end is still open)",
+                steps.len()
+            )));
+        }
         Ok(Plan::new(steps))
     }
 

@@ -2,9 +2,11 @@
 //!
 //! * a chooser that follows a safe plan gets exactly that plan, "done"
 //!   offered only once the goal holds, and the repair loop approves it;
-//! * whatever a chooser picks among the offers, the plan has no violation
-//!   before its end (no automaton refusal, no rule's bad prefix), checked
-//!   by a fresh shield from scratch, on every built-in panel;
+//! * whatever a chooser picks among the offers, the plan it returns breaks
+//!   no rule (no automaton refusal, no bad prefix, no end-of-plan rule
+//!   open), checked by a fresh shield from scratch, on every built-in
+//!   panel; a decoding cut where a rule about the end is open returns no
+//!   plan;
 //! * a choice outside the offer is an error, never taken;
 //! * over an OpenAI-compatible server on 127.0.0.1 (feature `openai`):
 //!   the reply schema is the enum of the offered numbers, the options are
@@ -118,8 +120,8 @@ impl Chooser for Random {
 }
 
 #[test]
-fn any_choice_among_the_offers_has_no_violation_before_the_end() {
-    let mut steps_taken = 0;
+fn any_choice_among_the_offers_breaks_no_rule() {
+    let (mut steps_taken, mut refused) = (0, 0);
     for name in ["vfd", "pms", "hcu"] {
         let panel = Panel::load(name).unwrap();
         // A snapshot that breaks no rule yet.
@@ -147,21 +149,28 @@ fn any_choice_among_the_offers_has_no_violation_before_the_end() {
         for (g, goal) in goals.iter().enumerate() {
             for seed in 1..=4u64 {
                 let mut planner = StepwisePlanner::new(Random(seed * 0x9e37_79b9 + g as u64), 12);
-                let plan: Plan = planner.propose(&request(&panel, &snap, goal)).unwrap();
+                let plan: Plan = match planner.propose(&request(&panel, &snap, goal)) {
+                    Ok(p) => p,
+                    // Cut where an end-of-plan rule is still open: no plan.
+                    Err(PlannerError::Exhausted(_)) => {
+                        refused += 1;
+                        continue;
+                    }
+                    Err(e) => panic!("{name}: {e}"),
+                };
                 steps_taken += plan.len();
                 let mut fresh = Shield::new(panel.clone()).unwrap();
                 let rep = fresh.verify_from(&s0, &amb, &plan).unwrap();
-                for v in &rep.violations {
-                    assert_eq!(
-                        v.idx,
-                        plan.len(),
-                        "{name} `{goal}` seed {seed}: {v:?} before the end of {plan:?}"
-                    );
-                }
+                assert!(
+                    rep.violations.is_empty(),
+                    "{name} `{goal}` seed {seed}: {:?} in {plan:?}",
+                    rep.violations
+                );
             }
         }
     }
     assert!(steps_taken > 100, "{steps_taken}");
+    assert!(refused < 24, "{refused} of 48 decodings refused");
 }
 
 /// Answers a fixed choice.
@@ -311,6 +320,6 @@ fn the_random_picker_is_seeded_and_stays_within_the_offer() {
             .unwrap()
             .verify_from(&s0, &amb, p)
             .unwrap();
-        assert!(rep.violations.iter().all(|v| v.idx == p.len()), "{rep:?}");
+        assert!(rep.violations.is_empty(), "{rep:?}");
     }
 }
